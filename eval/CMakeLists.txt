@@ -1,0 +1,9 @@
+# Evaluation metrics: loop discrepancy, ATE/RPE, elevation error. Depends on core math only.
+file(GLOB_RECURSE LEGSLAM_EVAL_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+add_library(legslam_eval ${LEGSLAM_EVAL_SOURCES})
+add_library(legslam::eval ALIAS legslam_eval)
+target_include_directories(legslam_eval PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(legslam_eval PUBLIC legslam_core PRIVATE $<BUILD_INTERFACE:legslam_warnings>)
+install(TARGETS legslam_eval EXPORT legslamTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,20 @@
+# One GoogleTest executable per test file (tests/<layer>/test_*.cpp), so a test file builds on its own
+# and adding one needs no CMake edit.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+set(LEGSLAM_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Real public data for tests")
+file(GLOB _test_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.cpp)
+foreach(_src ${_test_srcs})
+  get_filename_component(_name ${_src} NAME_WE)
+  get_filename_component(_dir ${_src} DIRECTORY)
+  get_filename_component(_layer ${_dir} NAME)
+  set(_target ${_layer}_${_name})
+  add_executable(${_target} ${_src})
+  target_include_directories(${_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${_target} PRIVATE legslam_core legslam_io legslam_eval legslam_sim
+    GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json legslam_warnings)
+  target_compile_definitions(${_target} PRIVATE LEGSLAM_DATA_DIR="${LEGSLAM_DATA_DIR}"
+    LEGSLAM_BINARY="$<TARGET_FILE:legslam>" LEGSLAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(${_target} legslam)
+  gtest_discover_tests(${_target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endforeach()
