@@ -1,5 +1,9 @@
 # I/O: ROS1 bags, PointCloud2/PCD/KITTI decoding, YAML config, writers. ROS1 headers need C++17.
 file(GLOB_RECURSE LEGSLAM_IO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(NOT LEGSLAM_IO_SOURCES)  # a layer still without sources builds as an empty library
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp "")
+  set(LEGSLAM_IO_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp)
+endif()
 add_library(legslam_io ${LEGSLAM_IO_SOURCES})
 add_library(legslam::io ALIAS legslam_io)
 set_target_properties(legslam_io PROPERTIES CXX_STANDARD 17)

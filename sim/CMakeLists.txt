@@ -1,5 +1,9 @@
 # Simulator: procedural worlds ray cast with Embree, legged motion, sensor models, bags with ground truth.
 file(GLOB_RECURSE LEGSLAM_SIM_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+if(NOT LEGSLAM_SIM_SOURCES)  # a layer still without sources builds as an empty library
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp "")
+  set(LEGSLAM_SIM_SOURCES ${CMAKE_CURRENT_BINARY_DIR}/empty.cpp)
+endif()
 add_library(legslam_sim ${LEGSLAM_SIM_SOURCES})
 add_library(legslam::sim ALIAS legslam_sim)
 target_include_directories(legslam_sim PUBLIC
