@@ -1,0 +1,72 @@
+#pragma once
+// Spinning multi-ring LiDAR (Velodyne-like) simulated by ray casting a World. Every error source is a
+// documented config value with a default, so a run can switch each one on or off.
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "legslam/core/math/pose3.hpp"
+#include "legslam/core/measurements.hpp"
+#include "legslam/sim/world.hpp"
+
+namespace legslam::sim {
+
+struct LidarSimConfig {
+  int rings = 16;                      ///< lasers, evenly spaced in elevation (VLP-16 layout)
+  int columns = 1800;                  ///< firings per revolution (0.2 deg at 10 Hz)
+  double vertical_fov_min_deg = -15.0;  ///< nominal elevation of ring 0 (the lowest beam)
+  double vertical_fov_max_deg = 15.0;   ///< nominal elevation of the top ring
+  double rate_hz = 10.0;               ///< revolutions per second; one scan per revolution
+  bool clockwise = true;               ///< spin direction seen from above (Velodynes spin clockwise)
+  double start_azimuth_deg = 180.0;    ///< azimuth of the first column in the sensor frame (seam behind)
+  double min_range = 0.8;              ///< m, returns closer than this are dropped (the robot body)
+  double max_range = 100.0;            ///< m, nothing is returned beyond
+  double range_noise_sigma = 0.02;     ///< m, Gaussian range noise on every return
+  /// Systematic elevation-angle error COMMON to all rings (deg): rays are cast at nominal + bias but the
+  /// sensor reports points at the nominal angles, so flat ground appears as a shallow cone. KITTI's HDL-64
+  /// is the known case (about 0.22 deg).
+  double ring_elevation_bias_deg = 0.15;
+  /// Per-ring random calibration error (deg, Gaussian sigma), drawn once per sensor from the seed.
+  double ring_elevation_noise_deg = 0.05;
+  double dropout_probability = 0.02;          ///< probability that a return is missing
+  double foliage_noise_sigma = 0.15;          ///< m, extra range noise on foliage (returns penetrate leaves)
+  double foliage_dropout_probability = 0.3;   ///< extra probability that a foliage return is missing
+  /// Intensity = 255 * reflectivity(material) * max(|cos(incidence)|, intensity_min_cos) (Velodyne intensities
+  /// are range-compensated, so there is no range falloff).
+  double intensity_min_cos = 0.1;
+  double intensity_noise_sigma = 3.0;  ///< Gaussian noise added to the intensity (0-255 scale)
+};
+
+/// Diffuse reflectivity in [0, 1] used for the intensity of each material.
+double materialReflectivity(Material m);
+
+class LidarSimulator {
+ public:
+  /// Throws legslam::Error naming the field when the config is out of range.
+  LidarSimulator(const LidarSimConfig& config, uint64_t seed);
+
+  /// One sweep starting at t0 lasting 1/rate_hz. pose_at(t) = TRUE T_world_lidar at time t; it is called once
+  /// per column, from the calling thread only, in column order. Column c fires at t0 + c / (columns * rate_hz)
+  /// from the pose at that time (real motion distortion). The scan is in the sensor frame at each point's own
+  /// time, as a driver reports it: ring 0 = lowest beam, LidarPoint.time = offset from t0 (>= 0),
+  /// scan.stamp = t0, has_time = has_ring = true; points ordered by column, then ring. Errors applied: per-ring
+  /// elevation errors, range noise, dropouts, foliage noise. Deterministic given the seed and t0, whatever the
+  /// thread scheduling.
+  Scan simulate(const World& world, const std::function<Pose3(double)>& pose_at, double t0) const;
+
+  const LidarSimConfig& config() const { return config_; }
+  /// Elevation (rad) the sensor believes ring r has, and the one its rays really take.
+  double nominalElevation(int ring) const { return nominal_elevation_[ring]; }
+  double trueElevation(int ring) const { return true_elevation_[ring]; }
+  /// Sensor-frame azimuth (rad) of column c.
+  double columnAzimuth(int column) const;
+  /// Time offset of column c from the scan start.
+  double columnTime(int column) const { return column / (config_.columns * config_.rate_hz); }
+
+ private:
+  LidarSimConfig config_;
+  uint64_t seed_;
+  std::vector<double> nominal_elevation_, true_elevation_;
+};
+
+}  // namespace legslam::sim

@@ -1,0 +1,75 @@
+#pragma once
+// Procedurally generated simulation worlds (terrain mesh, buildings, trees, moving pedestrians), ray cast with
+// Embree. A world is a pure function of its WorldConfig: the same config always builds the same world.
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace legslam::sim {
+
+struct WorldConfig {
+  std::string name = "factory";  ///< "factory" or "cocopark"
+  uint64_t seed = 1;             ///< everything random in the world is drawn from this seed
+  /// 0 = the world's full loop length (~700 m factory, ~600 m cocopark); otherwise the loop (and the terrain
+  /// relief with it, so slopes keep their character) is scaled to about this length.
+  double length_m = 0.0;
+};
+
+/// What a ray hit; drives the LiDAR's intensity and noise model.
+enum class Material : uint8_t { kNone = 0, kGround, kBuilding, kFoliage, kTrunk, kObject /*racks, benches*/, kPedestrian };
+
+/// Lower-case name of a material ("ground", "foliage", ...).
+const char* materialName(Material m);
+
+struct RayHit {
+  float range = -1.f;  ///< distance along the (unit) ray, -1 when nothing was hit within max_range
+  Material material = Material::kNone;
+  Eigen::Vector3f normal{Eigen::Vector3f::Zero()};  ///< unit surface normal at the hit, facing the ray origin
+};
+
+class World {
+ public:
+  /// Builds a world; throws legslam::Error("unknown world 'x': expected factory or cocopark") for a bad name
+  /// and legslam::Error naming length_m when it is negative or too short to hold a loop (< 50 m).
+  static std::unique_ptr<World> create(const WorldConfig& config);
+  ~World();
+  World(const World&) = delete;
+  World& operator=(const World&) = delete;
+
+  const std::string& name() const;
+  const WorldConfig& config() const;
+
+  /// Closed path the robot walks: centreline waypoints in the xy plane, 0.5 m apart, first == last == (0, 0).
+  /// Turn radii >= 3 m; the first segment heads along +x.
+  const std::vector<Eigen::Vector2d>& loop() const;
+  double loopLength() const;
+
+  /// Terrain height at (x, y): a smooth (C-infinity) function, equal to the ray-cast ground mesh to < 1 cm
+  /// inside the meshed area (the loop's bounding box plus a margin). groundHeight(0, 0) == 0.
+  double groundHeight(double x, double y) const;
+  /// Upward unit normal of the smooth terrain at (x, y).
+  Eigen::Vector3d groundNormal(double x, double y) const;
+
+  /// Axis-aligned xy bounds of the meshed ground: (min_x, min_y, max_x, max_y).
+  Eigen::Vector4d groundBounds() const;
+
+  /// Ray casting at time t (pedestrians move with t). dirs must be unit vectors. const and thread-safe:
+  /// callers may cast from many threads at once.
+  void castRays(const Eigen::Vector3f* origins, const Eigen::Vector3f* dirs, size_t n, float max_range, double t,
+                RayHit* hits) const;
+
+  /// Number of triangles in the static scene, number of moving pedestrians (for reports and tests).
+  size_t triangleCount() const;
+  size_t pedestrianCount() const;
+
+  struct Impl;  ///< defined in sim/src (world_scene.hpp); the generators fill it
+
+ private:
+  explicit World(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace legslam::sim
