@@ -1,0 +1,61 @@
+#pragma once
+// Writes legslam measurements as ROS1 messages into a bag (rosbag_storage, no ROS master). The header is free
+// of ROS types; the ROS message classes live in bag_writer.cpp only.
+//
+// Receive times (the bag's record time): IMU, odometry, joint states and poses are recorded at their stamps;
+// a scan is recorded at stamp + sweep duration because a driver publishes a sweep when it ends. Records must
+// be written in non-decreasing receive time (what `rosbag record` produces); a write that goes back in time
+// throws. Header seq numbers count per topic from 0; nothing depends on the wall clock, so the same calls
+// give the same bytes.
+#include <cstddef>
+#include <memory>
+#include <string>
+
+#include "legslam/core/math/pose3.hpp"
+#include "legslam/core/measurements.hpp"
+
+namespace legslam::io {
+
+class BagWriter {
+ public:
+  /// Opens `path` for writing (truncates). lz4 = LZ4 chunk compression, else uncompressed.
+  /// Throws legslam::Error naming the path when it cannot be created.
+  explicit BagWriter(const std::string& path, bool lz4 = true);
+  ~BagWriter();  ///< closes the bag (errors on close are swallowed here; call close() to see them)
+  BagWriter(const BagWriter&) = delete;
+  BagWriter& operator=(const BagWriter&) = delete;
+
+  /// sensor_msgs/Imu. orientation_covariance = sample has orientation ? orientation_cov_diag : [-1, 0...]
+  /// (the ROS convention for "no orientation"); the angular velocity and acceleration covariances are left 0.
+  void writeImu(const std::string& topic, const ImuSample& sample, const std::string& frame_id,
+                const Eigen::Vector3d& orientation_cov_diag = Eigen::Vector3d::Constant(1e-4));
+
+  /// sensor_msgs/PointCloud2 in the Velodyne layout: x y z intensity (float32), ring (uint16), time
+  /// (float32, seconds relative to the header stamp = scan.stamp), point_step 22, height 1, little endian,
+  /// dense. Recorded at scan.stamp + sweep_duration.
+  void writeScan(const std::string& topic, const Scan& scan, const std::string& frame_id, double sweep_duration);
+
+  /// nav_msgs/Odometry: pose = T_frame_child, twist in the child frame (ROS convention). `cov` is the pose
+  /// covariance in ROS order [x y z rx ry rz] (null: zeros); the twist covariance is twist_cov (null: zeros).
+  void writeOdometry(const std::string& topic, double t, const Pose3& pose, const Eigen::Vector3d& lin_vel_body,
+                     const Eigen::Vector3d& ang_vel_body, const Matrix6d* cov, const std::string& frame_id,
+                     const std::string& child_frame_id, const Matrix6d* twist_cov = nullptr);
+
+  /// sensor_msgs/JointState (names, position, velocity, effort as given; header frame_id empty).
+  void writeJointState(const std::string& topic, const JointState& joints);
+
+  /// geometry_msgs/PoseStamped.
+  void writePoseStamped(const std::string& topic, double t, const Pose3& pose, const std::string& frame_id);
+
+  /// Finishes the index and closes the file; throws legslam::Error naming the path on failure. Idempotent.
+  void close();
+
+  size_t messageCount() const;
+  const std::string& path() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace legslam::io

@@ -1,0 +1,231 @@
+// BagWriter: legslam measurements -> ROS1 messages in a rosbag (C++17; ROS headers stay in this file).
+#include "legslam/io/bag_writer.hpp"
+
+#include <geometry_msgs/PoseStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <rosbag/bag.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/JointState.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/PointField.h>
+
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <sstream>
+
+#include "legslam/core/error.hpp"
+
+namespace legslam::io {
+namespace {
+
+ros::Time toRosTime(double t, const std::string& what) {
+  if (!std::isfinite(t) || t <= 0.0 || t > 4294967295.0) {
+    std::ostringstream os;
+    os << what << ": time " << t << " is not representable as a ROS time (expected 0 < t < 2^32 s)";
+    throw Error(os.str());
+  }
+  double sec = std::floor(t);
+  double nsec = std::round((t - sec) * 1e9);
+  if (nsec >= 1e9) {
+    sec += 1.0;
+    nsec -= 1e9;
+  }
+  return ros::Time(static_cast<uint32_t>(sec), static_cast<uint32_t>(nsec));
+}
+
+void setPose(geometry_msgs::Pose& out, const Pose3& pose) {
+  out.position.x = pose.t.x();
+  out.position.y = pose.t.y();
+  out.position.z = pose.t.z();
+  const Eigen::Quaterniond q = pose.q.normalized();
+  out.orientation.x = q.x();
+  out.orientation.y = q.y();
+  out.orientation.z = q.z();
+  out.orientation.w = q.w();
+}
+
+void setVector(geometry_msgs::Vector3& out, const Eigen::Vector3d& v) {
+  out.x = v.x();
+  out.y = v.y();
+  out.z = v.z();
+}
+
+sensor_msgs::PointField field(const std::string& name, uint32_t offset, uint8_t datatype) {
+  sensor_msgs::PointField f;
+  f.name = name;
+  f.offset = offset;
+  f.datatype = datatype;
+  f.count = 1;
+  return f;
+}
+
+}  // namespace
+
+struct BagWriter::Impl {
+  std::string path;
+  rosbag::Bag bag;
+  bool open = false;
+  double last_time = -1.0;
+  size_t messages = 0;
+  std::map<std::string, uint32_t> seq;
+
+  std::string where(const std::string& topic) const { return "bag " + path + " topic " + topic; }
+
+  ros::Time recordTime(const std::string& topic, double t) {
+    if (!open) throw Error("bag " + path + ": write after close");
+    const ros::Time rt = toRosTime(t, where(topic));
+    if (t < last_time) {
+      std::ostringstream os;
+      os.precision(17);
+      os << where(topic) << ": record time " << t << " is earlier than the previous record " << last_time
+         << " (messages must be written in time order)";
+      throw Error(os.str());
+    }
+    last_time = t;
+    return rt;
+  }
+
+  std_msgs::Header header(const std::string& topic, double stamp, const std::string& frame) {
+    std_msgs::Header h;
+    h.seq = seq[topic]++;
+    h.stamp = toRosTime(stamp, where(topic));
+    h.frame_id = frame;
+    return h;
+  }
+
+  template <typename Msg>
+  void write(const std::string& topic, const ros::Time& time, const Msg& msg) {
+    try {
+      bag.write(topic, time, msg);
+    } catch (const std::exception& e) {
+      throw Error(where(topic) + ": write failed: " + e.what());
+    }
+    ++messages;
+  }
+};
+
+BagWriter::BagWriter(const std::string& path, bool lz4) : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  try {
+    impl_->bag.open(path, rosbag::bagmode::Write);
+    impl_->bag.setCompression(lz4 ? rosbag::compression::LZ4 : rosbag::compression::Uncompressed);
+  } catch (const std::exception& e) {
+    throw Error("bag " + path + ": cannot open for writing: " + e.what());
+  }
+  impl_->open = true;
+}
+
+BagWriter::~BagWriter() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+void BagWriter::writeImu(const std::string& topic, const ImuSample& sample, const std::string& frame_id,
+                         const Eigen::Vector3d& orientation_cov_diag) {
+  const ros::Time rt = impl_->recordTime(topic, sample.t);
+  sensor_msgs::Imu msg;
+  msg.header = impl_->header(topic, sample.t, frame_id);
+  if (sample.orientation) {
+    const Eigen::Quaterniond q = sample.orientation->normalized();
+    msg.orientation.x = q.x();
+    msg.orientation.y = q.y();
+    msg.orientation.z = q.z();
+    msg.orientation.w = q.w();
+    for (int i = 0; i < 3; ++i) msg.orientation_covariance[4 * i] = orientation_cov_diag[i];
+  } else {
+    msg.orientation.w = 1.0;
+    msg.orientation_covariance[0] = -1.0;
+  }
+  setVector(msg.angular_velocity, sample.gyro);
+  setVector(msg.linear_acceleration, sample.acc);
+  impl_->write(topic, rt, msg);
+}
+
+void BagWriter::writeScan(const std::string& topic, const Scan& scan, const std::string& frame_id,
+                          double sweep_duration) {
+  const ros::Time rt = impl_->recordTime(topic, scan.stamp + sweep_duration);
+  constexpr uint32_t kStep = 22;
+  sensor_msgs::PointCloud2 msg;
+  msg.header = impl_->header(topic, scan.stamp, frame_id);
+  msg.height = 1;
+  msg.width = static_cast<uint32_t>(scan.points.size());
+  msg.fields = {field("x", 0, sensor_msgs::PointField::FLOAT32), field("y", 4, sensor_msgs::PointField::FLOAT32),
+                field("z", 8, sensor_msgs::PointField::FLOAT32),
+                field("intensity", 12, sensor_msgs::PointField::FLOAT32),
+                field("ring", 16, sensor_msgs::PointField::UINT16),
+                field("time", 18, sensor_msgs::PointField::FLOAT32)};
+  msg.is_bigendian = false;
+  msg.point_step = kStep;
+  msg.row_step = kStep * msg.width;
+  msg.is_dense = true;
+  msg.data.resize(static_cast<size_t>(msg.row_step));
+  uint8_t* out = msg.data.data();
+  for (const LidarPoint& p : scan.points) {  // little-endian host (x86/ARM), as PointCloud2 says
+    std::memcpy(out + 0, &p.x, 4);
+    std::memcpy(out + 4, &p.y, 4);
+    std::memcpy(out + 8, &p.z, 4);
+    std::memcpy(out + 12, &p.intensity, 4);
+    std::memcpy(out + 16, &p.ring, 2);
+    std::memcpy(out + 18, &p.time, 4);
+    out += kStep;
+  }
+  impl_->write(topic, rt, msg);
+}
+
+void BagWriter::writeOdometry(const std::string& topic, double t, const Pose3& pose,
+                              const Eigen::Vector3d& lin_vel_body, const Eigen::Vector3d& ang_vel_body,
+                              const Matrix6d* cov, const std::string& frame_id, const std::string& child_frame_id,
+                              const Matrix6d* twist_cov) {
+  const ros::Time rt = impl_->recordTime(topic, t);
+  nav_msgs::Odometry msg;
+  msg.header = impl_->header(topic, t, frame_id);
+  msg.child_frame_id = child_frame_id;
+  setPose(msg.pose.pose, pose);
+  setVector(msg.twist.twist.linear, lin_vel_body);
+  setVector(msg.twist.twist.angular, ang_vel_body);
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 6; ++c) {
+      msg.pose.covariance[6 * r + c] = cov ? (*cov)(r, c) : 0.0;
+      msg.twist.covariance[6 * r + c] = twist_cov ? (*twist_cov)(r, c) : 0.0;
+    }
+  }
+  impl_->write(topic, rt, msg);
+}
+
+void BagWriter::writeJointState(const std::string& topic, const JointState& joints) {
+  const ros::Time rt = impl_->recordTime(topic, joints.t);
+  sensor_msgs::JointState msg;
+  msg.header = impl_->header(topic, joints.t, "");
+  msg.name = joints.names;
+  msg.position = joints.position;
+  msg.velocity = joints.velocity;
+  msg.effort = joints.effort;
+  impl_->write(topic, rt, msg);
+}
+
+void BagWriter::writePoseStamped(const std::string& topic, double t, const Pose3& pose,
+                                 const std::string& frame_id) {
+  const ros::Time rt = impl_->recordTime(topic, t);
+  geometry_msgs::PoseStamped msg;
+  msg.header = impl_->header(topic, t, frame_id);
+  setPose(msg.pose, pose);
+  impl_->write(topic, rt, msg);
+}
+
+void BagWriter::close() {
+  if (!impl_->open) return;
+  impl_->open = false;
+  try {
+    impl_->bag.close();
+  } catch (const std::exception& e) {
+    throw Error("bag " + impl_->path + ": cannot finish writing: " + e.what());
+  }
+}
+
+size_t BagWriter::messageCount() const { return impl_->messages; }
+const std::string& BagWriter::path() const { return impl_->path; }
+
+}  // namespace legslam::io
