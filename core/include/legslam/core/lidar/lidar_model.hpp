@@ -1,0 +1,25 @@
+#pragma once
+// Geometry of a spinning multi-beam LiDAR: rings, columns per revolution, vertical field of view, range gates.
+#include <cstdint>
+
+namespace legslam {
+
+struct LidarModel {
+  int rings = 16;                      ///< number of beams (rows of the range image)
+  int columns = 1800;                  ///< azimuth bins per revolution (0.2 deg for 1800)
+  double vertical_fov_min_deg = -15.0; ///< elevation of the lowest beam
+  double vertical_fov_max_deg = 15.0;  ///< elevation of the highest beam
+  double min_range = 1.0;              ///< returns closer than this are dropped (robot body, noise), m
+  double max_range = 100.0;            ///< returns farther than this are dropped, m
+  double scan_rate_hz = 10.0;          ///< revolutions per second
+};
+
+/// Ring index (0 = lowest beam) from the elevation angle, assuming beams evenly spread over the vertical FOV.
+/// The result is clamped to [0, rings-1]; for scans that carry no ring field.
+uint16_t ringFromElevation(const LidarModel& model, float x, float y, float z);
+
+/// Column of the range image for a point's azimuth: column 0 looks backwards (-x), columns grow with the
+/// clockwise (as seen from above) sweep of a Velodyne-style sensor, and +x lies at columns/2.
+int columnFromAzimuth(const LidarModel& model, float x, float y);
+
+}  // namespace legslam

@@ -1,0 +1,55 @@
+#pragma once
+// World-frame edge and plane feature maps with k-nearest-neighbour search (nanoflann kd-trees).
+#include <Eigen/Core>
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+namespace legslam {
+
+/// k nearest neighbours of a query: indices into the map's point array and squared distances, nearest first.
+struct Neighbors {
+  static constexpr int kMax = 16;
+  int count = 0;
+  std::array<uint32_t, kMax> index{};
+  std::array<float, kMax> sq_dist{};
+};
+
+/// A kd-tree over a fixed set of points.
+class PointIndex {
+ public:
+  PointIndex();
+  ~PointIndex();
+  PointIndex(PointIndex&&) noexcept;
+  PointIndex& operator=(PointIndex&&) noexcept;
+
+  void build(std::vector<Eigen::Vector3f> points);
+  /// k <= Neighbors::kMax nearest points to q. Thread-safe (const).
+  void knn(const Eigen::Vector3f& q, int k, Neighbors* out) const;
+  const std::vector<Eigen::Vector3f>& points() const;
+  size_t size() const { return points().size(); }
+
+ private:
+  struct Tree;  // owns the points (the kd-tree refers to them, so they live at a stable address)
+  std::unique_ptr<Tree> tree_;
+};
+
+class LocalMap {
+ public:
+  /// Replaces the map's content. Points are in the world frame (downsample them before, e.g. voxelDownsample).
+  void build(std::vector<Eigen::Vector3f> edges_world, std::vector<Eigen::Vector3f> planes_world);
+
+  size_t edgeCount() const { return edges_.size(); }
+  size_t planeCount() const { return planes_.size(); }
+  const std::vector<Eigen::Vector3f>& edges() const { return edges_.points(); }
+  const std::vector<Eigen::Vector3f>& planes() const { return planes_.points(); }
+
+  void knnEdges(const Eigen::Vector3f& q, int k, Neighbors* out) const { edges_.knn(q, k, out); }
+  void knnPlanes(const Eigen::Vector3f& q, int k, Neighbors* out) const { planes_.knn(q, k, out); }
+
+ private:
+  PointIndex edges_, planes_;
+};
+
+}  // namespace legslam

@@ -1,0 +1,61 @@
+#pragma once
+// Scan-to-map registration of edge and planar features (LOAM / LIO-SAM style) on SE(3), with degeneracy
+// detection: directions the scene does not constrain are not updated and are reported.
+#include "legslam/core/lidar/feature_extractor.hpp"
+#include "legslam/core/lidar/local_map.hpp"
+#include "legslam/core/math/pose3.hpp"
+
+namespace legslam {
+
+struct MatcherConfig {
+  int max_iterations = 30;           ///< Gauss-Newton iterations (each re-associates)
+  int knn = 5;                       ///< neighbours per feature (LIO-SAM: 5)
+  double max_neighbor_dist = 1.0;    ///< the k-th neighbour must be this close, m (LIO-SAM: 1 m)
+  double line_eigen_ratio = 3.0;     ///< edge neighbours form a line when the largest eigenvalue is this many times the middle one
+  double plane_max_residual = 0.2;   ///< every neighbour must lie this close to the fitted plane, m (LIO-SAM: 0.2)
+  double robust_scale = 0.1;         ///< Cauchy kernel scale on point-to-line / point-to-plane distance, m
+  double max_residual = 1.0;         ///< correspondences with a larger distance are dropped, m
+  /// An eigenvalue of J^T W J (at the first iteration) below this marks a degenerate direction (LIO-SAM: 100).
+  double degeneracy_threshold = 100.0;
+  int min_edges = 10;                ///< fewer edge features than this: the scan is not matched (ok = false)
+  int min_planes = 100;              ///< fewer planar features than this: not matched
+  int min_matches = 50;              ///< fewer valid correspondences than this: the match is not ok (LIO-SAM: 50)
+  double convergence_rot = 0.05 * 3.14159265358979323846 / 180.0;  ///< stop when the update rotates less, rad (0.05 deg)
+  double convergence_trans = 0.0005;  ///< and translates less, m (0.05 cm)
+};
+
+struct MatchResult {
+  Pose3 pose;  ///< T_world_sensor
+  bool converged = false;
+  bool degenerate = false;
+  int iterations = 0;
+  int edge_matches = 0, plane_matches = 0;
+  Vector6d eigenvalues = Vector6d::Zero();  ///< of J^T W J at the first iteration, ascending
+  Matrix6d degenerate_directions = Matrix6d::Zero();  ///< columns: unit eigenvectors of the degenerate directions, rest zero
+  int degenerate_count = 0;                ///< number of degenerate directions
+  Matrix6d information = Matrix6d::Zero();  ///< J^T W J at the solution, [rot; trans] tangent on the right, residuals in m
+  double rmse = 0;  ///< weighted RMS point-to-feature distance at the solution, m
+  bool ok = false;  ///< enough features and matches
+};
+
+class ScanMatcher {
+ public:
+  explicit ScanMatcher(const MatcherConfig& config);
+
+  /// Registers the sensor-frame features to the world-frame map starting from the initial guess.
+  MatchResult match(const FeatureCloud& scan_sensor, const LocalMap& map, const Pose3& initial_T_world_sensor) const;
+
+  const MatcherConfig& config() const { return config_; }
+
+ private:
+  MatcherConfig config_;
+};
+
+/// Registration of an unorganized source cloud to an unorganized target cloud (no rings): both are
+/// voxel-downsampled, all points are planar features, normals come from the target's neighbours.
+/// Returns T_target_source.
+MatchResult registerUnorganized(const std::vector<Eigen::Vector3f>& source, const std::vector<Eigen::Vector3f>& target,
+                                const Pose3& initial_T_target_source, double source_leaf = 0.5,
+                                double target_leaf = 0.25, MatcherConfig config = {});
+
+}  // namespace legslam
