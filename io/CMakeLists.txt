@@ -9,7 +9,7 @@ add_library(legslam::io ALIAS legslam_io)
 set_target_properties(legslam_io PROPERTIES CXX_STANDARD 17)
 target_include_directories(legslam_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(legslam_io PUBLIC legslam_core legslam_eval
-  PRIVATE $<BUILD_INTERFACE:legslam_rosbag> yaml-cpp nlohmann_json::nlohmann_json $<BUILD_INTERFACE:legslam_warnings>)
+target_link_libraries(legslam_io PUBLIC legslam_core legslam_eval nlohmann_json::nlohmann_json
+  PRIVATE $<BUILD_INTERFACE:legslam_rosbag> yaml-cpp $<BUILD_INTERFACE:legslam_warnings>)
 install(TARGETS legslam_io EXPORT legslamTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
