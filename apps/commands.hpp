@@ -10,4 +10,14 @@ namespace legslam::apps {
 //   struct InfoOptions { std::string bag; };
 //   int runInfo(const InfoOptions&);
 
+/// `legslam eval`: metrics of an estimated trajectory against ground truth (or alone).
+struct EvalOptionsCli {
+  std::string estimate;      ///< TUM or KITTI file
+  std::string ground_truth;  ///< TUM or KITTI file; empty: metrics that need no ground truth
+  bool json = false;         ///< print the summary.json "metrics" object instead of a table
+  double max_time_gap = 0.1;
+  double rpe_segment_m = 100.0;
+};
+int runEval(const EvalOptionsCli& options);
+
 }  // namespace legslam::apps
