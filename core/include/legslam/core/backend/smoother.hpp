@@ -1,0 +1,98 @@
+#pragma once
+// The factor graph of both lanes on Ceres. Nodes per keyframe k: LiDAR-lane pose x_k (T_world_base), IMU
+// velocity v_k, IMU bias b_k, and, when the kinematic lane is on, the kinematic-lane pose y_k.
+//
+// Solver strategy: every keyframe update re-solves only the last `window_keyframes` keyframes, with the nodes
+// just before the window held fixed (a fixed-lag smoother: its cost does not grow with the graph), and
+// optimizeAll() solves the whole graph at the end, so the final trajectory is the smoothed optimum of
+// every factor ever added.
+#include <ceres/ceres.h>
+
+#include <deque>
+#include <memory>
+#include <vector>
+
+#include "legslam/core/imu/imu_types.hpp"
+#include "legslam/core/imu/preintegration.hpp"
+#include "legslam/core/math/pose3.hpp"
+
+namespace legslam {
+
+struct SmootherConfig {
+  int window_keyframes = 15;      ///< keyframes re-optimized at each update (fixed lag)
+  int window_iterations = 8;      ///< Gauss-Newton/LM iterations per update
+  int final_iterations = 60;      ///< iterations of the final whole-graph solve
+  bool final_batch = true;        ///< solve the whole graph at the end of the run
+  int threads = 1;                ///< Ceres threads (results are deterministic for a given count)
+};
+
+/// Which frame the coupling factor's translation residual lives in (see DESIGN.md).
+enum class CouplingFrame { kBody, kWorld };
+
+class Smoother {
+ public:
+  explicit Smoother(const SmootherConfig& config);
+  ~Smoother();
+  Smoother(const Smoother&) = delete;
+  Smoother& operator=(const Smoother&) = delete;
+
+  /// Adds keyframe node(s) with initial values; returns the keyframe index (0, 1, ...).
+  int addKeyframe(double t, const Pose3& x, const Eigen::Vector3d& v, const ImuBias& b);
+  /// Adds the kinematic-lane node y_k for keyframe k (initial value y).
+  void addKinematicNode(int k, const Pose3& y);
+  bool hasKinematicNode(int k) const;
+
+  // Factors. Sigmas follow the [rot; trans] tangent order.
+  void addPosePrior(int k, const Pose3& prior, const Vector6d& sigmas);
+  void addVelocityPrior(int k, const Eigen::Vector3d& v, double sigma);
+  void addBiasPrior(int k, const ImuBias& b, double acc_sigma, double gyro_sigma);
+  void addLidarOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas);
+  void addImu(int i, int j, std::shared_ptr<const ImuPreintegration> preint, const Pose3& T_base_imu);
+  /// Leg-odometry relative pose between y_i and y_j (parallel lane) or x_i and x_j (serial design).
+  void addLegOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas, bool on_lidar_lane);
+  void addElevationPrior(int k, double z, double sigma);
+  void addCoupling(int k, CouplingFrame frame, const Vector6d& sigmas);
+
+  /// Fixed-lag update over the newest keyframes; returns Ceres' final cost.
+  double optimizeWindow();
+  /// Whole-graph solve (the final smoothed optimum).
+  double optimizeAll();
+
+  int numKeyframes() const { return static_cast<int>(nodes_.size()); }
+  size_t numFactors() const { return factors_.size(); }
+  double time(int k) const { return nodes_[k]->t; }
+  Pose3 pose(int k) const;
+  Pose3 kinematicPose(int k) const;
+  Eigen::Vector3d velocity(int k) const;
+  ImuBias bias(int k) const;
+
+ private:
+  struct Node {
+    double t = 0;
+    double x[7];
+    double v[3];
+    double b[6];
+    double y[7];
+    bool has_y = false;
+  };
+  struct Factor {
+    std::unique_ptr<ceres::CostFunction> cost;
+    std::unique_ptr<ceres::LossFunction> loss;
+    std::vector<double*> blocks;
+    std::vector<int> block_keyframe;  ///< keyframe owning each block
+    std::vector<bool> block_is_pose;
+  };
+  enum class Block { kX, kV, kB, kY };
+  double* block(int k, Block which);
+  void add(ceres::CostFunction* cost, std::initializer_list<std::pair<int, Block>> blocks,
+           ceres::LossFunction* loss = nullptr);
+  double solve(int first_keyframe, int iterations);
+
+  SmootherConfig config_;
+  std::deque<std::unique_ptr<Node>> nodes_;
+  std::vector<Factor> factors_;
+  std::vector<size_t> first_factor_of_keyframe_;  ///< factors_ index of the first factor added with keyframe k
+  std::unique_ptr<ceres::Manifold> pose_manifold_;
+};
+
+}  // namespace legslam

@@ -1,0 +1,82 @@
+#pragma once
+// The Estimator facade: measurements in (plain calls), estimates out (values). No files, no printing, no ROS.
+//
+//   Estimator est(config);
+//   est.addImu(...); est.addLegOdometry(...); est.addScan(...);   // in any interleaving, time-ordered per sensor
+//   est.finish();                                                  // final whole-graph optimization
+//   est.trajectory(); est.keyframePoses(); est.globalMap(); est.diagnostics();
+#include <deque>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "legslam/core/estimator/estimator_config.hpp"
+#include "legslam/core/measurements.hpp"
+
+namespace legslam {
+
+/// The outcome of one processed scan.
+struct ScanResult {
+  double t = 0;
+  Pose3 T_world_base;
+  bool keyframe = false;
+  bool matched = false;     ///< scan-to-map matching succeeded and was accepted
+  bool degenerate = false;  ///< the match had degenerate directions
+  double process_ms = 0;    ///< front end + back end time for this scan
+};
+
+struct EstimatorDiagnostics {
+  size_t scans = 0, keyframes = 0, factors = 0;
+  size_t scans_waiting_for_imu = 0;   ///< scans dropped because no IMU covered them
+  size_t scans_without_time = 0;      ///< scans without per-point time (not deskewed)
+  size_t degenerate_scans = 0;
+  size_t failed_matches = 0;          ///< too few features or correspondences
+  size_t rejected_matches = 0;        ///< implausible motion (divergence guard)
+  size_t divergence_episodes = 0;     ///< runs of consecutive failed/rejected matches
+  size_t imu_gaps = 0;                ///< keyframe intervals with an IMU gap longer than imu.max_gap
+  size_t imu_out_of_order = 0;
+  size_t leg_odometry_keyframes = 0;  ///< keyframes that received kinematic factors
+  size_t leg_odometry_missing = 0;    ///< keyframes where leg odometry was missing, stale or across a gap
+  size_t leg_odometry_resets = 0;
+  size_t leg_odometry_out_of_order = 0;
+  bool kinematic_lane_active = false; ///< the mode asks for leg odometry and some arrived
+  std::vector<double> scan_ms;        ///< per-scan processing time
+  std::vector<double> backend_ms;     ///< per-keyframe back-end update time
+  std::vector<std::string> warnings;
+};
+
+class Estimator {
+ public:
+  explicit Estimator(const EstimatorConfig& config);
+  ~Estimator();
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  void addImu(const ImuSample& sample);
+  void addLegOdometry(const LegOdometry& odom);
+  /// Queues a scan; it is processed once the IMU covers its sweep. Returns the results of scans processed now.
+  std::vector<ScanResult> addScan(const Scan& scan);
+  /// Processes queued scans and runs the final whole-graph optimization. Call once at the end.
+  std::vector<ScanResult> finish();
+
+  /// T_world_base at every processed scan, re-anchored on the smoothed keyframes.
+  Trajectory trajectory() const;
+  /// T_world_base at every processed scan as estimated online (before later smoothing).
+  Trajectory onlineTrajectory() const;
+  /// The LiDAR lane's keyframe poses (smoothed after finish()).
+  Trajectory keyframePoses() const;
+  /// The kinematic lane's keyframe poses y_k (empty when the lane is off).
+  Trajectory kinematicPoses() const;
+  /// Global map: keyframe clouds at their smoothed poses, voxel-downsampled; x y z intensity.
+  std::vector<Eigen::Vector4f> globalMap() const;
+
+  const EstimatorDiagnostics& diagnostics() const;
+  const EstimatorConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace legslam

@@ -1,0 +1,81 @@
+#pragma once
+// The whole estimator's configuration: one struct per module, each with documented defaults.
+// io/config_loader maps the YAML file onto these key by key (docs/config.md lists every key).
+#include "legslam/core/backend/smoother.hpp"
+#include "legslam/core/imu/imu_types.hpp"
+#include "legslam/core/kinematic/leg_odometry_buffer.hpp"
+#include "legslam/core/lidar/feature_extractor.hpp"
+#include "legslam/core/lidar/lidar_model.hpp"
+#include "legslam/core/lidar/scan_matcher.hpp"
+
+namespace legslam {
+
+/// Where the sensors sit on the robot: T_base_sensor.
+struct Extrinsics {
+  Pose3 base_lidar;  ///< T_base_lidar
+  Pose3 base_imu;    ///< T_base_imu
+};
+
+struct ImuConfig {
+  ImuNoiseParams noise;             ///< continuous-time densities and gravity
+  bool use_orientation = false;     ///< initialize roll/pitch from the message orientation when valid
+  double init_window = 0.5;         ///< s of IMU averaged for the initial gravity alignment
+  double max_gap = 0.1;             ///< s, an IMU gap longer than this inside a keyframe interval is reported
+  double bias_prior_acc_sigma = 0.1;    ///< m/s^2, prior on the initial accelerometer bias
+  double bias_prior_gyro_sigma = 0.01;  ///< rad/s, prior on the initial gyroscope bias
+};
+
+struct KeyframeConfig {
+  double distance = 1.0;      ///< m, new keyframe after this much motion (LIO-SAM: 1 m)
+  double angle = 0.2;         ///< rad, or this much rotation (LIO-SAM: 0.2 rad)
+  double max_interval = 5.0;  ///< s, or this much time (keeps IMU factors short while standing)
+};
+
+struct LocalMapConfig {
+  double radius = 50.0;            ///< m, keyframes this close form the submap (LIO-SAM: 50 m)
+  double keyframe_density = 2.0;   ///< m, submap keyframe positions are thinned on this grid (LIO-SAM: 2 m)
+  double recent_time = 10.0;       ///< s, the keyframes of the last seconds are always in the submap
+  double edge_leaf = 0.2;          ///< m, submap edge voxel (LIO-SAM: 0.2)
+  double surf_leaf = 0.4;          ///< m, submap plane voxel (LIO-SAM: 0.4)
+  double map_leaf = 0.2;           ///< m, voxel of the saved global map
+};
+
+struct LidarOdometryConfig {
+  /// sigmas of the LiDAR-odometry between factor [rot rad x3; trans m x3]
+  Vector6d sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.02, 0.02, 0.02).finished();
+  double degenerate_inflation = 10.0;  ///< sigma factor when the scan match was degenerate
+  double max_speed = 5.0;              ///< m/s, a match implying more than this is rejected (divergence guard)
+  double max_correction = 1.0;         ///< m, a match moving the pose further than this from the IMU guess is rejected
+};
+
+enum class FusionMode { kOff, kSerial, kParallel };
+
+struct KinematicConfig {
+  FusionMode mode = FusionMode::kParallel;
+  CouplingFrame coupling_frame = CouplingFrame::kBody;
+  /// coupling sigmas [rot x3 rad; trans x3 m]: tight on z, loose elsewhere (the paper's selective noise)
+  Vector6d coupling_sigmas = (Vector6d() << 1.0, 1.0, 1.0, 10.0, 10.0, 0.02).finished();
+  /// leg-odometry between-factor sigmas per keyframe step [rot; trans]
+  Vector6d odometry_sigmas = (Vector6d() << 0.01, 0.01, 0.02, 0.05, 0.05, 0.01).finished();
+  bool elevation_priors = true;
+  double elevation_prior_sigma = 0.05;  ///< m, elevation prior on y_k from the contact-chain height
+  LegOdometryBufferConfig buffer;       ///< time offset, gaps, resets
+};
+
+struct EstimatorConfig {
+  LidarModel lidar;
+  FeatureConfig features;
+  MatcherConfig matcher;
+  ImuConfig imu;
+  Extrinsics extrinsics;
+  KeyframeConfig keyframes;
+  LocalMapConfig map;
+  LidarOdometryConfig lidar_odometry;
+  SmootherConfig smoother;
+  KinematicConfig kinematic;
+};
+
+const char* toString(FusionMode mode);
+FusionMode fusionModeFromString(const std::string& s);  ///< throws legslam::Error for an unknown name
+
+}  // namespace legslam

@@ -1,0 +1,158 @@
+#include "legslam/core/backend/smoother.hpp"
+
+#include <algorithm>
+
+#include "legslam/core/factors/between_factor.hpp"
+#include "legslam/core/factors/bias_prior_factor.hpp"
+#include "legslam/core/factors/bias_random_walk_factor.hpp"
+#include "legslam/core/factors/elevation_prior_factor.hpp"
+#include "legslam/core/factors/imu_factor.hpp"
+#include "legslam/core/factors/pose_manifold.hpp"
+#include "legslam/core/factors/pose_prior_factor.hpp"
+#include "legslam/core/factors/velocity_prior_factor.hpp"
+#include "legslam/core/factors/world_frame_coupling_factor.hpp"
+
+namespace legslam {
+
+namespace {
+Matrix6d sqrtInformation(const Vector6d& sigmas) { return sigmas.cwiseInverse().asDiagonal(); }
+}  // namespace
+
+Smoother::Smoother(const SmootherConfig& config) : config_(config), pose_manifold_(new PoseManifold) {}
+Smoother::~Smoother() = default;
+
+int Smoother::addKeyframe(double t, const Pose3& x, const Eigen::Vector3d& v, const ImuBias& b) {
+  auto node = std::make_unique<Node>();
+  node->t = t;
+  poseToParams(x, node->x);
+  Eigen::Map<Eigen::Vector3d>(node->v) = v;
+  Eigen::Map<Eigen::Vector3d>(node->b) = b.acc;
+  Eigen::Map<Eigen::Vector3d>(node->b + 3) = b.gyro;
+  poseToParams(x, node->y);
+  nodes_.push_back(std::move(node));
+  first_factor_of_keyframe_.push_back(factors_.size());
+  return static_cast<int>(nodes_.size()) - 1;
+}
+
+void Smoother::addKinematicNode(int k, const Pose3& y) {
+  poseToParams(y, nodes_[k]->y);
+  nodes_[k]->has_y = true;
+}
+
+bool Smoother::hasKinematicNode(int k) const { return k >= 0 && k < numKeyframes() && nodes_[k]->has_y; }
+
+double* Smoother::block(int k, Block which) {
+  Node& n = *nodes_[k];
+  switch (which) {
+    case Block::kX: return n.x;
+    case Block::kV: return n.v;
+    case Block::kB: return n.b;
+    case Block::kY: return n.y;
+  }
+  return nullptr;
+}
+
+void Smoother::add(ceres::CostFunction* cost, std::initializer_list<std::pair<int, Block>> blocks,
+                   ceres::LossFunction* loss) {
+  Factor f;
+  f.cost.reset(cost);
+  f.loss.reset(loss);
+  for (const auto& [k, which] : blocks) {
+    f.blocks.push_back(block(k, which));
+    f.block_keyframe.push_back(k);
+    f.block_is_pose.push_back(which == Block::kX || which == Block::kY);
+  }
+  factors_.push_back(std::move(f));
+}
+
+void Smoother::addPosePrior(int k, const Pose3& prior, const Vector6d& sigmas) {
+  add(new PosePriorFactor(prior, sqrtInformation(sigmas)), {{k, Block::kX}});
+}
+
+void Smoother::addVelocityPrior(int k, const Eigen::Vector3d& v, double sigma) {
+  add(new VelocityPriorFactor(v, sigma), {{k, Block::kV}});
+}
+
+void Smoother::addBiasPrior(int k, const ImuBias& b, double acc_sigma, double gyro_sigma) {
+  add(new BiasPriorFactor(b, acc_sigma, gyro_sigma), {{k, Block::kB}});
+}
+
+void Smoother::addLidarOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas) {
+  add(new BetweenFactor(Z, sqrtInformation(sigmas)), {{i, Block::kX}, {j, Block::kX}});
+}
+
+void Smoother::addImu(int i, int j, std::shared_ptr<const ImuPreintegration> preint, const Pose3& T_base_imu) {
+  const double dt = preint->deltaT();
+  const ImuNoiseParams params = preint->params();
+  add(new ImuFactor(std::move(preint), T_base_imu),
+      {{i, Block::kX}, {i, Block::kV}, {j, Block::kX}, {j, Block::kV}, {i, Block::kB}});
+  add(new BiasRandomWalkFactor(dt, params), {{i, Block::kB}, {j, Block::kB}});
+}
+
+void Smoother::addLegOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas, bool on_lidar_lane) {
+  const Block b = on_lidar_lane ? Block::kX : Block::kY;
+  add(new BetweenFactor(Z, sqrtInformation(sigmas)), {{i, b}, {j, b}});
+}
+
+void Smoother::addElevationPrior(int k, double z, double sigma) {
+  add(new ElevationPriorFactor(z, sigma), {{k, Block::kY}});
+}
+
+void Smoother::addCoupling(int k, CouplingFrame frame, const Vector6d& sigmas) {
+  if (frame == CouplingFrame::kBody) {
+    add(new BetweenFactor(Pose3::identity(), sqrtInformation(sigmas)), {{k, Block::kX}, {k, Block::kY}});
+  } else {
+    add(new WorldFrameCouplingFactor(sigmas), {{k, Block::kX}, {k, Block::kY}});
+  }
+}
+
+double Smoother::solve(int first_keyframe, int iterations) {
+  if (nodes_.empty()) return 0.0;
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  po.enable_fast_removal = false;
+  ceres::Problem problem(po);
+  // Every factor touching a keyframe >= first_keyframe was added after that keyframe was created.
+  const size_t first_factor = first_factor_of_keyframe_[first_keyframe];
+  for (size_t i = first_factor; i < factors_.size(); ++i) {
+    Factor& f = factors_[i];
+    const int kmax = *std::max_element(f.block_keyframe.begin(), f.block_keyframe.end());
+    if (kmax < first_keyframe) continue;
+    problem.AddResidualBlock(f.cost.get(), f.loss.get(), f.blocks);
+    for (size_t b = 0; b < f.blocks.size(); ++b) {
+      if (f.block_is_pose[b]) problem.SetManifold(f.blocks[b], pose_manifold_.get());
+      if (f.block_keyframe[b] < first_keyframe) problem.SetParameterBlockConstant(f.blocks[b]);
+    }
+  }
+  if (problem.NumResidualBlocks() == 0) return 0.0;
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  options.max_num_iterations = iterations;
+  options.num_threads = config_.threads;
+  options.logging_type = ceres::SILENT;
+  options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  return summary.final_cost;
+}
+
+double Smoother::optimizeWindow() {
+  const int first = std::max(0, numKeyframes() - config_.window_keyframes);
+  return solve(first, config_.window_iterations);
+}
+
+double Smoother::optimizeAll() { return solve(0, config_.final_iterations); }
+
+Pose3 Smoother::pose(int k) const { return poseFromParams(nodes_[k]->x); }
+Pose3 Smoother::kinematicPose(int k) const { return poseFromParams(nodes_[k]->y); }
+Eigen::Vector3d Smoother::velocity(int k) const { return Eigen::Map<const Eigen::Vector3d>(nodes_[k]->v); }
+ImuBias Smoother::bias(int k) const {
+  ImuBias b;
+  b.acc = Eigen::Map<const Eigen::Vector3d>(nodes_[k]->b);
+  b.gyro = Eigen::Map<const Eigen::Vector3d>(nodes_[k]->b + 3);
+  return b;
+}
+
+}  // namespace legslam

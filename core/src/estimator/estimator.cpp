@@ -1,0 +1,510 @@
+#include "legslam/core/estimator/estimator.hpp"
+
+#include <tsl/robin_map.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "legslam/core/backend/smoother.hpp"
+#include "legslam/core/error.hpp"
+#include "legslam/core/estimator/imu_buffer.hpp"
+#include "legslam/core/kinematic/leg_odometry_buffer.hpp"
+#include "legslam/core/lidar/deskew.hpp"
+#include "legslam/core/lidar/local_map.hpp"
+#include "legslam/core/lidar/voxel_grid.hpp"
+
+namespace legslam {
+
+const char* toString(FusionMode mode) {
+  switch (mode) {
+    case FusionMode::kOff: return "off";
+    case FusionMode::kSerial: return "serial";
+    case FusionMode::kParallel: return "parallel";
+  }
+  return "?";
+}
+
+FusionMode fusionModeFromString(const std::string& s) {
+  if (s == "off") return FusionMode::kOff;
+  if (s == "serial") return FusionMode::kSerial;
+  if (s == "parallel") return FusionMode::kParallel;
+  throw Error("unknown mode '" + s + "': expected off, serial or parallel");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double msSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+/// Voxel average of x y z intensity points, in first-seen voxel order (deterministic).
+std::vector<Eigen::Vector4f> voxelDownsample4(const std::vector<Eigen::Vector4f>& points, double leaf) {
+  struct Acc {
+    Eigen::Vector4d sum{Eigen::Vector4d::Zero()};
+    int n = 0;
+  };
+  auto key = [leaf](const Eigen::Vector4f& p) {
+    const int64_t x = static_cast<int64_t>(std::floor(p.x() / leaf)) & 0x1FFFFF;
+    const int64_t y = static_cast<int64_t>(std::floor(p.y() / leaf)) & 0x1FFFFF;
+    const int64_t z = static_cast<int64_t>(std::floor(p.z() / leaf)) & 0x1FFFFF;
+    return (x << 42) | (y << 21) | z;
+  };
+  tsl::robin_map<int64_t, size_t> index;
+  std::vector<Acc> acc;
+  for (const Eigen::Vector4f& p : points) {
+    auto [it, inserted] = index.try_emplace(key(p), acc.size());
+    if (inserted) acc.emplace_back();
+    Acc& a = acc[it->second];
+    a.sum += p.cast<double>();
+    ++a.n;
+  }
+  std::vector<Eigen::Vector4f> out;
+  out.reserve(acc.size());
+  for (const Acc& a : acc) out.push_back((a.sum / a.n).cast<float>());
+  return out;
+}
+
+/// Rotation taking the measured specific-force direction to world +z (gravity along -z).
+Eigen::Quaterniond gravityAlignment(const Eigen::Vector3d& acc_mean) {
+  return Eigen::Quaterniond::FromTwoVectors(acc_mean.normalized(), Eigen::Vector3d::UnitZ());
+}
+
+}  // namespace
+
+struct Estimator::Impl {
+  struct Keyframe {
+    double t = 0;
+    FeatureCloud features;              ///< lidar frame at t
+    std::vector<Eigen::Vector4f> cloud;  ///< downsampled deskewed cloud, lidar frame
+    std::optional<Pose3> leg_pose;      ///< interpolated T_odom_base at t
+    int leg_segment = -1;
+  };
+  struct ScanRecord {
+    double t;
+    Pose3 online;        ///< T_world_base as estimated when the scan was processed
+    int keyframe;        ///< latest keyframe at that moment
+    Pose3 rel;           ///< keyframe pose at that moment ^-1 * online
+  };
+
+  explicit Impl(const EstimatorConfig& c)
+      : config(c),
+        extractor(c.lidar, c.features),
+        matcher(c.matcher),
+        smoother(c.smoother),
+        legs(c.kinematic.buffer),
+        T_base_imu(c.extrinsics.base_imu),
+        T_imu_base(c.extrinsics.base_imu.inverse()),
+        T_base_lidar(c.extrinsics.base_lidar),
+        T_lidar_base(c.extrinsics.base_lidar.inverse()),
+        T_imu_lidar(c.extrinsics.base_imu.inverse() * c.extrinsics.base_lidar) {}
+
+  EstimatorConfig config;
+  FeatureExtractor extractor;
+  ScanMatcher matcher;
+  Smoother smoother;
+  ImuBuffer imu;
+  LegOdometryBuffer legs;
+  Pose3 T_base_imu, T_imu_base, T_base_lidar, T_lidar_base, T_imu_lidar;
+
+  std::deque<Scan> pending;
+  std::vector<Keyframe> keyframes;
+  std::vector<ScanRecord> scans;
+  LocalMap local_map;
+  bool map_dirty = true;
+  bool initialized = false;
+  bool finished = false;
+  double last_t = 0;
+  Pose3 last_pose;  ///< T_world_base of the last processed scan
+  size_t consecutive_failures = 0;
+  // Kinematic lane: T_world_odom (yaw + translation) and the odometry segment it was computed for.
+  bool odom_aligned = false;
+  Pose3 T_world_odom;
+  int aligned_segment = -1;
+  EstimatorDiagnostics diag;
+
+  static double sweepDuration(const Scan& s) {
+    float m = 0.f;
+    for (const LidarPoint& p : s.points) m = std::max(m, p.time);
+    return m;
+  }
+
+  bool imuCovers(const Scan& s) const { return imu.newestTime() >= s.stamp + sweepDuration(s); }
+
+  std::vector<ScanResult> drain(bool force) {
+    std::vector<ScanResult> out;
+    while (!pending.empty() && (force || imuCovers(pending.front()))) {
+      Scan s = std::move(pending.front());
+      pending.pop_front();
+      if (auto r = process(std::move(s))) out.push_back(*r);
+    }
+    return out;
+  }
+
+  void prepareRings(Scan& scan) const {
+    if (scan.has_ring) return;
+    for (LidarPoint& p : scan.points) p.ring = ringFromElevation(config.lidar, p.x, p.y, p.z);
+  }
+
+  /// Full deskewed cloud downsampled for the saved map (lidar frame).
+  std::vector<Eigen::Vector4f> mapCloud(const Scan& scan) const {
+    std::vector<Eigen::Vector4f> pts;
+    pts.reserve(scan.points.size());
+    const float rmin = static_cast<float>(config.lidar.min_range), rmax = static_cast<float>(config.lidar.max_range);
+    for (const LidarPoint& p : scan.points) {
+      const float r = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
+      if (r < rmin || r > rmax) continue;
+      pts.emplace_back(p.x, p.y, p.z, p.intensity);
+    }
+    return voxelDownsample4(pts, config.map.map_leaf);
+  }
+
+  void rebuildLocalMap() {
+    const Eigen::Vector3d here = last_pose.t;
+    const double newest = keyframes.empty() ? 0.0 : keyframes.back().t;
+    const double cell = std::max(1e-3, config.map.keyframe_density);
+    tsl::robin_map<int64_t, int> by_cell;  // newest keyframe per density cell
+    std::vector<int> chosen;
+    for (int i = static_cast<int>(keyframes.size()) - 1; i >= 0; --i) {
+      const Pose3 x = smoother.pose(i);
+      if (newest - keyframes[i].t <= config.map.recent_time) {
+        chosen.push_back(i);
+        continue;
+      }
+      if ((x.t - here).norm() > config.map.radius) continue;
+      const int64_t cx = static_cast<int64_t>(std::floor(x.t.x() / cell)) & 0x1FFFFF;
+      const int64_t cy = static_cast<int64_t>(std::floor(x.t.y() / cell)) & 0x1FFFFF;
+      const int64_t cz = static_cast<int64_t>(std::floor(x.t.z() / cell)) & 0x1FFFFF;
+      if (by_cell.try_emplace((cx << 42) | (cy << 21) | cz, i).second) chosen.push_back(i);
+    }
+    std::sort(chosen.begin(), chosen.end());
+    std::vector<Eigen::Vector3f> edges, planes;
+    for (int i : chosen) {
+      const Pose3 T = smoother.pose(i) * T_base_lidar;
+      const Eigen::Matrix3f R = T.R().cast<float>();
+      const Eigen::Vector3f t = T.t.cast<float>();
+      for (const auto& p : keyframes[i].features.edges) edges.push_back(R * p + t);
+      for (const auto& p : keyframes[i].features.planes) planes.push_back(R * p + t);
+    }
+    local_map.build(voxelDownsample(edges, config.map.edge_leaf), voxelDownsample(planes, config.map.surf_leaf));
+    map_dirty = false;
+  }
+
+  /// Deskews the scan with the IMU-propagated lidar poses `lidar_at` (T_world_lidar at stamp + knot times).
+  void deskew(Scan& scan, const std::vector<double>& knots, const std::vector<Pose3>& lidar_at) {
+    if (!scan.has_time) {
+      ++diag.scans_without_time;
+      return;
+    }
+    const Pose3 ref_inv = lidar_at.front().inverse();
+    deskewScan(scan, [&](double dt) {
+      if (dt <= knots.front()) return Pose3::identity();
+      for (size_t i = 1; i < knots.size(); ++i) {
+        if (dt <= knots[i]) {
+          const double s = (dt - knots[i - 1]) / std::max(1e-9, knots[i] - knots[i - 1]);
+          return ref_inv * interpolate(lidar_at[i - 1], lidar_at[i], s);
+        }
+      }
+      return ref_inv * lidar_at.back();
+    });
+  }
+
+  std::optional<ScanResult> initialize(Scan& scan) {
+    const double sweep = sweepDuration(scan);
+    Eigen::Vector3d acc_sum = Eigen::Vector3d::Zero();
+    int n = 0;
+    std::optional<Eigen::Quaterniond> orientation;
+    for (const ImuSample& s : imu.samples()) {
+      if (s.t < scan.stamp - config.imu.init_window || s.t > scan.stamp + sweep) continue;
+      acc_sum += s.acc;
+      ++n;
+      if (s.orientation) orientation = s.orientation;
+    }
+    if (n == 0) {
+      ++diag.scans_waiting_for_imu;
+      return std::nullopt;
+    }
+    Eigen::Quaterniond q_world_imu = gravityAlignment(acc_sum / n);
+    if (config.imu.use_orientation && orientation) {
+      // Roll and pitch from the AHRS, yaw from gravity alignment's convention (zero).
+      const Eigen::Vector3d up_in_imu = orientation->conjugate() * Eigen::Vector3d::UnitZ();
+      q_world_imu = Eigen::Quaterniond::FromTwoVectors(up_in_imu, Eigen::Vector3d::UnitZ());
+    }
+    const Pose3 x0 = Pose3(q_world_imu, Eigen::Vector3d::Zero()) * T_imu_base;
+    const Pose3 x0_level(x0.q, Eigen::Vector3d::Zero());
+    ImuBias b0;
+    const int k = smoother.addKeyframe(scan.stamp, x0_level, Eigen::Vector3d::Zero(), b0);
+    smoother.addPosePrior(k, x0_level, (Vector6d() << 0.02, 0.02, 1e-3, 1e-3, 1e-3, 1e-3).finished());
+    smoother.addVelocityPrior(k, Eigen::Vector3d::Zero(), 0.5);
+    smoother.addBiasPrior(k, b0, config.imu.bias_prior_acc_sigma, config.imu.bias_prior_gyro_sigma);
+
+    ImuState s0{x0_level * T_base_imu, Eigen::Vector3d::Zero()};
+    deskewWithImu(scan, s0, scan.stamp, b0);
+    Keyframe kf;
+    kf.t = scan.stamp;
+    kf.features = extractor.extract(scan);
+    kf.cloud = mapCloud(scan);
+    keyframes.push_back(std::move(kf));
+    addKinematic(k);
+    initialized = true;
+    map_dirty = true;
+    last_pose = x0_level;
+    last_t = scan.stamp;
+    ScanResult r;
+    r.t = scan.stamp;
+    r.T_world_base = x0_level;
+    r.keyframe = true;
+    r.matched = true;
+    return r;
+  }
+
+  /// Deskews with IMU propagation from state s0 (valid at t0 <= scan.stamp); returns T_world_base at stamp.
+  ImuState deskewWithImu(Scan& scan, const ImuState& s0, double t0, const ImuBias& b) {
+    const double sweep = sweepDuration(scan);
+    constexpr int kKnots = 8;
+    std::vector<double> knots(kKnots + 1), times(kKnots + 1);
+    for (int i = 0; i <= kKnots; ++i) {
+      knots[i] = sweep * i / kKnots;
+      times[i] = scan.stamp + knots[i];
+    }
+    const std::vector<ImuState> states =
+        propagateImu(imu, s0, t0, times, b.acc, b.gyro, config.imu.noise.gravity);
+    std::vector<Pose3> lidar_at;
+    lidar_at.reserve(states.size());
+    for (const ImuState& s : states) lidar_at.push_back(s.pose * T_imu_lidar);
+    if (sweep > 0) deskew(scan, knots, lidar_at);
+    else if (!scan.has_time) ++diag.scans_without_time;
+    return states.front();
+  }
+
+  void addKinematic(int k) {
+    const KinematicConfig& kc = config.kinematic;
+    if (kc.mode == FusionMode::kOff) return;
+    Keyframe& kf = keyframes[k];
+    LegOdometryLookup why;
+    kf.leg_pose = legs.interpolate(kf.t, &why);
+    if (!kf.leg_pose) {
+      ++diag.leg_odometry_missing;
+      return;
+    }
+    kf.leg_segment = legs.segmentAt(kf.t);
+    diag.kinematic_lane_active = true;
+    ++diag.leg_odometry_keyframes;
+    const Pose3& L = *kf.leg_pose;
+    const bool has_prev = k > 0 && keyframes[k - 1].leg_pose && keyframes[k - 1].leg_segment == kf.leg_segment;
+    const Pose3 Z = has_prev ? keyframes[k - 1].leg_pose->inverse() * L : Pose3();
+    if (kc.mode == FusionMode::kSerial) {
+      if (has_prev) smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/true);
+      return;
+    }
+    // Parallel lane: y_k, coupled to x_k, with leg-odometry betweens and elevation priors.
+    const Pose3 x = smoother.pose(k);
+    const Pose3 y_guess = (has_prev && smoother.hasKinematicNode(k - 1)) ? smoother.kinematicPose(k - 1) * Z : x;
+    smoother.addKinematicNode(k, y_guess);
+    smoother.addCoupling(k, kc.coupling_frame, kc.coupling_sigmas);
+    if (has_prev && smoother.hasKinematicNode(k - 1)) {
+      smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/false);
+    }
+    if (kc.elevation_priors) {
+      if (!odom_aligned || aligned_segment != kf.leg_segment) {
+        // Both frames are gravity-aligned: align the odometry frame by yaw and translation only.
+        const double yaw = yawOf(x.q) - yawOf(L.q);
+        const Eigen::Quaterniond qz(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+        T_world_odom = Pose3(qz, x.t - qz * L.t);
+        odom_aligned = true;
+        aligned_segment = kf.leg_segment;
+      }
+      smoother.addElevationPrior(k, (T_world_odom * L).t.z(), kc.elevation_prior_sigma);
+    }
+  }
+
+  std::optional<ScanResult> process(Scan scan) {
+    const auto start = Clock::now();
+    if (scan.points.empty()) {
+      diag.warnings.push_back("empty scan at t=" + std::to_string(scan.stamp) + " skipped");
+      return std::nullopt;
+    }
+    if (initialized && scan.stamp <= last_t) {
+      diag.warnings.push_back("scan at t=" + std::to_string(scan.stamp) + " not after the previous one: skipped");
+      return std::nullopt;
+    }
+    prepareRings(scan);
+    ++diag.scans;
+    if (!initialized) {
+      auto r = initialize(scan);
+      if (!r) {
+        --diag.scans;
+        return r;
+      }
+      r->process_ms = msSince(start);
+      recordScan(*r);
+      return r;
+    }
+    const int K = smoother.numKeyframes() - 1;
+    const double tK = smoother.time(K);
+    const Pose3 xK = smoother.pose(K);
+    const ImuBias bK = smoother.bias(K);
+    const ImuState sK{xK * T_base_imu, smoother.velocity(K)};
+
+    // IMU prediction at the previous scan and at this one: the increment seeds scan matching.
+    const std::vector<ImuState> pred =
+        propagateImu(imu, sK, tK, {last_t, scan.stamp}, bK.acc, bK.gyro, config.imu.noise.gravity);
+    const Pose3 pred_prev = pred[0].pose * T_imu_base, pred_now = pred[1].pose * T_imu_base;
+    const Pose3 guess = last_pose * (pred_prev.inverse() * pred_now);
+    // Deskew relative to the IMU's motion during the sweep (only its relative motion matters).
+    deskewWithImu(scan, pred[1], scan.stamp, bK);
+
+    if (map_dirty) rebuildLocalMap();
+    const FeatureCloud features = extractor.extract(scan);
+    const MatchResult m = matcher.match(features, local_map, guess * T_base_lidar);
+    Pose3 pose = guess;
+    bool accepted = false;
+    if (m.ok) {
+      const Pose3 matched = m.pose * T_lidar_base;
+      const double correction = (matched.t - guess.t).norm();
+      const double dt = std::max(1e-3, scan.stamp - last_t);
+      const double speed = (matched.t - last_pose.t).norm() / dt;
+      if (correction <= config.lidar_odometry.max_correction && speed <= config.lidar_odometry.max_speed) {
+        pose = matched;
+        accepted = true;
+      } else {
+        ++diag.rejected_matches;
+      }
+    } else {
+      ++diag.failed_matches;
+    }
+    if (m.degenerate) ++diag.degenerate_scans;
+    if (accepted) {
+      consecutive_failures = 0;
+    } else if (++consecutive_failures == 1) {
+      ++diag.divergence_episodes;
+    }
+
+    ScanResult r;
+    r.t = scan.stamp;
+    r.matched = accepted;
+    r.degenerate = m.degenerate;
+    const double moved = (pose.t - xK.t).norm();
+    const double turned = so3::log(xK.q.conjugate() * pose.q).norm();
+    const bool keyframe = moved >= config.keyframes.distance || turned >= config.keyframes.angle ||
+                          scan.stamp - tK >= config.keyframes.max_interval;
+    if (keyframe) {
+      const auto backend_start = Clock::now();
+      auto preint = std::make_shared<ImuPreintegration>(config.imu.noise, bK);
+      imu.forEachInterval(tK, scan.stamp, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& g, double dt) {
+        preint->integrate(a, g, dt);
+      });
+      if (imu.maxGap(tK, scan.stamp) > config.imu.max_gap) ++diag.imu_gaps;
+      const int k = smoother.addKeyframe(scan.stamp, pose, pred[1].velocity, bK);
+      if (accepted) {
+        Vector6d sigmas = config.lidar_odometry.sigmas;
+        if (m.degenerate) sigmas *= config.lidar_odometry.degenerate_inflation;
+        smoother.addLidarOdometry(K, k, xK.inverse() * pose, sigmas);
+      }
+      smoother.addImu(K, k, preint, T_base_imu);
+      Keyframe kf;
+      kf.t = scan.stamp;
+      kf.features = features;
+      kf.cloud = mapCloud(scan);
+      keyframes.push_back(std::move(kf));
+      addKinematic(k);
+      smoother.optimizeWindow();
+      pose = smoother.pose(k);
+      map_dirty = true;
+      imu.dropBefore(tK - 1.0);
+      diag.backend_ms.push_back(msSince(backend_start));
+      r.keyframe = true;
+    }
+    last_pose = pose;
+    last_t = scan.stamp;
+    r.T_world_base = pose;
+    r.process_ms = msSince(start);
+    recordScan(r);
+    return r;
+  }
+
+  void recordScan(const ScanResult& r) {
+    const int k = smoother.numKeyframes() - 1;
+    scans.push_back({r.t, r.T_world_base, k, smoother.pose(k).inverse() * r.T_world_base});
+    diag.scan_ms.push_back(r.process_ms);
+  }
+};
+
+Estimator::Estimator(const EstimatorConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+Estimator::~Estimator() = default;
+
+void Estimator::addImu(const ImuSample& sample) { impl_->imu.add(sample); }
+
+void Estimator::addLegOdometry(const LegOdometry& odom) { impl_->legs.add(odom); }
+
+std::vector<ScanResult> Estimator::addScan(const Scan& scan) {
+  impl_->pending.push_back(scan);
+  return impl_->drain(false);
+}
+
+std::vector<ScanResult> Estimator::finish() {
+  std::vector<ScanResult> out = impl_->drain(true);
+  if (!impl_->finished && impl_->config.smoother.final_batch && impl_->smoother.numKeyframes() > 1) {
+    impl_->smoother.optimizeAll();
+  }
+  impl_->finished = true;
+  return out;
+}
+
+Trajectory Estimator::trajectory() const {
+  Trajectory out;
+  out.reserve(impl_->scans.size());
+  for (const auto& s : impl_->scans) out.push_back({s.t, impl_->smoother.pose(s.keyframe) * s.rel});
+  return out;
+}
+
+Trajectory Estimator::onlineTrajectory() const {
+  Trajectory out;
+  for (const auto& s : impl_->scans) out.push_back({s.t, s.online});
+  return out;
+}
+
+Trajectory Estimator::keyframePoses() const {
+  Trajectory out;
+  for (int k = 0; k < impl_->smoother.numKeyframes(); ++k) {
+    out.push_back({impl_->smoother.time(k), impl_->smoother.pose(k)});
+  }
+  return out;
+}
+
+Trajectory Estimator::kinematicPoses() const {
+  Trajectory out;
+  for (int k = 0; k < impl_->smoother.numKeyframes(); ++k) {
+    if (impl_->smoother.hasKinematicNode(k)) out.push_back({impl_->smoother.time(k), impl_->smoother.kinematicPose(k)});
+  }
+  return out;
+}
+
+std::vector<Eigen::Vector4f> Estimator::globalMap() const {
+  std::vector<Eigen::Vector4f> all;
+  for (size_t k = 0; k < impl_->keyframes.size(); ++k) {
+    const Pose3 T = impl_->smoother.pose(static_cast<int>(k)) * impl_->T_base_lidar;
+    const Eigen::Matrix3f R = T.R().cast<float>();
+    const Eigen::Vector3f t = T.t.cast<float>();
+    for (const Eigen::Vector4f& p : impl_->keyframes[k].cloud) {
+      const Eigen::Vector3f w = R * p.head<3>() + t;
+      all.emplace_back(w.x(), w.y(), w.z(), p.w());
+    }
+  }
+  return voxelDownsample4(all, impl_->config.map.map_leaf);
+}
+
+const EstimatorDiagnostics& Estimator::diagnostics() const {
+  EstimatorDiagnostics& d = impl_->diag;
+  d.keyframes = static_cast<size_t>(impl_->smoother.numKeyframes());
+  d.factors = impl_->smoother.numFactors();
+  d.imu_out_of_order = impl_->imu.outOfOrder();
+  d.leg_odometry_resets = impl_->legs.resets();
+  d.leg_odometry_out_of_order = impl_->legs.outOfOrder();
+  return d;
+}
+
+const EstimatorConfig& Estimator::config() const { return impl_->config; }
+
+}  // namespace legslam
