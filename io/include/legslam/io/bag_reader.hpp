@@ -1,0 +1,86 @@
+#pragma once
+// Reading ROS1 bags (format 2.0; uncompressed, lz4 or bz2 chunks) without a ROS master, through Debian's
+// rosbag_storage. No ROS type appears here: messages are delivered as legslam measurements.
+//
+// Accepted message types per role:
+//   lidar          sensor_msgs/PointCloud2          -> Scan (decodePointCloud2 rules, see pointcloud2.hpp)
+//   imu            sensor_msgs/Imu                  -> ImuSample
+//   leg_odometry   nav_msgs/Odometry                -> LegOdometry
+//   joint_states   sensor_msgs/JointState           -> JointState
+//   foot_contacts  sensor_msgs/JointState           -> JointState (e.g. effort = contact force or 0/1)
+//   ground_truth   nav_msgs/Odometry, geometry_msgs/PoseStamped or geometry_msgs/PoseWithCovarianceStamped
+//                                                   -> StampedPose
+// Behaviour on imperfect data (documented, not errors):
+//   - measurement times are header stamps; a message whose header stamp is 0 gets its bag receive time,
+//     with one warning per topic;
+//   - IMU, odometry and pose messages with NaN/inf values are dropped, counted in dropped_messages, and one
+//     warning line per topic is added; JointState messages whose position vector is non-finite or whose
+//     vector sizes disagree with `name` are dropped likewise (non-finite velocity/effort vectors are cleared);
+//   - NaN/inf LiDAR points are dropped and counted in dropped_points (normal for organized clouds);
+//   - topic names match with or without a leading '/'.
+#include <cstddef>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "legslam/core/measurements.hpp"
+#include "legslam/io/pointcloud2.hpp"
+
+namespace legslam::io {
+
+/// Topic name per role; an empty name means the role is not read.
+struct BagTopics {
+  std::string lidar, imu, leg_odometry, joint_states, foot_contacts, ground_truth;
+};
+
+/// Callbacks receiving measurements in bag (receive) time order; unset callbacks are skipped.
+struct MeasurementSink {
+  std::function<void(const Scan&)> on_scan;
+  std::function<void(const ImuSample&)> on_imu;
+  std::function<void(const LegOdometry&)> on_leg_odometry;
+  std::function<void(const JointState&)> on_joint_state;    ///< joint_states topic
+  std::function<void(const JointState&)> on_foot_contacts;  ///< foot_contacts topic (also sensor_msgs/JointState)
+  std::function<void(const StampedPose&)> on_ground_truth;  ///< nav_msgs/Odometry or geometry_msgs/PoseStamped
+  std::function<bool(double fraction_done)> on_progress;    ///< called now and then; return false to stop early
+};
+
+struct BagReadStats {
+  size_t scans = 0, imu = 0, leg_odometry = 0, joint_states = 0, foot_contacts = 0, ground_truth = 0;
+  size_t dropped_points = 0;    ///< NaN/inf LiDAR points
+  size_t dropped_messages = 0;  ///< messages with NaN/inf values or inconsistent sizes
+  double first_time = 0, last_time = 0;  ///< smallest / largest measurement time delivered (0 if none)
+  bool stopped_early = false;            ///< on_progress returned false
+  std::vector<std::string> warnings;     ///< one line per kind of problem and topic
+};
+
+/// Delivers the configured topics' messages in bag time order as typed measurements. Throws legslam::Error
+/// (message names file and topic) for: missing file, not a bag, truncated/corrupt bag, a configured non-empty
+/// topic absent from the bag, a topic whose type is not one of the accepted types for that role.
+BagReadStats readBag(const std::string& path, const BagTopics& topics, const MeasurementSink& sink);
+
+/// Reads one pose topic (geometry_msgs/PoseStamped, geometry_msgs/PoseWithCovarianceStamped or
+/// nav_msgs/Odometry) fully, using header stamps, sorted by stamp (stable). Non-finite poses are skipped.
+/// Throws legslam::Error for the cases readBag throws for, and for a topic without messages.
+Trajectory readPoseTopic(const std::string& bag_path, const std::string& topic);
+
+struct TopicSummary {
+  std::string name, type;
+  size_t count = 0;
+  double first_time = 0, last_time = 0, rate_hz = 0;  ///< bag receive times; rate = (count-1)/span
+  std::vector<std::string> point_fields;  ///< for PointCloud2: "x:float32" etc from the first message
+  std::vector<PointFieldDesc> point_field_descs;  ///< the same fields, for selectPointFields()
+};
+
+struct BagSummary {
+  std::string path;
+  double start_time = 0, end_time = 0, duration = 0;
+  bool compressed = false;
+  std::string compression;  ///< chunk compressions seen: "none", "lz4", "bz2", or e.g. "lz4+none"
+  size_t messages = 0;
+  std::vector<TopicSummary> topics;  ///< sorted by name
+};
+
+/// Counts, time spans and types of every topic. Throws legslam::Error like readBag.
+BagSummary summarizeBag(const std::string& path);
+
+}  // namespace legslam::io
