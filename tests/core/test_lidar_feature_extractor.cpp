@@ -1,0 +1,129 @@
+// LOAM-style feature extraction on a synthetic range image: a box in a room, scanned by a 16-ring sensor.
+#include <gtest/gtest.h>
+
+#include "core/test_lidar_scene.hpp"
+#include "legslam/core/lidar/feature_extractor.hpp"
+
+namespace legslam {
+namespace {
+
+test::Scene boxInRoom() {
+  test::Scene scene;
+  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});   // ground, sensor 1 m above
+  scene.planes.push_back({Eigen::Vector3d::UnitX(), 15.0});   // walls
+  scene.planes.push_back({-Eigen::Vector3d::UnitX(), 15.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitY(), 12.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 12.0});
+  scene.boxes.push_back({Eigen::Vector3d(10, 4, -1), Eigen::Vector3d(12, 6, 3)});  // convex corner at (10, 4)
+  return scene;
+}
+
+bool onBox(const Eigen::Vector3d& p) {
+  return p.x() > 9.99 && p.x() < 12.01 && p.y() > 3.99 && p.y() < 6.01 && p.z() > -0.99 && p.z() < 3.01;
+}
+
+TEST(LidarModel, RingAndColumnInvertBeamDirection) {
+  LidarModel model;
+  for (int ring = 0; ring < model.rings; ++ring) {
+    for (int c = 0; c < model.columns; c += 37) {
+      const Eigen::Vector3d d = 7.0 * test::beamDirection(model, ring, c);
+      EXPECT_EQ(ringFromElevation(model, float(d.x()), float(d.y()), float(d.z())), ring);
+      EXPECT_EQ(columnFromAzimuth(model, float(d.x()), float(d.y())), c);
+    }
+  }
+  EXPECT_EQ(columnFromAzimuth(model, 1.f, 0.f), model.columns / 2);  // +x in the middle of the image
+  EXPECT_EQ(ringFromElevation(model, 1.f, 0.f, 5.f), model.rings - 1);  // clamped
+}
+
+TEST(FeatureExtractor, EdgesAtBoxCornerPlanesOnWallsAndGroundOcclusionMasked) {
+  LidarModel model;
+  const test::Scene scene = boxInRoom();
+  Scan scan = test::scanScene(scene, model, Pose3::identity());
+  FeatureConfig cfg;
+  cfg.planes_from_all_non_edges = false;  // strict planes, to check they really are flat
+  FeatureExtractor extractor(model, cfg);
+  FeatureLabels labels;
+  const FeatureCloud f = extractor.extract(scan, &labels);
+  ASSERT_EQ(labels.label.size(), scan.points.size());
+  EXPECT_EQ(f.input_points, scan.points.size());
+
+  int corner_edges = 0, plane_points = 0, plane_off_surface = 0, ground_planes = 0, wall_planes = 0;
+  for (size_t i = 0; i < scan.points.size(); ++i) {
+    const Eigen::Vector3d p(scan.points[i].x, scan.points[i].y, scan.points[i].z);
+    const double corner_dist = std::hypot(p.x() - 10.0, p.y() - 4.0);
+    if (labels.label[i] == FeatureLabels::kEdge && corner_dist < 0.15) ++corner_edges;
+    if (labels.label[i] == FeatureLabels::kPlane) {
+      ++plane_points;
+      // Planar points lie on one face, away from the box corner and the room's corners.
+      if (corner_dist < 0.05) ++plane_off_surface;
+      if (std::abs(p.z() + 1.0) < 1e-3) ++ground_planes;
+      if (std::abs(std::abs(p.x()) - 15.0) < 1e-3 || std::abs(std::abs(p.y()) - 12.0) < 1e-3) ++wall_planes;
+    }
+  }
+  // The 13 rings that hit the box (elevations from -10.5 deg up, at 10.8 m) each give a corner edge.
+  EXPECT_GE(corner_edges, 8);
+  EXPECT_GT(plane_points, 1000);
+  EXPECT_EQ(plane_off_surface, 0);
+  EXPECT_GT(ground_planes, 300);
+  EXPECT_GT(wall_planes, 300);
+
+  // Occlusion: along each ring, where the box's silhouette meets the far wall, the wall points next to the
+  // step are masked and none of them is an edge.
+  std::vector<std::vector<int>> by_ring(model.rings);  // point indices per ring in column order
+  for (size_t i = 0; i < scan.points.size(); ++i) by_ring[scan.points[i].ring].push_back(int(i));
+  int silhouettes = 0;
+  for (const auto& ring : by_ring) {
+    for (size_t j = 0; j + 1 < ring.size(); ++j) {
+      const auto& a = scan.points[ring[j]];
+      const auto& b = scan.points[ring[j + 1]];
+      const bool a_box = onBox({a.x, a.y, a.z}), b_box = onBox({b.x, b.y, b.z});
+      const float jump = std::abs(std::sqrt(a.x * a.x + a.y * a.y + a.z * a.z) - std::sqrt(b.x * b.x + b.y * b.y + b.z * b.z));
+      if (a_box == b_box || jump < 0.5f) continue;
+      const int wall = a_box ? ring[j + 1] : ring[j];
+      ++silhouettes;
+      EXPECT_EQ(labels.label[wall], FeatureLabels::kMasked) << "wall point next to the box silhouette";
+    }
+  }
+  EXPECT_GE(silhouettes, 16);
+  EXPECT_GT(f.masked_points, 0u);
+
+  // Downsampled outputs: edges on the box corner survive, leaf sizes respected.
+  int out_corner = 0;
+  for (const auto& e : f.edges) out_corner += std::hypot(e.x() - 10.0, e.y() - 4.0) < 0.15;
+  EXPECT_GE(out_corner, 4);
+  EXPECT_LT(f.planes.size(), size_t(plane_points));
+}
+
+TEST(FeatureExtractor, RingsComputedFromElevationGiveTheSameFeatures) {
+  LidarModel model;
+  const test::Scene scene = boxInRoom();
+  Scan with_ring = test::scanScene(scene, model, Pose3::identity());
+  Scan without_ring = with_ring;
+  without_ring.has_ring = false;
+  for (auto& p : without_ring.points) p.ring = 0;
+  FeatureExtractor extractor(model, FeatureConfig{});
+  const FeatureCloud a = extractor.extract(with_ring), b = extractor.extract(without_ring);
+  EXPECT_EQ(a.edges, b.edges);
+  EXPECT_EQ(a.planes, b.planes);
+  EXPECT_GT(a.edges.size(), 10u);
+  EXPECT_GT(a.planes.size(), 100u);
+}
+
+TEST(FeatureExtractor, RangeGatesDropPoints) {
+  LidarModel model;
+  model.min_range = 5.0;
+  const test::Scene scene = boxInRoom();
+  Scan scan = test::scanScene(scene, model, Pose3::identity());
+  FeatureExtractor extractor(model, FeatureConfig{});
+  FeatureLabels labels;
+  extractor.extract(scan, &labels);
+  for (size_t i = 0; i < scan.points.size(); ++i) {
+    const auto& p = scan.points[i];
+    if (std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z) < 5.0) {
+      EXPECT_EQ(labels.label[i], FeatureLabels::kInvalid);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace legslam

@@ -1,0 +1,63 @@
+// kd-tree k-nearest-neighbour search against brute force.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+
+#include "legslam/core/lidar/local_map.hpp"
+
+namespace legslam {
+namespace {
+
+TEST(LocalMap, KnnMatchesBruteForce) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-30.f, 30.f);
+  std::vector<Eigen::Vector3f> planes(5000), edges(800);
+  for (auto& p : planes) p = Eigen::Vector3f(u(rng), u(rng), 0.05f * u(rng));
+  for (auto& p : edges) p = Eigen::Vector3f(u(rng), u(rng), u(rng));
+  LocalMap map;
+  map.build(edges, planes);
+  ASSERT_EQ(map.planeCount(), planes.size());
+  ASSERT_EQ(map.edgeCount(), edges.size());
+
+  for (int trial = 0; trial < 300; ++trial) {
+    const Eigen::Vector3f q(u(rng), u(rng), 0.2f * u(rng));
+    for (const bool use_edges : {false, true}) {
+      const auto& pts = use_edges ? edges : planes;
+      std::vector<std::pair<float, uint32_t>> brute;
+      for (uint32_t i = 0; i < pts.size(); ++i) brute.emplace_back((pts[i] - q).squaredNorm(), i);
+      std::sort(brute.begin(), brute.end());
+      Neighbors nb;
+      const int k = 1 + trial % 8;
+      if (use_edges) {
+        map.knnEdges(q, k, &nb);
+      } else {
+        map.knnPlanes(q, k, &nb);
+      }
+      ASSERT_EQ(nb.count, k);
+      for (int j = 0; j < k; ++j) {
+        EXPECT_NEAR(nb.sq_dist[j], brute[j].first, 1e-3f * (1 + brute[j].first));
+        EXPECT_EQ(nb.index[j], brute[j].second);
+      }
+    }
+  }
+}
+
+TEST(LocalMap, EmptyAndSmallMaps) {
+  LocalMap map;
+  map.build({}, {Eigen::Vector3f(1, 2, 3), Eigen::Vector3f(0, 0, 0)});
+  Neighbors nb;
+  map.knnEdges(Eigen::Vector3f::Zero(), 5, &nb);
+  EXPECT_EQ(nb.count, 0);
+  map.knnPlanes(Eigen::Vector3f(1, 2, 2), 5, &nb);
+  ASSERT_EQ(nb.count, 2);
+  EXPECT_EQ(nb.index[0], 0u);
+  EXPECT_NEAR(nb.sq_dist[0], 1.f, 1e-6f);
+  LocalMap moved = std::move(map);  // the kd-tree must survive a move
+  moved.knnPlanes(Eigen::Vector3f(0.1f, 0, 0), 1, &nb);
+  ASSERT_EQ(nb.count, 1);
+  EXPECT_EQ(nb.index[0], 1u);
+}
+
+}  // namespace
+}  // namespace legslam

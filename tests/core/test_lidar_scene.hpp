@@ -1,0 +1,95 @@
+#pragma once
+// A tiny ray caster for LiDAR tests: axis-aligned solid boxes and infinite planes, scanned by a spinning
+// multi-beam sensor (LidarModel geometry), optionally while moving.
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <vector>
+
+#include "legslam/core/lidar/lidar_model.hpp"
+#include "legslam/core/math/pose3.hpp"
+#include "legslam/core/measurements.hpp"
+
+namespace legslam::test {
+
+struct Box {
+  Eigen::Vector3d lo, hi;
+};
+struct Plane {  // n . x = d
+  Eigen::Vector3d n;
+  double d;
+};
+
+struct Scene {
+  std::vector<Box> boxes;
+  std::vector<Plane> planes;
+
+  /// Distance along the unit ray o + s u to the first hit, or +inf.
+  double cast(const Eigen::Vector3d& o, const Eigen::Vector3d& u) const {
+    double best = std::numeric_limits<double>::infinity();
+    for (const Plane& p : planes) {
+      const double den = p.n.dot(u);
+      if (std::abs(den) < 1e-12) continue;
+      const double s = (p.d - p.n.dot(o)) / den;
+      if (s > 1e-9 && s < best) best = s;
+    }
+    for (const Box& b : boxes) {
+      double t0 = 0, t1 = std::numeric_limits<double>::infinity();
+      bool miss = false;
+      for (int a = 0; a < 3 && !miss; ++a) {
+        if (std::abs(u[a]) < 1e-12) {
+          miss = o[a] < b.lo[a] || o[a] > b.hi[a];
+          continue;
+        }
+        double s0 = (b.lo[a] - o[a]) / u[a], s1 = (b.hi[a] - o[a]) / u[a];
+        if (s0 > s1) std::swap(s0, s1);
+        t0 = std::max(t0, s0);
+        t1 = std::min(t1, s1);
+        miss = t0 > t1;
+      }
+      if (!miss && t0 > 1e-9 && t0 < best) best = t0;
+    }
+    return best;
+  }
+};
+
+/// Unit direction of (ring, column) in the sensor frame, consistent with columnFromAzimuth.
+inline Eigen::Vector3d beamDirection(const LidarModel& m, int ring, double column) {
+  const double el = (m.vertical_fov_min_deg + (m.vertical_fov_max_deg - m.vertical_fov_min_deg) * ring /
+                                                  std::max(1, m.rings - 1)) * M_PI / 180.0;
+  const double az = M_PI - column * 2.0 * M_PI / m.columns;
+  return {std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)};
+}
+
+/// Scans the scene. Column c is fired at time c / (columns * rate); T_world_sensor_at(dt) gives the sensor pose.
+inline Scan scanScene(const Scene& scene, const LidarModel& m, const std::function<Pose3(double)>& T_world_sensor_at,
+                      double stamp = 0.0) {
+  Scan scan;
+  scan.stamp = stamp;
+  scan.has_ring = true;
+  scan.has_time = true;
+  for (int c = 0; c < m.columns; ++c) {
+    const double dt = double(c) / (m.columns * m.scan_rate_hz);
+    const Pose3 T = T_world_sensor_at(dt);
+    for (int r = 0; r < m.rings; ++r) {
+      const Eigen::Vector3d u_s = beamDirection(m, r, c);
+      const double s = scene.cast(T.t, T.q * u_s);
+      if (!std::isfinite(s) || s > m.max_range) continue;
+      const Eigen::Vector3d p = u_s * s;  // in the sensor frame at dt
+      LidarPoint lp;
+      lp.x = float(p.x());
+      lp.y = float(p.y());
+      lp.z = float(p.z());
+      lp.time = float(dt);
+      lp.ring = uint16_t(r);
+      scan.points.push_back(lp);
+    }
+  }
+  return scan;
+}
+
+inline Scan scanScene(const Scene& scene, const LidarModel& m, const Pose3& T_world_sensor) {
+  return scanScene(scene, m, [&](double) { return T_world_sensor; });
+}
+
+}  // namespace legslam::test
