@@ -65,7 +65,7 @@ class World {
   size_t triangleCount() const;
   size_t pedestrianCount() const;
 
-  struct Impl;  ///< defined in sim/src (world_scene.hpp); the generators fill it
+  struct Impl;  ///< defined in sim/src/world.cpp
 
  private:
   explicit World(std::unique_ptr<Impl> impl);

@@ -1,0 +1,176 @@
+// The `factory` world: a ~700 m loop of straight streets on nearly flat ground, lined with warehouses whose
+// facades repeat (pillars, window ledges, parapets), with gaps, open yards of containers and lamp posts.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "world_scene.hpp"
+
+namespace legslam::sim {
+namespace {
+
+constexpr double kFullLength = 700.0;
+
+struct Interval {
+  double begin, end;
+  bool contains(double s) const { return s >= begin && s <= end; }
+};
+
+std::vector<Eigen::Vector2d> factoryLoop(WorldRng& rng, double target) {
+  const double W = rng.uniform(190, 230), H = rng.uniform(110, 140);
+  const double u = rng.uniform(0.4, 0.6), notch = rng.uniform(0.3, 0.45) * H;
+  std::vector<Eigen::Vector2d> unit = {{0, 0}, {W, 0}, {W, H}, {u * W, H}, {u * W, H - notch}, {0, H - notch}};
+  if (target < 300.0) unit = {{0, 0}, {W, 0}, {W, H}, {0, H}};  // short loops: one block, no notch
+  double scale = target / (2.0 * (W + H));
+  std::vector<Eigen::Vector2d> dense;
+  for (int iter = 0; iter < 4; ++iter) {  // corner rounding shortens the loop a little: refine the scale
+    std::vector<Eigen::Vector2d> corners;
+    for (const auto& c : unit) corners.push_back(c * scale);
+    dense = roundedPolygon(corners, 6.0);
+    scale *= target / polylineLength(dense);
+  }
+  std::vector<Eigen::Vector2d> loop = resampleClosed(dense, 0.5);
+  normalizeStart(loop);
+  return loop;
+}
+
+Terrain factoryTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop, double relief_scale) {
+  Terrain terrain;
+  const double slope_dir = rng.uniform(0, 2 * M_PI);
+  terrain.slope = 0.004 * Eigen::Vector2d(std::cos(slope_dir), std::sin(slope_dir));
+  for (int k = 0; k < 2; ++k) {
+    const double lambda = rng.uniform(180, 320), dir = rng.uniform(0, 2 * M_PI);
+    terrain.waves.push_back({2 * M_PI / lambda * Eigen::Vector2d(std::cos(dir), std::sin(dir)),
+                             rng.uniform(0.8, 1.2), rng.uniform(0, 2 * M_PI)});
+  }
+  terrain.zeroAtOrigin();
+  // Normalise the relief over the area around the loop to 3.5 m (times the loop's scale).
+  Eigen::Vector2d lo = loop.front(), hi = loop.front();
+  for (const auto& p : loop) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  double zmin = 1e300, zmax = -1e300;
+  for (double x = lo.x() - 60; x <= hi.x() + 60; x += 4.0) {
+    for (double y = lo.y() - 60; y <= hi.y() + 60; y += 4.0) {
+      const double z = terrain.height(x, y);
+      zmin = std::min(zmin, z), zmax = std::max(zmax, z);
+    }
+  }
+  if (zmax > zmin) terrain.scaleRelief(3.5 * relief_scale / (zmax - zmin));
+  return terrain;
+}
+
+// Local (building frame) box to world: x along the street, y to the left of the street direction.
+void addLocalBox(TriangleMesh& mesh, const Eigen::Vector2d& centre, double yaw, const Eigen::Vector3d& local,
+                 const Eigen::Vector3d& half) {
+  const Eigen::Vector2d xy = centre + Eigen::Rotation2Dd(yaw) * local.head<2>();
+  mesh.addBox({xy.x(), xy.y(), local.z()}, half, yaw);
+}
+
+void addWarehouse(TriangleMesh& mesh, WorldRng& rng, const Footprint& fp, double side, double base, double top) {
+  const double len = 2 * fp.half.x(), depth = 2 * fp.half.y(), h = top - base;
+  addLocalBox(mesh, fp.centre, fp.yaw, {0, 0, base + h / 2}, {fp.half.x(), fp.half.y(), h / 2});
+  const double face = -side * depth / 2;  // local y of the street-facing facade
+  const double out = -side;               // local y direction pointing to the street
+  // Pillars at a regular spacing: the repetitive facade that makes along-street matching ambiguous.
+  const double spacing = rng.uniform(4.0, 7.0);
+  const int pillars = static_cast<int>(len / spacing);
+  for (int k = 0; k <= pillars; ++k) {
+    const double x = -len / 2 + (len - pillars * spacing) / 2 + k * spacing;
+    addLocalBox(mesh, fp.centre, fp.yaw, {x, face + out * 0.2, base + h / 2}, {0.3, 0.2, h / 2});
+  }
+  for (double z : {3.5, 7.5, 11.5}) {  // window ledges
+    if (base + z + 1.0 > top) break;
+    addLocalBox(mesh, fp.centre, fp.yaw, {0, face + out * 0.1, base + z}, {len / 2, 0.1, 0.12});
+  }
+  addLocalBox(mesh, fp.centre, fp.yaw, {0, face + out * 0.15, top - 0.4}, {len / 2 + 0.15, 0.15, 0.4});
+}
+
+void addLampPost(TriangleMesh& mesh, const Terrain& terrain, const Eigen::Vector2d& p, double yaw_to_street) {
+  const double g = terrain.height(p.x(), p.y());
+  mesh.addCylinder({p.x(), p.y(), g - 0.3}, 0.1, 8.3, 8);
+  const Eigen::Vector2d arm = p + 0.7 * Eigen::Vector2d(std::cos(yaw_to_street), std::sin(yaw_to_street));
+  mesh.addBox({arm.x(), arm.y(), g + 7.9}, {0.7, 0.08, 0.08}, yaw_to_street);
+}
+
+}  // namespace
+
+WorldDescription buildFactory(const WorldConfig& config) {
+  WorldRng rng(config.seed ^ 0xFAC7041ull);
+  const double target = config.length_m > 0 ? config.length_m : kFullLength;
+  WorldDescription w;
+  w.name = "factory";
+  w.loop = factoryLoop(rng, target);
+  w.terrain = factoryTerrain(rng, w.loop, target / kFullLength);
+  addGround(w, 60.0, 1.0);
+  const double L = polylineLength(w.loop);
+
+  // Open yards: stretches without buildings, where vertical structure is sparse.
+  std::vector<Interval> yards;
+  const double yard_len = std::max(20.0, 0.1 * L);
+  const double first = rng.uniform(0.15, 0.35) * L;
+  yards.push_back({first, first + yard_len});
+  const double second = first + rng.uniform(0.35, 0.5) * L;
+  yards.push_back({second, second + yard_len});
+  auto inYard = [&](double s) {
+    for (const auto& y : yards) {
+      if (y.contains(s) || y.contains(s + L) || y.contains(s - L)) return true;
+    }
+    return false;
+  };
+
+  TriangleMesh& buildings = w.mesh(Material::kBuilding);
+  TriangleMesh& objects = w.mesh(Material::kObject);
+  std::vector<Footprint> placed;
+  auto isFree = [&](const Footprint& fp, double clearance) {
+    for (const auto& o : placed) {
+      if (fp.overlaps(o, clearance)) return false;
+    }
+    return true;
+  };
+  for (double side : {1.0, -1.0}) {
+    const double setback = rng.uniform(7.0, 10.0);  // street half width on this side
+    for (double s = rng.uniform(0, 10); s < L;) {
+      const double len = rng.uniform(20, 60), depth = rng.uniform(15, 35), height = rng.uniform(10, 20);
+      const double jitter = rng.uniform(0, 1.5);
+      const LoopFrame f = loopFrameAt(w.loop, s + len / 2);
+      const Footprint fp{f.p + side * f.left * (setback + jitter + depth / 2), {len / 2, depth / 2},
+                         std::atan2(f.tangent.y(), f.tangent.x())};
+      if (!inYard(s + len / 2) && fp.distanceTo(w.loop) >= setback - 0.5 && isFree(fp, 1.0)) {
+        const auto [zlo, zhi] = fp.heightRange(w.terrain);
+        addWarehouse(buildings, rng, fp, side, zlo - 0.5, zhi + height);
+        placed.push_back(fp);
+      }
+      s += len + (rng.bernoulli(0.2) ? rng.uniform(10, 25) : rng.uniform(2, 6));
+    }
+  }
+  // Containers, scattered in the yards, sometimes stacked.
+  for (const auto& yard : yards) {
+    const int count = rng.uniformInt(3, 8);
+    for (int k = 0; k < count; ++k) {
+      const LoopFrame f = loopFrameAt(w.loop, rng.uniform(yard.begin, yard.end));
+      const double side = rng.bernoulli(0.5) ? 1.0 : -1.0;
+      const double half_len = rng.bernoulli(0.5) ? 6.06 / 2 : 12.19 / 2;
+      const double yaw = std::atan2(f.tangent.y(), f.tangent.x()) + (rng.bernoulli(0.3) ? M_PI / 2 : 0.0) +
+                         rng.uniform(-0.1, 0.1);
+      const Footprint fp{f.p + side * f.left * rng.uniform(9, 25), {half_len, 1.22}, yaw};
+      if (fp.distanceTo(w.loop) < 4.0 || !isFree(fp, 0.5)) continue;
+      const auto [zlo, zhi] = fp.heightRange(w.terrain);
+      const double bottom = zlo - 0.15, top = zhi + 2.59;  // a standard container is 2.59 m tall
+      objects.addBox({fp.centre.x(), fp.centre.y(), (bottom + top) / 2}, {half_len, 1.22, (top - bottom) / 2}, yaw);
+      if (rng.bernoulli(0.3)) objects.addBox({fp.centre.x(), fp.centre.y(), top + 1.295}, {half_len, 1.22, 1.295}, yaw);
+      placed.push_back(fp);
+    }
+  }
+  // Lamp posts along the streets (also in the yards: thin poles are the only verticals there).
+  for (double s = rng.uniform(5, 20); s < L - 5; s += rng.uniform(25, 40)) {
+    const LoopFrame f = loopFrameAt(w.loop, s);
+    const double side = rng.bernoulli(0.5) ? 1.0 : -1.0;
+    const Eigen::Vector2d p = f.p + side * f.left * 5.5;
+    const Footprint fp{p, {0.15, 0.15}, 0.0};
+    if (distanceToLoop(w.loop, p) < 4.0 || !isFree(fp, 0.3)) continue;
+    const Eigen::Vector2d to_street = -side * f.left;
+    addLampPost(objects, w.terrain, p, std::atan2(to_street.y(), to_street.x()));
+  }
+  return w;
+}
+
+}  // namespace legslam::sim
