@@ -13,6 +13,9 @@ namespace {
 // Shortest segments that still count for the drift: below this the division by the length only
 // amplifies noise.
 constexpr double kMinDriftSegmentM = 1e-6;
+// Slack on the gap test: a 10 Hz ground truth printed as epoch seconds (resolution ~2e-7 s near 1.7e9)
+// must not lose half of its intervals to a 0.1 s threshold.
+constexpr double kGapToleranceS = 1e-6;
 
 void checkIncreasingStamps(const Trajectory& traj, const std::string& name) {
   for (size_t i = 1; i < traj.size(); ++i) {
@@ -108,7 +111,7 @@ Association associate(const Trajectory& est, const Trajectory& gt, const EvalOpt
     } else if (k + 1 == gt.size()) {
       ++a.skipped_outside;
       continue;
-    } else if (gt[k + 1].t - gt[k].t > options.max_time_gap) {
+    } else if (gt[k + 1].t - gt[k].t > options.max_time_gap + kGapToleranceS) {
       ++a.skipped_gap;
       continue;
     } else {

@@ -32,8 +32,8 @@ namespace legslam::eval {
 
 /// Evaluation settings. Defaults are what `legslam eval` and `legslam run` use.
 struct EvalOptions {
-  /// An estimate stamp between two ground-truth poses further apart than this (s) is skipped rather
-  /// than interpolated across the gap.
+  /// An estimate stamp between two ground-truth poses further apart than this (s, plus 1 us of slack
+  /// for rounded stamps) is skipped rather than interpolated across the gap.
   double max_time_gap = 0.1;
   /// Nominal segment length for the RPE drift, metres of ground-truth path.
   double rpe_segment_m = 100.0;
