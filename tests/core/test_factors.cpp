@@ -1,0 +1,319 @@
+// Factors of the estimator: residual values against independent formulas and every analytic Jacobian
+// against central differences along the manifold, at random states with rotations of tens of degrees.
+#include <ceres/ceres.h>
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <random>
+
+#include "core/factor_test_utils.hpp"
+#include "legslam/core/factors/between_factor.hpp"
+#include "legslam/core/factors/bias_prior_factor.hpp"
+#include "legslam/core/factors/bias_random_walk_factor.hpp"
+#include "legslam/core/factors/elevation_prior_factor.hpp"
+#include "legslam/core/factors/imu_factor.hpp"
+#include "legslam/core/factors/pose_manifold.hpp"
+#include "legslam/core/factors/pose_prior_factor.hpp"
+#include "legslam/core/factors/se3_jacobians.hpp"
+#include "legslam/core/factors/velocity_prior_factor.hpp"
+#include "legslam/core/factors/world_frame_coupling_factor.hpp"
+
+namespace legslam {
+namespace {
+
+using test::maxJacobianError;
+using test::poseBlock;
+using test::randomPose;
+using test::randomVector;
+using test::vecBlock;
+
+Matrix6d randomSqrtInformation(std::mt19937& rng) {
+  // Upper triangular with a dominant diagonal, like a Cholesky factor of an information matrix.
+  Matrix6d S = Matrix6d::Zero();
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int r = 0; r < 6; ++r)
+    for (int c = r; c < 6; ++c) S(r, c) = (r == c) ? 2.0 + std::abs(u(rng)) * 10.0 : u(rng);
+  return S;
+}
+
+TEST(Se3Jacobians, RightJacobianInverseMatchesNumericLog) {
+  std::mt19937 rng(1);
+  for (int trial = 0; trial < 20; ++trial) {
+    Vector6d xi = randomVector(rng, 6, 1.5);
+    if (trial == 0) xi.head<3>() *= 1e-6;  // near-zero rotation uses the series branch
+    const Matrix6d J = se3RightJacobianInverse(xi);
+    const double h = 1e-6;
+    for (int k = 0; k < 6; ++k) {
+      Vector6d d = Vector6d::Zero();
+      d[k] = h;
+      const Vector6d numeric = (Pose3::log(Pose3::exp(xi) * Pose3::exp(d)) -
+                                Pose3::log(Pose3::exp(xi) * Pose3::exp(-d))) / (2 * h);
+      EXPECT_LT((J.col(k) - numeric).norm(), 1e-7) << "trial " << trial << " column " << k;
+    }
+    EXPECT_LT((se3RightJacobian(xi) * J - Matrix6d::Identity()).norm(), 1e-10);
+  }
+}
+
+TEST(Se3Jacobians, AdjointMovesPerturbations) {
+  std::mt19937 rng(2);
+  const Pose3 T = randomPose(rng);
+  const Vector6d xi = randomVector(rng, 6, 0.5);
+  const Pose3 lhs = T * Pose3::exp(xi) * T.inverse();
+  const Pose3 rhs = Pose3::exp(adjoint(T) * xi);
+  EXPECT_LT(Pose3::log(lhs.inverse() * rhs).norm(), 1e-12);
+}
+
+TEST(PoseManifold, PlusMinusRoundTrip) {
+  std::mt19937 rng(3);
+  PoseManifold m;
+  for (int trial = 0; trial < 10; ++trial) {
+    const auto x = poseBlock(randomPose(rng));
+    const Vector6d d = randomVector(rng, 6, 0.8);
+    double y[7], back[6];
+    m.Plus(x.data(), d.data(), y);
+    m.Minus(y, x.data(), back);
+    EXPECT_LT((Eigen::Map<Vector6d>(back) - d).norm(), 1e-12);
+    // Plus is the right perturbation with the full SE(3) exponential.
+    const Pose3 expected = poseFromParams(x.data()) * Pose3::exp(d);
+    EXPECT_LT(Pose3::log(expected.inverse() * poseFromParams(y)).norm(), 1e-12);
+  }
+}
+
+TEST(BetweenFactor, ResidualAndJacobians) {
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Pose3 Ti = randomPose(rng), Tj = randomPose(rng), Z = randomPose(rng);
+    const Matrix6d S = randomSqrtInformation(rng);
+    BetweenFactor f(Z, S);
+    auto bi = poseBlock(Ti), bj = poseBlock(Tj);
+    const double* p[2] = {bi.data(), bj.data()};
+    Vector6d r;
+    ASSERT_TRUE(f.Evaluate(p, r.data(), nullptr));
+    EXPECT_LT((r - S * Pose3::log(Z.inverse() * Ti.inverse() * Tj)).norm(), 1e-12);
+    maxJacobianError(f, {bi, bj}, {true, true});
+  }
+  // Zero at the measurement.
+  const Pose3 Ti = randomPose(rng), Z = randomPose(rng);
+  BetweenFactor f(Z, Matrix6d::Identity());
+  auto bi = poseBlock(Ti), bj = poseBlock(Ti * Z);
+  const double* p[2] = {bi.data(), bj.data()};
+  Vector6d r;
+  f.Evaluate(p, r.data(), nullptr);
+  EXPECT_LT(r.norm(), 1e-12);
+}
+
+TEST(PosePriorFactor, ResidualAndJacobians) {
+  std::mt19937 rng(5);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Pose3 T = randomPose(rng), P = randomPose(rng);
+    const Matrix6d S = randomSqrtInformation(rng);
+    PosePriorFactor f(P, S);
+    auto b = poseBlock(T);
+    const double* p[1] = {b.data()};
+    Vector6d r;
+    f.Evaluate(p, r.data(), nullptr);
+    EXPECT_LT((r - S * Pose3::log(P.inverse() * T)).norm(), 1e-12);
+    maxJacobianError(f, {b}, {true});
+  }
+}
+
+TEST(ElevationPriorFactor, ResidualAndJacobians) {
+  std::mt19937 rng(6);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Pose3 T = randomPose(rng);
+    ElevationPriorFactor f(0.7, 0.05);
+    auto b = poseBlock(T);
+    const double* p[1] = {b.data()};
+    double r;
+    f.Evaluate(p, &r, nullptr);
+    EXPECT_NEAR(r, (T.t.z() - 0.7) / 0.05, 1e-12);
+    maxJacobianError(f, {b}, {true});
+  }
+}
+
+TEST(WorldFrameCouplingFactor, ResidualAndJacobians) {
+  std::mt19937 rng(7);
+  Vector6d sigmas;
+  sigmas << 0.5, 0.4, 0.3, 1.0, 2.0, 0.01;
+  for (int trial = 0; trial < 10; ++trial) {
+    const Pose3 X = randomPose(rng), Y = randomPose(rng);
+    WorldFrameCouplingFactor f(sigmas);
+    auto bx = poseBlock(X), by = poseBlock(Y);
+    const double* p[2] = {bx.data(), by.data()};
+    Vector6d r;
+    f.Evaluate(p, r.data(), nullptr);
+    // The last residual is the world z difference over its sigma, whatever the rotations.
+    EXPECT_NEAR(r[5], (Y.t.z() - X.t.z()) / 0.01, 1e-9);
+    EXPECT_LT((r.head<3>() - so3::log(X.q.conjugate() * Y.q).cwiseQuotient(sigmas.head<3>())).norm(), 1e-12);
+    maxJacobianError(f, {bx, by}, {true, true});
+  }
+}
+
+TEST(VelocityAndBiasFactors, ResidualAndJacobians) {
+  std::mt19937 rng(8);
+  const Eigen::Vector3d v0(0.3, -1.0, 0.2);
+  const Eigen::Vector3d v = randomVector(rng, 3, 2.0);
+  Eigen::Matrix3d S = Eigen::Matrix3d::Identity() * 4.0;
+  S(0, 1) = 0.5;
+  VelocityPriorFactor fv(v0, S);
+  const double* pv[1] = {v.data()};
+  Eigen::Vector3d rv;
+  fv.Evaluate(pv, rv.data(), nullptr);
+  EXPECT_LT((rv - S * (v - v0)).norm(), 1e-12);
+  maxJacobianError(fv, {vecBlock(v)}, {false});
+  VelocityPriorFactor fv_iso(v0, 0.5);
+  fv_iso.Evaluate(pv, rv.data(), nullptr);
+  EXPECT_LT((rv - (v - v0) / 0.5).norm(), 1e-12);
+
+  ImuBias prior;
+  prior.acc = {0.1, -0.05, 0.02};
+  prior.gyro = {0.001, 0.002, -0.003};
+  const Eigen::VectorXd b = randomVector(rng, 6, 0.1);
+  BiasPriorFactor fb(prior, 0.1, 0.01);
+  const double* pb[1] = {b.data()};
+  Eigen::Matrix<double, 6, 1> rb;
+  fb.Evaluate(pb, rb.data(), nullptr);
+  EXPECT_NEAR(rb[0], (b[0] - 0.1) / 0.1, 1e-12);
+  EXPECT_NEAR(rb[5], (b[5] + 0.003) / 0.01, 1e-12);
+  maxJacobianError(fb, {vecBlock(b)}, {false});
+
+  ImuNoiseParams params;
+  const double dt = 0.25;
+  BiasRandomWalkFactor fw(params, dt);
+  const Eigen::VectorXd bj = randomVector(rng, 6, 0.1);
+  const double* pw[2] = {b.data(), bj.data()};
+  Eigen::Matrix<double, 6, 1> rw;
+  fw.Evaluate(pw, rw.data(), nullptr);
+  EXPECT_NEAR(rw[1], (bj[1] - b[1]) / (params.acc_bias_walk * std::sqrt(dt)), 1e-9);
+  EXPECT_NEAR(rw[4], (bj[4] - b[4]) / (params.gyro_bias_walk * std::sqrt(dt)), 1e-9);
+  maxJacobianError(fw, {vecBlock(b), vecBlock(bj)}, {false, false});
+}
+
+// A preintegration over 0.5 s of varied, non-trivial measurements with a non-zero bias_hat.
+std::shared_ptr<ImuPreintegration> makePreintegration(std::mt19937& rng, const ImuBias& bias_hat) {
+  ImuNoiseParams params;
+  auto pim = std::make_shared<ImuPreintegration>(params, bias_hat);
+  const Eigen::Vector3d acc0 = randomVector(rng, 3, 2.0) + Eigen::Vector3d(0, 0, 9.81);
+  const Eigen::Vector3d gyro0 = randomVector(rng, 3, 0.8);
+  for (int k = 0; k < 100; ++k) {
+    const double s = 0.05 * k;
+    pim->integrate(acc0 + Eigen::Vector3d(std::sin(s), std::cos(2 * s), 0.5 * s),
+                   gyro0 + Eigen::Vector3d(0.2 * std::cos(s), 0.1 * s, -0.3 * std::sin(s)), 0.005);
+  }
+  return pim;
+}
+
+TEST(ImuFactor, JacobiansAtRandomStates) {
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 8; ++trial) {
+    ImuBias bias_hat;
+    bias_hat.acc = randomVector(rng, 3, 0.2);
+    bias_hat.gyro = randomVector(rng, 3, 0.02);
+    const auto pim = makePreintegration(rng, bias_hat);
+    const Pose3 T_base_imu = trial == 0 ? Pose3() : randomPose(rng, 1.0, 0.3);
+    ImuFactor f(pim, T_base_imu);
+    const Pose3 Ti = randomPose(rng), Tj = randomPose(rng);
+    const Eigen::VectorXd vi = randomVector(rng, 3, 2.0), vj = randomVector(rng, 3, 2.0);
+    const Eigen::VectorXd b = randomVector(rng, 6, 0.1);  // differs from bias_hat: correction active
+    const double worst = maxJacobianError(f, {poseBlock(Ti), vecBlock(vi), poseBlock(Tj), vecBlock(vj), vecBlock(b)},
+                                          {true, false, true, false, false});
+    EXPECT_LT(worst, 1e-6);
+  }
+}
+
+TEST(ImuFactor, ZeroResidualAtPredictionAndWhitening) {
+  std::mt19937 rng(10);
+  ImuBias bias_hat;
+  bias_hat.acc = {0.05, -0.02, 0.1};
+  bias_hat.gyro = {0.01, 0.0, -0.02};
+  const auto pim = makePreintegration(rng, bias_hat);
+  const Pose3 T_base_imu = randomPose(rng, 0.8, 0.3);
+  ImuBias bias = bias_hat;
+  bias.acc += Eigen::Vector3d(0.01, 0.02, -0.01);
+  bias.gyro += Eigen::Vector3d(0.001, -0.002, 0.003);
+  NavState si;
+  si.pose = randomPose(rng);
+  si.velocity = {1.0, -0.5, 0.2};
+  const NavState sj = pim->predict(si, bias);
+  // Base poses whose IMU poses are si, sj.
+  const Pose3 Tbi_inv = T_base_imu.inverse();
+  auto pi = poseBlock(si.pose * Tbi_inv), pj = poseBlock(sj.pose * Tbi_inv);
+  std::vector<double> bb(6);
+  biasToParams(bias, bb.data());
+  ImuFactor f(pim, T_base_imu);
+  const double* p[5] = {pi.data(), si.velocity.data(), pj.data(), sj.velocity.data(), bb.data()};
+  Eigen::Matrix<double, 9, 1> r;
+  f.Evaluate(p, r.data(), nullptr);
+  EXPECT_LT(r.norm(), 1e-7);
+  // The whitening satisfies S^T S = covariance^-1.
+  const Eigen::Matrix<double, 9, 9> SS = f.sqrtInformation().transpose() * f.sqrtInformation();
+  EXPECT_LT((SS * pim->covariance() - Eigen::Matrix<double, 9, 9>::Identity()).norm(), 1e-6);
+}
+
+// Ceres with PoseManifold: pose chain with exact betweens and a prior, started tens of degrees away,
+// must land on the truth.
+TEST(PoseManifold, CeresSolvesPoseChainExactly) {
+  std::mt19937 rng(11);
+  std::vector<Pose3> truth;
+  for (int k = 0; k < 6; ++k) truth.push_back(randomPose(rng));
+  std::vector<std::vector<double>> x;
+  for (const auto& T : truth) x.push_back(poseBlock(T * Pose3::exp(randomVector(rng, 6, 0.5))));
+  ceres::Problem problem;
+  PoseManifold* manifold = new PoseManifold;
+  for (auto& b : x) problem.AddParameterBlock(b.data(), 7, manifold);
+  problem.AddResidualBlock(new PosePriorFactor(truth[0], Matrix6d::Identity() * 100), nullptr, x[0].data());
+  for (size_t k = 0; k + 1 < truth.size(); ++k)
+    problem.AddResidualBlock(new BetweenFactor(truth[k].inverse() * truth[k + 1], randomSqrtInformation(rng)),
+                             nullptr, x[k].data(), x[k + 1].data());
+  // World-frame coupling of the last pose with a copy of itself displaced in z only.
+  ceres::Solver::Options options;
+  options.max_num_iterations = 50;
+  options.function_tolerance = 1e-16;
+  options.gradient_tolerance = 1e-16;
+  options.parameter_tolerance = 1e-16;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  for (size_t k = 0; k < truth.size(); ++k)
+    EXPECT_LT(Pose3::log(truth[k].inverse() * poseFromParams(x[k].data())).norm(), 1e-8) << k;
+}
+
+// Ceres with the IMU factor: with pose_i, vel_i and bias fixed, the solution for (pose_j, vel_j) is
+// the preintegration's prediction, through a non-trivial extrinsic.
+TEST(ImuFactor, CeresRecoversPredictedState) {
+  std::mt19937 rng(12);
+  ImuBias bias_hat;
+  bias_hat.gyro = {0.01, -0.01, 0.02};
+  const auto pim = makePreintegration(rng, bias_hat);
+  const Pose3 T_base_imu = randomPose(rng, 0.6, 0.2);
+  NavState si;
+  si.pose = randomPose(rng);
+  si.velocity = {0.5, 0.3, -0.1};
+  const ImuBias bias = bias_hat;
+  const NavState sj = pim->predict(si, bias);
+  auto pi = poseBlock(si.pose * T_base_imu.inverse());
+  auto pj = poseBlock(sj.pose * T_base_imu.inverse() * Pose3::exp(randomVector(rng, 6, 0.4)));
+  Eigen::Vector3d vi = si.velocity, vj = sj.velocity + Eigen::Vector3d(1.0, -2.0, 0.5);
+  std::vector<double> bb(6);
+  biasToParams(bias, bb.data());
+  ceres::Problem problem;
+  PoseManifold* manifold = new PoseManifold;
+  problem.AddParameterBlock(pi.data(), 7, manifold);
+  problem.AddParameterBlock(pj.data(), 7, manifold);
+  problem.AddResidualBlock(new ImuFactor(pim, T_base_imu), nullptr, pi.data(), vi.data(), pj.data(), vj.data(),
+                           bb.data());
+  problem.SetParameterBlockConstant(pi.data());
+  problem.SetParameterBlockConstant(vi.data());
+  problem.SetParameterBlockConstant(bb.data());
+  ceres::Solver::Options options;
+  options.function_tolerance = 1e-16;
+  options.gradient_tolerance = 1e-16;
+  options.parameter_tolerance = 1e-16;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  const Pose3 Tj_imu = poseFromParams(pj.data()) * T_base_imu;
+  EXPECT_LT(Pose3::log(sj.pose.inverse() * Tj_imu).norm(), 1e-8);
+  EXPECT_LT((vj - sj.velocity).norm(), 1e-8);
+}
+
+}  // namespace
+}  // namespace legslam
