@@ -20,4 +20,46 @@ struct EvalOptionsCli {
 };
 int runEval(const EvalOptionsCli& options);
 
+
+/// `legslam run`: one SLAM run over a bag.
+struct RunOptions {
+  std::string bag, config, out;
+  std::string mode;            ///< off | serial | parallel; empty: the config's kinematic.mode
+  std::string coupling_frame;  ///< body | world; empty: the config's
+  std::string ground_truth;    ///< TUM file
+  bool quiet = false;
+  bool no_map = false;
+};
+int runRun(const RunOptions& options);
+
+/// `legslam compare`: off, serial and parallel on one bag, as the paper's table.
+struct CompareOptions {
+  std::string bag, config, out, ground_truth, name, coupling_frame;
+  std::vector<std::string> modes;  ///< default off, serial, parallel
+  bool quiet = false;
+  bool no_map = false;
+};
+int runCompare(const CompareOptions& options);
+
+/// `legslam sim`: a simulated quadruped run -> DIR/data.bag, DIR/ground_truth.tum, DIR/config.yaml.
+struct SimOptions {
+  std::string world;          ///< factory | cocopark
+  std::string out;            ///< output directory
+  unsigned long long seed = 1;
+  double length_m = 0.0;      ///< 0 = the world's full loop
+  double duration_s = 0.0;    ///< 0 = the whole loop
+  double slip_rate_per_min = 0.0;
+  bool no_errors = false;     ///< switch every simulated error source off (ideal sensors)
+  bool uncompressed = false;  ///< bag without LZ4
+  bool quiet = false;
+};
+int runSim(const SimOptions& options);
+}  // namespace legslam::apps
+
+namespace legslam::io {
+struct RunConfig;
+}
+namespace legslam::apps {
+/// Loads the config (defaults when path is empty) and applies --mode / --coupling-frame overrides.
+io::RunConfig loadRunConfig(const std::string& config_path, const std::string& mode, const std::string& coupling);
 }  // namespace legslam::apps

@@ -2,6 +2,7 @@
 // Boundary errors (legslam::Error) become one line on stderr and exit code 1.
 #include <CLI/CLI.hpp>
 #include <exception>
+#include <memory>
 #include <iostream>
 
 #include "commands.hpp"
@@ -15,6 +16,33 @@ int main(int argc, char** argv) {
   int exit_code = 0;
 
   // --- subcommands: each block registers one and sets exit_code from its callback ---
+  {
+    auto opts = std::make_shared<RunOptions>();
+    CLI::App* cmd = app.add_subcommand("run", "Run SLAM over a ROS1 bag and write trajectory, keyframes, map and summary");
+    cmd->add_option("bag", opts->bag, "ROS1 bag")->required()->check(CLI::ExistingFile);
+    cmd->add_option("--config,-c", opts->config, "YAML config (docs/config.md); defaults when omitted");
+    cmd->add_option("--out,-o", opts->out, "output directory")->required();
+    cmd->add_option("--mode,-m", opts->mode, "kinematic lane: off (baseline), serial, parallel (the paper's)");
+    cmd->add_option("--coupling-frame", opts->coupling_frame, "coupling z in the body frame (paper) or world frame");
+    cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file for metrics")->check(CLI::ExistingFile);
+    cmd->add_flag("--quiet,-q", opts->quiet, "no progress or summary output");
+    cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
+    cmd->callback([opts, &exit_code] { exit_code = runRun(*opts); });
+  }
+  {
+    auto opts = std::make_shared<CompareOptions>();
+    CLI::App* cmd = app.add_subcommand("compare", "Run off, serial and parallel on one bag and print the paper's table");
+    cmd->add_option("bag", opts->bag, "ROS1 bag")->required()->check(CLI::ExistingFile);
+    cmd->add_option("--config,-c", opts->config, "YAML config");
+    cmd->add_option("--out,-o", opts->out, "output directory (one sub-directory per mode)")->required();
+    cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file")->check(CLI::ExistingFile);
+    cmd->add_option("--name", opts->name, "dataset name in the table (default: from the bag path)");
+    cmd->add_option("--modes", opts->modes, "modes to run (default: off serial parallel)");
+    cmd->add_option("--coupling-frame", opts->coupling_frame, "body or world");
+    cmd->add_flag("--quiet,-q", opts->quiet, "no progress output");
+    cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
+    cmd->callback([opts, &exit_code] { exit_code = runCompare(*opts); });
+  }
 
   {  // eval
     auto opts = std::make_shared<EvalOptionsCli>();
@@ -34,6 +62,29 @@ int main(int argc, char** argv) {
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
     cmd->callback([opts, &exit_code] { exit_code = runEval(*opts); });
+  }
+  {  // sim
+    auto opts = std::make_shared<SimOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "sim",
+        "Simulate a quadruped trotting around a world's loop (16-ring LiDAR, 500 Hz IMU, leg odometry, 12 joints, "
+        "foot contacts) with realistic error sources (LiDAR ring elevation bias, LiDAR-IMU misalignment and clock "
+        "lag, IMU biases, leg-odometry scale/yaw/contact-chain errors). Writes DIR/data.bag (ROS1), "
+        "DIR/ground_truth.tum (T_world_base, 100 Hz), DIR/config.yaml (nominal calibration for `legslam run`) and "
+        "DIR/robot.urdf. The same seed gives the same bytes.");
+    cmd->add_option("--world,-w", opts->world, "world: factory or cocopark")->required();
+    cmd->add_option("--out,-o", opts->out, "output directory")->required();
+    cmd->add_option("--seed", opts->seed, "seed of the world and of every sensor error")->capture_default_str();
+    cmd->add_option("--length-m", opts->length_m, "scale the loop to about this length (m); 0 = full loop")
+        ->capture_default_str();
+    cmd->add_option("--duration-s", opts->duration_s, "stop after this many seconds (the loop is then not closed)")
+        ->capture_default_str();
+    cmd->add_option("--slip-rate", opts->slip_rate_per_min, "foot slips per minute (default off)")
+        ->capture_default_str();
+    cmd->add_flag("--no-errors", opts->no_errors, "ideal sensors: every simulated error source off");
+    cmd->add_flag("--uncompressed", opts->uncompressed, "write the bag without LZ4 compression");
+    cmd->add_flag("--quiet,-q", opts->quiet, "no summary output");
+    cmd->callback([opts, &exit_code] { exit_code = runSim(*opts); });
   }
 
   try {

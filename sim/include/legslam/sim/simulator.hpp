@@ -1,0 +1,89 @@
+#pragma once
+// The whole simulated run: a quadruped trotting around a world's loop, its IMU, LiDAR, leg odometry, joints
+// and foot contacts written to DIR/data.bag (ROS1), the truth to DIR/ground_truth.tum and /ground_truth, and
+// DIR/config.yaml with the NOMINAL calibration the user believes (the hidden errors below stay hidden).
+//
+// Default error sources are the physical causes of elevation drift (DESIGN.md), at realistic magnitudes:
+//   * LiDAR: common ring elevation bias 0.15 deg, per-ring errors, range noise, dropouts, foliage noise
+//     (LidarSimConfig); sparse structure and gait vibration come from the world and the motion;
+//   * LiDAR mounting rotation error 0.25 deg (lidar_rpy_error_deg) and a LiDAR clock lag of 3 ms
+//     (lidar_time_offset_s) between the config/stamps and reality;
+//   * IMU: white noise, bias random walk, turn-on biases, a 0.07 deg mounting rotation error (ImuSimConfig);
+//   * leg odometry: 2.5 % scale, 0.2 deg/s yaw-rate bias, 4 mm per-step contact-chain height error.
+// Nothing adds drift by construction: the estimator sees only what such sensors would produce.
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "legslam/sim/imu_sim.hpp"
+#include "legslam/sim/leg_sim.hpp"
+#include "legslam/sim/lidar_sim.hpp"
+#include "legslam/sim/motion.hpp"
+#include "legslam/sim/world.hpp"
+
+namespace legslam::sim {
+
+struct SimTopics {
+  std::string lidar = "/points_raw";
+  std::string imu = "/imu/data";
+  std::string leg_odometry = "/leg_odom";
+  std::string joint_states = "/joint_states";
+  std::string foot_contacts = "/foot_contacts";
+  std::string ground_truth = "/ground_truth";
+};
+
+/// Nominal mounting T_base_sensor (what config.yaml says) and the hidden errors of the real mounting:
+/// T_base_sensor_true = T_base_sensor_nominal * [Rz Ry Rx(error rpy), 0].
+struct SimExtrinsics {
+  Eigen::Vector3d lidar_translation{0.1, 0.0, 0.25};
+  Eigen::Vector3d lidar_rpy{0.0, 0.0, 0.0};                 ///< rad
+  Eigen::Vector3d lidar_rpy_error_deg{0.10, -0.20, 0.10};   ///< 0.24 deg mounting rotation error
+  Eigen::Vector3d imu_translation{0.0, 0.0, 0.05};
+  Eigen::Vector3d imu_rpy{0.0, 0.0, 0.0};                   ///< rad
+  Eigen::Vector3d imu_rpy_error_deg{0.05, 0.05, 0.0};       ///< 0.07 deg
+};
+
+struct SimConfig {
+  WorldConfig world;                  ///< name, seed, length_m
+  uint64_t seed = 1;                  ///< sensor noise seeds derive from it (world.seed is separate)
+  double duration_s = 0.0;            ///< 0 = the whole loop; otherwise the walk is cut after this many s
+  double start_time = 1000.0;         ///< s, epoch of the first sample (ROS times must be > 0)
+  MotionConfig motion;
+  ImuSimConfig imu;
+  LidarSimConfig lidar;
+  LegSimConfig leg;
+  SimExtrinsics extrinsics;
+  double lidar_time_offset_s = 0.003;  ///< LiDAR stamps = true time + offset (driver clock lag)
+  double ground_truth_rate_hz = 100.0;
+  SimTopics topics;
+  bool lz4 = true;                    ///< bag chunk compression
+  std::string urdf_path;              ///< written into config.yaml; empty = <source>/config/robots/quadruped.urdf
+};
+
+/// URDF text of the simulated robot for a leg geometry; config/robots/quadruped.urdf is this text for the
+/// default LegSimConfig (a test checks it). Each run writes it to DIR/robot.urdf.
+std::string quadrupedUrdf(const LegGeometry& geometry, double mass);
+
+/// DIR/config.yaml: the NOMINAL calibration for `legslam run` (no hidden mounting, clock or bias errors).
+std::string nominalConfigYaml(const SimConfig& config, const std::string& urdf_path);
+
+/// Human-readable list of every configurable value and its default (for --help and docs).
+std::string describeDefaults();
+
+struct SimResult {
+  double path_length_m = 0.0;
+  double duration_s = 0.0;
+  double wall_s = 0.0;
+  double realtime_factor = 0.0;       ///< duration_s / wall_s
+  size_t scans = 0, imu = 0, leg_odometry = 0, joint_states = 0, foot_contacts = 0, ground_truth = 0;
+  size_t messages = 0;
+  size_t lidar_points = 0;
+  double loop_closure_m = 0.0;        ///< |p_end - p_start| of the true trajectory
+  std::string bag_path, ground_truth_path, config_path;
+};
+
+/// Runs the simulation and writes DIR/data.bag, DIR/ground_truth.tum, DIR/config.yaml (creating DIR).
+/// Throws legslam::Error naming the field / path for a bad configuration or an unwritable directory.
+SimResult simulate(const SimConfig& config, const std::string& out_dir);
+
+}  // namespace legslam::sim
