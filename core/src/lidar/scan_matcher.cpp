@@ -9,12 +9,7 @@ namespace legslam {
 
 namespace {
 
-struct NormalEquations {
-  Matrix6d H = Matrix6d::Zero();
-  Vector6d g = Vector6d::Zero();
-  double weighted_sq = 0, weight_sum = 0;
-  int edges = 0, planes = 0;
-};
+using NormalEquations = MatchLinearization;
 
 // Mean and covariance of the neighbours.
 inline void neighbourMoments(const std::vector<Eigen::Vector3f>& pts, const Neighbors& nb, Eigen::Vector3d* mean,
@@ -30,24 +25,40 @@ inline void neighbourMoments(const std::vector<Eigen::Vector3f>& pts, const Neig
   *cov /= nb.count;
 }
 
-// Accumulates one residual block r (rows x 1) with Jacobian J (rows x 6) and weight w.
+// Accumulates one residual block r (rows x 1) with Jacobian J (rows x 6) under the Cauchy kernel: the IRLS
+// weight w = rho'(d^2) = 1 / (1 + d^2 / s^2) makes g the exact gradient of the robust cost.
 template <int Rows>
-inline void accumulate(const Eigen::Matrix<double, Rows, 6>& J, const Eigen::Matrix<double, Rows, 1>& r, double w,
-                       NormalEquations* ne) {
-  ne->H.noalias() += w * J.transpose() * J;
+inline void accumulate(const Eigen::Matrix<double, Rows, 6>& J, const Eigen::Matrix<double, Rows, 1>& r,
+                       double inv_scale2, NormalEquations* ne) {
+  const double d2 = r.squaredNorm();
+  const double w = 1.0 / (1.0 + d2 * inv_scale2);
+  const Matrix6d JtJ = J.transpose() * J;
+  ne->H.noalias() += w * JtJ;
+  ne->H_geometric += JtJ;
   ne->g.noalias() += w * J.transpose() * r;
-  ne->weighted_sq += w * r.squaredNorm();
+  ne->cost += 0.5 / inv_scale2 * std::log1p(d2 * inv_scale2);
+  ne->weighted_sq += w * d2;
   ne->weight_sum += w;
+}
+
+// Adjoint of T in the [rot; trans] ordering: maps a right-perturbation direction at T to the world frame.
+inline Matrix6d adjoint(const Pose3& T) {
+  const Eigen::Matrix3d R = T.R();
+  Matrix6d A = Matrix6d::Zero();
+  A.topLeftCorner<3, 3>() = R;
+  A.bottomRightCorner<3, 3>() = R;
+  A.bottomLeftCorner<3, 3>() = so3::hat(T.t) * R;
+  return A;
 }
 
 // Correspondences at pose T and the Gauss-Newton normal equations of the weighted point-to-line and
 // point-to-plane distances with respect to a right perturbation T * Exp([phi; rho]).
-NormalEquations buildNormalEquations(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
-                                     const MatcherConfig& cfg) {
+}  // namespace
+
+MatchLinearization linearizeScanToMap(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
+                                      const MatcherConfig& cfg) {
   NormalEquations ne;
   const Eigen::Matrix3d R = T.R();
-  const Eigen::Matrix3f Rf = R.cast<float>();
-  const Eigen::Vector3f tf = T.t.cast<float>();
   const int k = std::min(cfg.knn, Neighbors::kMax);
   const float max_sq = static_cast<float>(cfg.max_neighbor_dist * cfg.max_neighbor_dist);
   const double inv_scale2 = 1.0 / (cfg.robust_scale * cfg.robust_scale);
@@ -58,52 +69,54 @@ NormalEquations buildNormalEquations(const FeatureCloud& scan, const LocalMap& m
 
   if (map.edgeCount() >= static_cast<size_t>(k)) {
     for (const Eigen::Vector3f& p : scan.edges) {
-      const Eigen::Vector3f q = Rf * p + tf;
-      map.knnEdges(q, k, &nb);
+      const Eigen::Vector3d q = R * p.cast<double>() + T.t;  // double: residuals resolve sub-micrometre steps
+      map.knnEdges(q.cast<float>(), k, &nb);
       if (nb.count < k || nb.sq_dist[k - 1] > max_sq) continue;
       neighbourMoments(map.edges(), nb, &mean, &cov);
-      eig.computeDirect(cov);
+      eig.compute(cov);
       const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
       if (!(lambda(2) > cfg.line_eigen_ratio * lambda(1))) continue;
       const Eigen::Vector3d u = eig.eigenvectors().col(2);
       const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - u * u.transpose();
-      const Eigen::Vector3d r = P * (q.cast<double>() - mean);
+      const Eigen::Vector3d r = P * (q - mean);
       const double d2 = r.squaredNorm();
       if (d2 > cfg.max_residual * cfg.max_residual) continue;
       Eigen::Matrix<double, 3, 6> J;
       J.leftCols<3>() = -P * R * so3::hat(p.cast<double>());
       J.rightCols<3>() = P * R;
-      accumulate<3>(J, r, 1.0 / (1.0 + d2 * inv_scale2), &ne);
+      accumulate<3>(J, r, inv_scale2, &ne);
       ++ne.edges;
     }
   }
   if (map.planeCount() >= static_cast<size_t>(k)) {
     const double max_plane = cfg.plane_max_residual;
     for (const Eigen::Vector3f& p : scan.planes) {
-      const Eigen::Vector3f q = Rf * p + tf;
-      map.knnPlanes(q, k, &nb);
+      const Eigen::Vector3d q = R * p.cast<double>() + T.t;
+      map.knnPlanes(q.cast<float>(), k, &nb);
       if (nb.count < k || nb.sq_dist[k - 1] > max_sq) continue;
       neighbourMoments(map.planes(), nb, &mean, &cov);
-      eig.computeDirect(cov);
+      eig.compute(cov);
+      // Nearly collinear neighbours (one ring far away) leave the normal undetermined about their line.
+      if (eig.eigenvalues()(1) < cfg.plane_min_spread_ratio * eig.eigenvalues()(2)) continue;
+      // A thin set, not a collinear set plus an off-plane point (which passes the residual check at a corner).
+      if (eig.eigenvalues()(0) > cfg.plane_max_thickness_ratio * eig.eigenvalues()(1)) continue;
       const Eigen::Vector3d n = eig.eigenvectors().col(0);
       bool planar = true;
       for (int j = 0; j < nb.count && planar; ++j)
         planar = std::abs(n.dot(map.planes()[nb.index[j]].cast<double>() - mean)) <= max_plane;
       if (!planar) continue;
-      const double r = n.dot(q.cast<double>() - mean);
+      const double r = n.dot(q - mean);
       if (std::abs(r) > cfg.max_residual) continue;
       Eigen::Matrix<double, 1, 6> J;
       const Eigen::RowVector3d nR = n.transpose() * R;
       J.leftCols<3>() = -nR * so3::hat(p.cast<double>());
       J.rightCols<3>() = nR;
-      accumulate<1>(J, Eigen::Matrix<double, 1, 1>(r), 1.0 / (1.0 + r * r * inv_scale2), &ne);
+      accumulate<1>(J, Eigen::Matrix<double, 1, 1>(r), inv_scale2, &ne);
       ++ne.planes;
     }
   }
   return ne;
 }
-
-}  // namespace
 
 ScanMatcher::ScanMatcher(const MatcherConfig& config) : config_(config) {}
 
@@ -114,11 +127,10 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
       static_cast<int>(scan.planes.size()) < config_.min_planes)
     return res;
 
-  Eigen::Matrix<double, 6, Eigen::Dynamic> good_basis;  // orthonormal basis of the constrained directions
   Pose3 T = initial;
   NormalEquations ne;
   for (int it = 0; it < std::max(1, config_.max_iterations); ++it) {
-    ne = buildNormalEquations(scan, map, T, config_);
+    ne = linearizeScanToMap(scan, map, T, config_);
     res.iterations = it + 1;
     if (ne.edges + ne.planes < config_.min_matches) {
       res.edge_matches = ne.edges;
@@ -128,25 +140,31 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
     }
     if (it == 0) {
       // Degeneracy from the first linearization (as in LIO-SAM): weakly constrained eigen-directions are
-      // frozen for the whole solve, so the initial guess (the prior) keeps them.
-      Eigen::SelfAdjointEigenSolver<Matrix6d> eig(ne.H);
+      // frozen for the whole solve, so the initial guess (the prior) keeps them. The unweighted J^T J measures
+      // what the scene's geometry constrains, independently of how far the initial guess is off.
+      Eigen::SelfAdjointEigenSolver<Matrix6d> eig(ne.H_geometric);
       res.eigenvalues = eig.eigenvalues();
-      int good = 0;
       for (int i = 0; i < 6; ++i) {
-        if (res.eigenvalues(i) < config_.degeneracy_threshold) {
+        if (res.eigenvalues(i) < config_.degeneracy_threshold)
           res.degenerate_directions.col(res.degenerate_count++) = eig.eigenvectors().col(i);
-        } else {
-          ++good;
-        }
       }
       res.degenerate = res.degenerate_count > 0;
-      good_basis = eig.eigenvectors().rightCols(good);
     }
-    if (good_basis.cols() == 0) break;
-    // Gauss-Newton step restricted to the constrained subspace: xi = B y, (B^T H B) y = -B^T g.
-    const Eigen::MatrixXd Hr = good_basis.transpose() * ne.H * good_basis;
-    const Eigen::VectorXd gr = good_basis.transpose() * ne.g;
-    const Vector6d xi = good_basis * Hr.ldlt().solve(-gr);
+    const int nd = res.degenerate_count;
+    if (nd == 6) break;
+    Vector6d xi;
+    if (nd == 0) {
+      xi = ne.H.ldlt().solve(-ne.g);
+    } else {
+      // The frozen directions are world-frame motions of the initial pose; carried to the current pose's
+      // tangent with the adjoint, so that the same world motion stays frozen while the pose changes.
+      const Eigen::MatrixXd D = adjoint(T).inverse() * adjoint(initial) * res.degenerate_directions.leftCols(nd);
+      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(D);
+      const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(6, 6);
+      const Eigen::MatrixXd B = Q.rightCols(6 - nd);  // orthonormal complement of the frozen directions
+      // Gauss-Newton step restricted to the constrained subspace: xi = B y, (B^T H B) y = -B^T g.
+      xi = B * (B.transpose() * ne.H * B).ldlt().solve(-B.transpose() * ne.g);
+    }
     if (!xi.allFinite()) break;
     T = T.retract(xi);
     if (xi.head<3>().norm() < config_.convergence_rot && xi.tail<3>().norm() < config_.convergence_trans) {

@@ -13,9 +13,15 @@ struct MatcherConfig {
   double max_neighbor_dist = 1.0;    ///< the k-th neighbour must be this close, m (LIO-SAM: 1 m)
   double line_eigen_ratio = 3.0;     ///< edge neighbours form a line when the largest eigenvalue is this many times the middle one
   double plane_max_residual = 0.2;   ///< every neighbour must lie this close to the fitted plane, m (LIO-SAM: 0.2)
+  /// Plane neighbours must spread in two directions: middle eigenvalue of their covariance at least this
+  /// fraction of the largest (rejects nearly collinear sets, whose normal is undetermined).
+  double plane_min_spread_ratio = 0.01;
+  /// and the smallest eigenvalue at most this fraction of the middle one (rejects sets that straddle a corner).
+  double plane_max_thickness_ratio = 0.1;
   double robust_scale = 0.1;         ///< Cauchy kernel scale on point-to-line / point-to-plane distance, m
   double max_residual = 1.0;         ///< correspondences with a larger distance are dropped, m
-  /// An eigenvalue of J^T W J (at the first iteration) below this marks a degenerate direction (LIO-SAM: 100).
+  /// An eigenvalue of the unweighted J^T J (first iteration; residuals in m, tangent [rad; m]) below this marks
+  /// a degenerate direction (LIO-SAM: 100).
   double degeneracy_threshold = 100.0;
   int min_edges = 10;                ///< fewer edge features than this: the scan is not matched (ok = false)
   int min_planes = 100;              ///< fewer planar features than this: not matched
@@ -30,13 +36,29 @@ struct MatchResult {
   bool degenerate = false;
   int iterations = 0;
   int edge_matches = 0, plane_matches = 0;
-  Vector6d eigenvalues = Vector6d::Zero();  ///< of J^T W J at the first iteration, ascending
+  Vector6d eigenvalues = Vector6d::Zero();  ///< of the unweighted J^T J at the first iteration, ascending
   Matrix6d degenerate_directions = Matrix6d::Zero();  ///< columns: unit eigenvectors of the degenerate directions, rest zero
   int degenerate_count = 0;                ///< number of degenerate directions
   Matrix6d information = Matrix6d::Zero();  ///< J^T W J at the solution, [rot; trans] tangent on the right, residuals in m
   double rmse = 0;  ///< weighted RMS point-to-feature distance at the solution, m
   bool ok = false;  ///< enough features and matches
 };
+
+/// Normal equations of one linearization of the robust scan-to-map cost at a pose (the correspondences are
+/// searched at that pose). cost = sum of (s^2/2) log(1 + d^2/s^2) over the point-to-line and point-to-plane
+/// distances d (Cauchy, s = robust_scale); g is its gradient and H the Gauss-Newton J^T W J with respect to
+/// the right perturbation T * Exp([phi; rho]).
+struct MatchLinearization {
+  Matrix6d H = Matrix6d::Zero();
+  Matrix6d H_geometric = Matrix6d::Zero();  ///< unweighted J^T J of the same correspondences
+  Vector6d g = Vector6d::Zero();
+  double cost = 0;
+  double weighted_sq = 0, weight_sum = 0;  ///< sum of w d^2 and of w (for the weighted RMS)
+  int edges = 0, planes = 0;               ///< correspondences used
+};
+
+MatchLinearization linearizeScanToMap(const FeatureCloud& scan_sensor, const LocalMap& map,
+                                      const Pose3& T_world_sensor, const MatcherConfig& config);
 
 class ScanMatcher {
  public:

@@ -1,0 +1,186 @@
+// Scan-to-map matching on ray-cast scenes: recovery of a known offset, gradient against numeric
+// differentiation, degeneracy in a corridor.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include "core/test_lidar_scene.hpp"
+#include "legslam/core/lidar/feature_extractor.hpp"
+#include "legslam/core/lidar/scan_matcher.hpp"
+#include "legslam/core/lidar/voxel_grid.hpp"
+
+namespace legslam {
+namespace {
+
+test::Scene roomWithBoxes() {
+  test::Scene scene;
+  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitX(), 25.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitX(), 20.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitY(), 18.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 15.0});
+  scene.boxes.push_back({Eigen::Vector3d(10, 4, -1), Eigen::Vector3d(12, 6, 3)});
+  scene.boxes.push_back({Eigen::Vector3d(-9, -7, -1), Eigen::Vector3d(-6, -5, 1)});
+  scene.boxes.push_back({Eigen::Vector3d(3, -12, -1), Eigen::Vector3d(5, -9, 4)});
+  scene.boxes.push_back({Eigen::Vector3d(-14, 6, -1), Eigen::Vector3d(-12, 9, 2)});
+  scene.boxes.push_back({Eigen::Vector3d(16, -5, -1), Eigen::Vector3d(17, -4, 5)});
+  return scene;
+}
+
+Pose3 poseXYZYaw(double x, double y, double z, double yaw_deg, double roll_deg = 0, double pitch_deg = 0) {
+  const Eigen::Quaterniond q = Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(pitch_deg * M_PI / 180, Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(roll_deg * M_PI / 180, Eigen::Vector3d::UnitX());
+  return {q, Eigen::Vector3d(x, y, z)};
+}
+
+// A world-frame feature map from scans taken at the given poses (as a keyframe map would be).
+LocalMap buildMap(const test::Scene& scene, const LidarModel& model, const std::vector<Pose3>& poses,
+                  const FeatureExtractor& extractor) {
+  std::vector<Eigen::Vector3f> edges, planes;
+  for (const Pose3& T : poses) {
+    const FeatureCloud f = extractor.extract(test::scanScene(scene, model, T));
+    const Eigen::Matrix3f R = T.R().cast<float>();
+    const Eigen::Vector3f t = T.t.cast<float>();
+    for (const auto& p : f.edges) edges.push_back(R * p + t);
+    for (const auto& p : f.planes) planes.push_back(R * p + t);
+  }
+  LocalMap map;
+  map.build(voxelDownsample(edges, 0.2), voxelDownsample(planes, 0.4));
+  return map;
+}
+
+double rotationErrorDeg(const Pose3& a, const Pose3& b) {
+  return so3::log(a.q.conjugate() * b.q).norm() * 180.0 / M_PI;
+}
+
+TEST(ScanMatcher, RecoversOffsetInRoomWithBoxes) {
+  LidarModel model;
+  const test::Scene scene = roomWithBoxes();
+  FeatureExtractor extractor(model, FeatureConfig{});
+  const LocalMap map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1.5, 0.5, 0, 10)}, extractor);
+  ASSERT_GT(map.edgeCount(), 50u);
+  ASSERT_GT(map.planeCount(), 1000u);
+
+  const Pose3 truth = poseXYZYaw(0.8, 0.3, 0.05, 5, 1, -1);
+  const FeatureCloud scan = extractor.extract(test::scanScene(scene, model, truth));
+  // 0.3 m and 3 deg away from the truth.
+  Vector6d offset;
+  offset << Eigen::Vector3d(0.5, -0.6, 0.8).normalized() * (3.0 * M_PI / 180), Eigen::Vector3d(0.2, -0.2, 0.1);
+  const Pose3 initial = truth.retract(offset);
+
+  const ScanMatcher matcher(MatcherConfig{});
+  const MatchResult r = matcher.match(scan, map, initial);
+  EXPECT_TRUE(r.ok);
+  EXPECT_TRUE(r.converged);
+  EXPECT_FALSE(r.degenerate) << r.eigenvalues.transpose();
+  EXPECT_LT((r.pose.t - truth.t).norm(), 0.01);
+  EXPECT_LT(rotationErrorDeg(r.pose, truth), 0.1);
+  EXPECT_GT(r.edge_matches, 20);
+  EXPECT_GT(r.plane_matches, 500);
+  EXPECT_LT(r.rmse, 0.03);
+  // Information is symmetric positive definite and agrees with a fresh linearization at the solution.
+  const MatchLinearization lin = linearizeScanToMap(scan, map, r.pose, MatcherConfig{});
+  EXPECT_LT((r.information - lin.H).norm(), 0.05 * lin.H.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix6d>(r.information).eigenvalues().minCoeff(), 100.0);
+}
+
+TEST(ScanMatcher, GradientMatchesNumericDifferentiationOfTheRobustCost) {
+  LidarModel model;
+  const test::Scene scene = roomWithBoxes();
+  FeatureExtractor extractor(model, FeatureConfig{});
+  const LocalMap map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0)}, extractor);
+  const FeatureCloud scan = extractor.extract(test::scanScene(scene, model, poseXYZYaw(0.5, 0.2, 0, 3)));
+  MatcherConfig cfg;
+  const Pose3 T = poseXYZYaw(0.55, 0.17, 0.02, 3.5, 0.3, -0.2);
+  const double eps = 1e-6;
+  std::vector<Pose3> probes{T};
+  for (int i = 0; i < 6; ++i) {
+    for (const double sign : {-1.0, 1.0}) {
+      Vector6d d = Vector6d::Zero();
+      d(i) = sign * eps;
+      probes.push_back(T.retract(d));
+    }
+  }
+  // Keep the features whose correspondence exists at all probe poses or at none (a feature whose neighbour
+  // set flips between probes would make the cost jump).
+  FeatureCloud stable;
+  auto keep = [&](const Eigen::Vector3f& p, bool edge) {
+    FeatureCloud one;
+    (edge ? one.edges : one.planes).push_back(p);
+    const int base = linearizeScanToMap(one, map, T, cfg).edges + linearizeScanToMap(one, map, T, cfg).planes;
+    for (const Pose3& P : probes) {
+      const MatchLinearization l = linearizeScanToMap(one, map, P, cfg);
+      if (l.edges + l.planes != base) return;
+    }
+    (edge ? stable.edges : stable.planes).push_back(p);
+  };
+  for (const auto& p : scan.edges) keep(p, true);
+  for (const auto& p : scan.planes) keep(p, false);
+  EXPECT_GT(stable.edges.size() + stable.planes.size(), 0.98 * (scan.edges.size() + scan.planes.size()));
+
+  const MatchLinearization lin = linearizeScanToMap(stable, map, T, cfg);
+  ASSERT_GT(lin.edges, 10);
+  ASSERT_GT(lin.planes, 200);
+  for (int i = 0; i < 6; ++i) {
+    const MatchLinearization minus = linearizeScanToMap(stable, map, probes[1 + 2 * i], cfg);
+    const MatchLinearization plus = linearizeScanToMap(stable, map, probes[2 + 2 * i], cfg);
+    const double numeric = (plus.cost - minus.cost) / (2 * eps);
+    EXPECT_NEAR(numeric, lin.g(i), 1e-3 * std::max(1.0, std::abs(lin.g(i)))) << "component " << i;
+  }
+  // H is the Gauss-Newton J^T W J: symmetric, positive semi-definite, and H_geometric >= H (weights <= 1).
+  EXPECT_LT((lin.H - lin.H.transpose()).norm(), 1e-9 * lin.H.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix6d>(lin.H_geometric - lin.H).eigenvalues().minCoeff(), -1e-6);
+}
+
+TEST(ScanMatcher, CorridorAlongTrackTranslationIsDegenerateAndLeftUntouched) {
+  LidarModel model;
+  test::Scene corridor;  // infinitely long along x
+  corridor.planes.push_back({Eigen::Vector3d::UnitZ(), -1.5});
+  corridor.planes.push_back({Eigen::Vector3d::UnitY(), 3.0});
+  corridor.planes.push_back({-Eigen::Vector3d::UnitY(), 3.0});
+  FeatureExtractor extractor(model, FeatureConfig{});
+  // A keyframe map of five scans along the corridor (a single 16-ring scan leaves the ground sparse).
+  const LocalMap map = buildMap(corridor, model,
+                                {poseXYZYaw(-3, 0, 0, 0), poseXYZYaw(-1.5, 0.2, 0.1, 1), poseXYZYaw(0, 0, 0, 0),
+                                 poseXYZYaw(1.5, -0.2, -0.1, -1), poseXYZYaw(3, 0, 0, 0)},
+                                extractor);
+  const Pose3 truth = poseXYZYaw(1.0, 0.3, 0.0, 2);
+  const FeatureCloud scan = extractor.extract(test::scanScene(corridor, model, truth));
+  const Pose3 initial = poseXYZYaw(1.3, 0.1, 0.1, 5, 1.0, -1.0);
+
+  MatcherConfig cfg;
+  cfg.min_edges = 0;
+  const MatchResult r = ScanMatcher(cfg).match(scan, map, initial);
+  ASSERT_TRUE(r.ok);
+  EXPECT_TRUE(r.degenerate);
+  EXPECT_EQ(r.degenerate_count, 1) << r.eigenvalues.transpose();
+  // The degenerate direction is the along-corridor translation: in the initial pose's frame that is R0^T e_x.
+  const Vector6d d = r.degenerate_directions.col(0);
+  EXPECT_LT(d.head<3>().norm(), 1e-3);
+  EXPECT_GT(std::abs(d.tail<3>().dot(initial.R().transpose() * Eigen::Vector3d::UnitX())), 0.999);
+  // Constrained components recovered, the along-track position kept from the initial guess.
+  // The solution moved nowhere along the frozen direction, and so kept the along-track position.
+  EXPECT_LT(std::abs(initial.localCoordinates(r.pose).dot(d)), 1e-3);
+  EXPECT_NEAR(r.pose.t.x(), initial.t.x(), 0.01);
+  EXPECT_NEAR(r.pose.t.y(), truth.t.y(), 0.01);
+  EXPECT_NEAR(r.pose.t.z(), truth.t.z(), 0.01);
+  EXPECT_LT(rotationErrorDeg(r.pose, truth), 0.1);
+  // The strongly constrained directions are far above the threshold.
+  EXPECT_LT(r.eigenvalues(0), cfg.degeneracy_threshold / 10);
+  EXPECT_GT(r.eigenvalues(1), cfg.degeneracy_threshold) << r.eigenvalues.transpose();
+}
+
+TEST(ScanMatcher, TooFewFeaturesIsNotOk) {
+  LidarModel model;
+  LocalMap map;
+  map.build({}, {Eigen::Vector3f(1, 0, 0)});
+  FeatureCloud scan;
+  scan.planes.assign(50, Eigen::Vector3f(1, 0, 0));
+  const MatchResult r = ScanMatcher(MatcherConfig{}).match(scan, map, poseXYZYaw(1, 2, 3, 4));
+  EXPECT_FALSE(r.ok);
+  EXPECT_NEAR((r.pose.t - Eigen::Vector3d(1, 2, 3)).norm(), 0.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace legslam
