@@ -1,0 +1,230 @@
+#include "run_pipeline.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "legslam/core/error.hpp"
+#include "legslam/core/estimator/estimator.hpp"
+#include "legslam/eval/metrics.hpp"
+#include "legslam/io/bag_reader.hpp"
+#include "legslam/io/metrics_json.hpp"
+#if __has_include("legslam/io/point_cloud_files.hpp")
+#include "legslam/io/point_cloud_files.hpp"
+#define LEGSLAM_HAVE_PCD_WRITER 1
+#endif
+#include "legslam/io/trajectory_io.hpp"
+
+namespace legslam::apps {
+
+namespace {
+
+std::atomic<bool> g_interrupted{false};  // the one process-wide flag a signal handler can set
+
+void onSigint(int) { g_interrupted = true; }
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+double peakRssMb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+  }
+  return 0.0;
+}
+
+/// Progress on stderr: a bar on a terminal, a line every 10% otherwise, nothing when quiet.
+class Progress {
+ public:
+  Progress(bool quiet, std::string label) : quiet_(quiet), tty_(isatty(STDERR_FILENO)), label_(std::move(label)) {}
+  void update(double fraction, double bag_seconds, double wall_seconds) {
+    if (quiet_) return;
+    const int pct = static_cast<int>(fraction * 100.0);
+    const double rtf = wall_seconds > 0 ? bag_seconds / wall_seconds : 0.0;
+    const double eta = fraction > 1e-3 ? wall_seconds * (1.0 - fraction) / fraction : 0.0;
+    if (tty_) {
+      if (pct == last_pct_) return;
+      const int width = 30, filled = pct * width / 100;
+      std::fprintf(stderr, "\r%s [%s%s] %3d%%  %.1fx real time  ETA %.0f s ", label_.c_str(),
+                   std::string(filled, '#').c_str(), std::string(width - filled, '.').c_str(), pct, rtf, eta);
+      std::fflush(stderr);
+    } else if (pct / 10 != last_pct_ / 10) {
+      std::fprintf(stderr, "%s: %d%% (%.1fx real time, ETA %.0f s)\n", label_.c_str(), pct, rtf, eta);
+    }
+    last_pct_ = pct;
+  }
+  void done() {
+    if (!quiet_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  bool quiet_, tty_;
+  std::string label_;
+  int last_pct_ = -1;
+};
+
+}  // namespace
+
+void installInterruptHandler() { std::signal(SIGINT, onSigint); }
+bool interrupted() { return g_interrupted; }
+
+nlohmann::json runPipeline(const RunRequest& req) {
+  namespace fs = std::filesystem;
+  const auto wall_start = std::chrono::steady_clock::now();
+  std::error_code ec;
+  fs::create_directories(req.out_dir, ec);
+  if (ec || !fs::is_directory(req.out_dir)) throw Error(req.out_dir + ": cannot create output directory");
+
+  const EstimatorConfig& ec_cfg = req.config.estimator;
+  Estimator estimator(ec_cfg);
+  io::BagTopics topics = req.config.topics;
+  if (ec_cfg.kinematic.mode == FusionMode::kOff) topics.leg_odometry.clear();
+  topics.joint_states.clear();   // read by FK from raw joints only
+  topics.foot_contacts.clear();
+  if (!req.ground_truth_file.empty()) topics.ground_truth.clear();
+
+  Trajectory gt_from_bag;
+  Progress progress(req.quiet, req.label.empty() ? "run" : req.label);
+  io::MeasurementSink sink;
+  sink.on_imu = [&](const ImuSample& s) { estimator.addImu(s); };
+  sink.on_leg_odometry = [&](const LegOdometry& o) { estimator.addLegOdometry(o); };
+  sink.on_scan = [&](const Scan& s) { estimator.addScan(s); };
+  sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
+  double first_scan = -1, last_scan = -1;
+  auto on_scan = sink.on_scan;
+  sink.on_scan = [&, on_scan](const Scan& s) {
+    if (first_scan < 0) first_scan = s.stamp;
+    last_scan = s.stamp;
+    on_scan(s);
+  };
+  sink.on_progress = [&](double fraction) {
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    progress.update(fraction, last_scan > first_scan ? last_scan - first_scan : 0.0, wall);
+    return !interrupted();
+  };
+
+  io::BagReadStats stats;
+  std::optional<Error> read_error;
+  try {
+    stats = io::readBag(req.bag, topics, sink);
+  } catch (const Error& e) {
+    read_error = e;
+  }
+  progress.done();
+  estimator.finish();
+  const bool completed = !read_error && !stats.stopped_early && !interrupted();
+
+  const Trajectory trajectory = estimator.trajectory();
+  const Trajectory keyframes = estimator.keyframePoses();
+  const fs::path out(req.out_dir);
+  io::writeTum((out / "trajectory.tum").string(), trajectory);
+  io::writeTum((out / "trajectory_online.tum").string(), estimator.onlineTrajectory());
+  io::writeTum((out / "keyframes.tum").string(), keyframes);
+  const Trajectory kinematic = estimator.kinematicPoses();
+  if (!kinematic.empty()) io::writeTum((out / "kinematic_lane.tum").string(), kinematic);
+  size_t map_points = 0;
+  if (req.write_map) {
+    const auto map = estimator.globalMap();
+    map_points = map.size();
+#ifdef LEGSLAM_HAVE_PCD_WRITER
+    io::writePcdBinary((out / "map.pcd").string(), map);
+#endif
+  }
+
+  const EstimatorDiagnostics& d = estimator.diagnostics();
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  const double data_s = (last_scan > first_scan) ? last_scan - first_scan : 0.0;
+
+  nlohmann::json j;
+  j["mode"] = toString(ec_cfg.kinematic.mode);
+  j["coupling_frame"] = ec_cfg.kinematic.coupling_frame == CouplingFrame::kBody ? "body" : "world";
+  j["bag"] = req.bag;
+  j["config"] = req.config.source;
+  j["completed"] = completed;
+  j["counts"] = {{"scans", d.scans},
+                 {"keyframes", d.keyframes},
+                 {"factors", d.factors},
+                 {"imu", stats.imu},
+                 {"leg_odometry", stats.leg_odometry},
+                 {"map_points", map_points}};
+  j["timing"] = {{"scan_median_ms", percentile(d.scan_ms, 0.5)},
+                 {"scan_p99_ms", percentile(d.scan_ms, 0.99)},
+                 {"backend_median_ms", percentile(d.backend_ms, 0.5)},
+                 {"backend_p99_ms", percentile(d.backend_ms, 0.99)},
+                 {"wall_s", wall_s},
+                 {"data_s", data_s},
+                 {"realtime_factor", wall_s > 0 ? data_s / wall_s : 0.0}};
+  j["memory"] = {{"peak_rss_mb", peakRssMb()}};
+  j["diagnostics"] = {{"degenerate_scans", d.degenerate_scans},
+                      {"failed_matches", d.failed_matches},
+                      {"rejected_matches", d.rejected_matches},
+                      {"divergence_episodes", d.divergence_episodes},
+                      {"scans_without_time", d.scans_without_time},
+                      {"scans_waiting_for_imu", d.scans_waiting_for_imu},
+                      {"imu_gaps", d.imu_gaps},
+                      {"imu_out_of_order", d.imu_out_of_order},
+                      {"dropped_points", stats.dropped_points},
+                      {"dropped_messages", stats.dropped_messages},
+                      {"leg_odometry_keyframes", d.leg_odometry_keyframes},
+                      {"leg_odometry_missing", d.leg_odometry_missing},
+                      {"leg_odometry_resets", d.leg_odometry_resets},
+                      {"kinematic_lane_active", d.kinematic_lane_active},
+                      {"warnings", d.warnings}};
+  std::vector<std::string> warnings = stats.warnings;
+  if (ec_cfg.kinematic.mode != FusionMode::kOff && !d.kinematic_lane_active) {
+    warnings.push_back("no usable leg odometry on '" + req.config.topics.leg_odometry +
+                       "': the kinematic lane was inactive and the run is the baseline");
+  }
+  if (d.scans_without_time > 0) warnings.push_back("scans without per-point time: deskewing was off for them");
+  j["warnings"] = warnings;
+
+  // Metrics: against ground truth when there is one, else the loop discrepancy of the estimate alone.
+  Trajectory gt = gt_from_bag;
+  if (!req.ground_truth_file.empty()) gt = io::readTum(req.ground_truth_file);
+  bool diverged = !completed && !interrupted();
+  eval::Metrics metrics;
+  bool have_metrics = false;
+  if (trajectory.size() >= 2) {
+    try {
+      metrics = gt.empty() ? eval::evaluateWithoutGroundTruth(trajectory) : eval::evaluate(trajectory, gt);
+      have_metrics = true;
+    } catch (const Error& e) {
+      warnings.push_back(std::string("metrics not computed: ") + e.what());
+      j["warnings"] = warnings;
+    }
+  }
+  for (const StampedPose& p : trajectory) {
+    if (!p.pose.t.allFinite()) diverged = true;
+  }
+  if (have_metrics) {
+    j["metrics"] = io::metricsToJson(metrics);
+    if (metrics.has_ground_truth && std::isfinite(metrics.ate_max) && metrics.ate_max > req.divergence_error_m) {
+      diverged = true;
+    }
+  }
+  j["diverged"] = diverged;
+  const std::string tmp = (out / "summary.json.tmp").string();
+  {
+    std::ofstream f(tmp);
+    f << j.dump(2) << "\n";
+    if (!f) throw Error(tmp + ": cannot write");
+  }
+  fs::rename(tmp, out / "summary.json");
+  if (read_error) throw *read_error;
+  return j;
+}
+
+}  // namespace legslam::apps

@@ -1,0 +1,32 @@
+#pragma once
+// YAML configuration: one file maps onto the config structs key by key (docs/config.md lists every key).
+// Unknown keys and out-of-range values are errors that name the file and the key.
+#include <string>
+#include <vector>
+
+#include "legslam/core/estimator/estimator_config.hpp"
+#include "legslam/io/bag_reader.hpp"
+
+namespace legslam::io {
+
+/// The robot model, used by FK from raw joints.
+struct RobotConfig {
+  std::string urdf;                     ///< path (relative paths are resolved against the config file)
+  std::vector<std::string> foot_links;  ///< foot link names in the URDF
+};
+
+struct RunConfig {
+  BagTopics topics{"/points_raw", "/imu/data", "/leg_odom", "", "", ""};
+  EstimatorConfig estimator;
+  RobotConfig robot;
+  std::string source;  ///< the file it was read from ("" for defaults)
+};
+
+/// Reads a YAML config file over the defaults; throws legslam::Error naming the file and key on any problem.
+RunConfig loadConfig(const std::string& path);
+/// Parses YAML text (source names it in errors).
+RunConfig parseConfig(const std::string& yaml_text, const std::string& source);
+/// The effective configuration as YAML (every key, defaults included), loadable by loadConfig.
+std::string dumpConfig(const RunConfig& config);
+
+}  // namespace legslam::io

@@ -1,0 +1,384 @@
+#include "legslam/io/config_loader.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include "legslam/core/error.hpp"
+
+namespace legslam::io {
+
+namespace {
+
+/// Roll, pitch, yaw of R = Rz(yaw) * Ry(pitch) * Rx(roll).
+Eigen::Vector3d rpyOf(const Eigen::Matrix3d& R) {
+  return {std::atan2(R(2, 1), R(2, 2)), std::asin(std::clamp(-R(2, 0), -1.0, 1.0)), std::atan2(R(1, 0), R(0, 0))};
+}
+
+Eigen::Quaterniond fromRpy(const Eigen::Vector3d& rpy) {
+  return Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX());
+}
+
+/// Walks one YAML mapping, reading known keys and rejecting the rest; errors name "file: key.path".
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string source, std::string path)
+      : node_(node), source_(std::move(source)), path_(std::move(path)) {
+    if (node_ && !node_.IsNull() && !node_.IsMap()) fail("", "expected a mapping");
+  }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw Error(source_ + ": config key '" + join(key) + "': " + what);
+  }
+
+  std::string join(const std::string& key) const { return path_.empty() ? key : (key.empty() ? path_ : path_ + "." + key); }
+
+  Section child(const std::string& key) {
+    seen_.insert(key);
+    return Section(node_ ? node_[key] : YAML::Node(), source_, join(key));
+  }
+
+  template <typename T>
+  void get(const std::string& key, T& value) {
+    seen_.insert(key);
+    if (!node_ || !node_[key]) return;
+    try {
+      value = node_[key].as<T>();
+    } catch (const YAML::Exception&) {
+      fail(key, std::string("expected ") + typeName<T>());
+    }
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(value)) fail(key, "expected a finite number");
+    }
+  }
+
+  void getPositive(const std::string& key, double& value) {
+    get(key, value);
+    if (!(value > 0)) fail(key, "expected a positive number, got " + std::to_string(value));
+  }
+  void getNonNegative(const std::string& key, double& value) {
+    get(key, value);
+    if (value < 0) fail(key, "expected a number >= 0, got " + std::to_string(value));
+  }
+  void getPositiveInt(const std::string& key, int& value) {
+    get(key, value);
+    if (value <= 0) fail(key, "expected a positive integer, got " + std::to_string(value));
+  }
+  void getProbability(const std::string& key, double& value) {
+    get(key, value);
+    if (value < 0 || value > 1) fail(key, "expected a number in [0, 1]");
+  }
+
+  template <int N>
+  void getVector(const std::string& key, Eigen::Matrix<double, N, 1>& value, bool positive) {
+    seen_.insert(key);
+    if (!node_ || !node_[key]) return;
+    std::vector<double> v;
+    try {
+      v = node_[key].as<std::vector<double>>();
+    } catch (const YAML::Exception&) {
+      fail(key, "expected a list of " + std::to_string(N) + " numbers");
+    }
+    if (static_cast<int>(v.size()) != N) {
+      fail(key, "expected a list of " + std::to_string(N) + " numbers, got " + std::to_string(v.size()));
+    }
+    for (int i = 0; i < N; ++i) {
+      if (!std::isfinite(v[i]) || (positive && !(v[i] > 0))) {
+        fail(key, positive ? "expected positive finite numbers" : "expected finite numbers");
+      }
+      value[i] = v[i];
+    }
+  }
+
+  void getPose(const std::string& key, Pose3& pose) {
+    Section s = child(key);
+    Eigen::Vector3d t = pose.t;
+    Eigen::Vector3d rpy = rpyOf(pose.R());
+    s.getVector<3>("translation", t, false);
+    s.getVector<3>("rpy", rpy, false);
+    s.done();
+    pose = Pose3(fromRpy(rpy), t);
+  }
+
+  bool has(const std::string& key) const { return node_ && node_[key]; }
+
+  /// Every key present must have been read.
+  void done() const {
+    if (!node_ || !node_.IsMap()) return;
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      if (!seen_.count(key)) fail(key, "unknown key (see docs/config.md for the schema)");
+    }
+  }
+
+ private:
+  template <typename T>
+  static const char* typeName() {
+    if constexpr (std::is_same_v<T, bool>) return "true or false";
+    else if constexpr (std::is_integral_v<T>) return "an integer";
+    else if constexpr (std::is_floating_point_v<T>) return "a number";
+    else if constexpr (std::is_same_v<T, std::string>) return "a string";
+    else return "a list of strings";
+  }
+
+  YAML::Node node_;
+  std::string source_, path_;
+  std::set<std::string> seen_;
+};
+
+void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c) {
+  Section top(root, source, "");
+  {
+    Section s = top.child("topics");
+    s.get("lidar", c.topics.lidar);
+    s.get("imu", c.topics.imu);
+    s.get("leg_odometry", c.topics.leg_odometry);
+    s.get("joint_states", c.topics.joint_states);
+    s.get("foot_contacts", c.topics.foot_contacts);
+    s.get("ground_truth", c.topics.ground_truth);
+    s.done();
+    if (c.topics.lidar.empty()) s.fail("lidar", "expected a topic name");
+    if (c.topics.imu.empty()) s.fail("imu", "expected a topic name");
+  }
+  EstimatorConfig& e = c.estimator;
+  {
+    Section s = top.child("extrinsics");
+    s.getPose("lidar", e.extrinsics.base_lidar);
+    s.getPose("imu", e.extrinsics.base_imu);
+    s.done();
+  }
+  {
+    Section s = top.child("lidar");
+    s.getPositiveInt("rings", e.lidar.rings);
+    s.getPositiveInt("columns", e.lidar.columns);
+    Eigen::Vector2d fov(e.lidar.vertical_fov_min_deg, e.lidar.vertical_fov_max_deg);
+    s.getVector<2>("vertical_fov_deg", fov, false);
+    if (!(fov[0] < fov[1])) s.fail("vertical_fov_deg", "expected [min, max] with min < max");
+    e.lidar.vertical_fov_min_deg = fov[0];
+    e.lidar.vertical_fov_max_deg = fov[1];
+    s.getNonNegative("min_range", e.lidar.min_range);
+    s.getPositive("max_range", e.lidar.max_range);
+    s.getPositive("scan_rate_hz", e.lidar.scan_rate_hz);
+    s.done();
+    if (e.lidar.min_range >= e.lidar.max_range) s.fail("min_range", "expected min_range < max_range");
+  }
+  {
+    Section s = top.child("imu");
+    double rate = 0, gravity = -e.imu.noise.gravity.z();
+    s.get("rate_hz", rate);
+    s.getPositive("acc_noise", e.imu.noise.acc_noise);
+    s.getPositive("gyro_noise", e.imu.noise.gyro_noise);
+    s.getPositive("acc_bias_walk", e.imu.noise.acc_bias_walk);
+    s.getPositive("gyro_bias_walk", e.imu.noise.gyro_bias_walk);
+    s.getPositive("integration_sigma", e.imu.noise.integration_sigma);
+    s.getPositive("gravity", gravity);
+    if (gravity < 9.0 || gravity > 10.5) s.fail("gravity", "expected a value near 9.81 (m/s^2)");
+    e.imu.noise.gravity = Eigen::Vector3d(0, 0, -gravity);
+    s.get("use_orientation", e.imu.use_orientation);
+    s.getPositive("init_window", e.imu.init_window);
+    s.getPositive("max_gap", e.imu.max_gap);
+    s.getPositive("bias_prior_acc_sigma", e.imu.bias_prior_acc_sigma);
+    s.getPositive("bias_prior_gyro_sigma", e.imu.bias_prior_gyro_sigma);
+    s.done();
+  }
+  {
+    Section s = top.child("robot");
+    s.get("urdf", c.robot.urdf);
+    s.get("foot_links", c.robot.foot_links);
+    s.done();
+    if (!c.robot.urdf.empty() && !source.empty()) {
+      const std::filesystem::path p(c.robot.urdf);
+      if (p.is_relative()) c.robot.urdf = (std::filesystem::path(source).parent_path() / p).string();
+    }
+  }
+  {
+    Section s = top.child("features");
+    s.getPositiveInt("curvature_half_window", e.features.curvature_half_window);
+    s.getPositive("edge_threshold", e.features.edge_threshold);
+    s.getPositive("surf_threshold", e.features.surf_threshold);
+    s.getPositiveInt("sectors_per_ring", e.features.sectors_per_ring);
+    s.getPositiveInt("edges_per_sector", e.features.edges_per_sector);
+    s.getPositive("occlusion_depth_jump", e.features.occlusion_depth_jump);
+    s.getPositive("parallel_beam_ratio", e.features.parallel_beam_ratio);
+    s.getPositive("edge_leaf", e.features.edge_leaf);
+    s.getPositive("surf_leaf", e.features.surf_leaf);
+    s.done();
+  }
+  {
+    Section s = top.child("matcher");
+    s.getPositiveInt("max_iterations", e.matcher.max_iterations);
+    s.getPositiveInt("knn", e.matcher.knn);
+    if (e.matcher.knn < 3 || e.matcher.knn > 16) s.fail("knn", "expected an integer in [3, 16]");
+    s.getPositive("max_neighbor_dist", e.matcher.max_neighbor_dist);
+    s.getPositive("plane_max_residual", e.matcher.plane_max_residual);
+    s.getPositive("robust_scale", e.matcher.robust_scale);
+    s.getPositive("max_residual", e.matcher.max_residual);
+    s.getPositive("degeneracy_threshold", e.matcher.degeneracy_threshold);
+    s.getPositiveInt("min_edges", e.matcher.min_edges);
+    s.getPositiveInt("min_planes", e.matcher.min_planes);
+    s.done();
+  }
+  {
+    Section s = top.child("keyframes");
+    s.getPositive("distance", e.keyframes.distance);
+    s.getPositive("angle", e.keyframes.angle);
+    s.getPositive("max_interval", e.keyframes.max_interval);
+    s.done();
+  }
+  {
+    Section s = top.child("mapping");
+    s.getPositive("radius", e.map.radius);
+    s.getPositive("keyframe_density", e.map.keyframe_density);
+    s.getNonNegative("recent_time", e.map.recent_time);
+    s.getPositive("edge_leaf", e.map.edge_leaf);
+    s.getPositive("surf_leaf", e.map.surf_leaf);
+    s.getPositive("map_leaf", e.map.map_leaf);
+    s.done();
+  }
+  {
+    Section s = top.child("lidar_odometry");
+    s.getVector<6>("sigmas", e.lidar_odometry.sigmas, true);
+    s.getPositive("degenerate_inflation", e.lidar_odometry.degenerate_inflation);
+    s.getPositive("max_speed", e.lidar_odometry.max_speed);
+    s.getPositive("max_correction", e.lidar_odometry.max_correction);
+    s.done();
+  }
+  {
+    Section s = top.child("smoother");
+    s.getPositiveInt("window_keyframes", e.smoother.window_keyframes);
+    s.getPositiveInt("window_iterations", e.smoother.window_iterations);
+    s.getPositiveInt("final_iterations", e.smoother.final_iterations);
+    s.get("final_batch", e.smoother.final_batch);
+    s.getPositiveInt("threads", e.smoother.threads);
+    s.done();
+  }
+  {
+    Section s = top.child("kinematic");
+    std::string mode = toString(e.kinematic.mode);
+    s.get("mode", mode);
+    try {
+      e.kinematic.mode = fusionModeFromString(mode);
+    } catch (const Error&) {
+      s.fail("mode", "expected off, serial or parallel, got '" + mode + "'");
+    }
+    std::string frame = e.kinematic.coupling_frame == CouplingFrame::kBody ? "body" : "world";
+    s.get("coupling_frame", frame);
+    if (frame == "body") e.kinematic.coupling_frame = CouplingFrame::kBody;
+    else if (frame == "world") e.kinematic.coupling_frame = CouplingFrame::kWorld;
+    else s.fail("coupling_frame", "expected body or world, got '" + frame + "'");
+    s.getVector<6>("coupling_sigmas", e.kinematic.coupling_sigmas, true);
+    s.getVector<6>("odometry_sigmas", e.kinematic.odometry_sigmas, true);
+    s.get("elevation_priors", e.kinematic.elevation_priors);
+    s.getPositive("elevation_prior_sigma", e.kinematic.elevation_prior_sigma);
+    s.get("time_offset", e.kinematic.buffer.time_offset);
+    s.getPositive("max_gap", e.kinematic.buffer.max_gap);
+    s.getPositive("reset_jump", e.kinematic.buffer.reset_jump);
+    s.done();
+  }
+  top.done();
+}
+
+std::string listOf(const Eigen::VectorXd& v) {
+  std::ostringstream o;
+  o.precision(10);
+  o << "[";
+  for (int i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+  o << "]";
+  return o.str();
+}
+
+std::string poseYaml(const Pose3& p) {
+  return "{translation: " + listOf(p.t) + ", rpy: " + listOf(rpyOf(p.R())) + "}";
+}
+
+}  // namespace
+
+RunConfig parseConfig(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& ex) {
+    throw Error(source + ": not valid YAML: " + ex.what());
+  }
+  RunConfig c;
+  c.source = source;
+  if (root && !root.IsNull()) {
+    if (!root.IsMap()) throw Error(source + ": expected a YAML mapping of sections (topics, lidar, imu, ...)");
+    readConfig(root, source, c);
+  }
+  return c;
+}
+
+RunConfig loadConfig(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path + ": cannot open config file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parseConfig(ss.str(), path);
+}
+
+std::string dumpConfig(const RunConfig& c) {
+  const EstimatorConfig& e = c.estimator;
+  std::ostringstream o;
+  o.precision(10);
+  o << "topics:\n  lidar: \"" << c.topics.lidar << "\"\n  imu: \"" << c.topics.imu << "\"\n  leg_odometry: \""
+    << c.topics.leg_odometry << "\"\n  joint_states: \"" << c.topics.joint_states << "\"\n  foot_contacts: \""
+    << c.topics.foot_contacts << "\"\n  ground_truth: \"" << c.topics.ground_truth << "\"\n";
+  o << "extrinsics:\n  lidar: " << poseYaml(e.extrinsics.base_lidar) << "\n  imu: " << poseYaml(e.extrinsics.base_imu)
+    << "\n";
+  o << "lidar:\n  rings: " << e.lidar.rings << "\n  columns: " << e.lidar.columns << "\n  vertical_fov_deg: ["
+    << e.lidar.vertical_fov_min_deg << ", " << e.lidar.vertical_fov_max_deg << "]\n  min_range: " << e.lidar.min_range
+    << "\n  max_range: " << e.lidar.max_range << "\n  scan_rate_hz: " << e.lidar.scan_rate_hz << "\n";
+  o << "imu:\n  acc_noise: " << e.imu.noise.acc_noise << "\n  gyro_noise: " << e.imu.noise.gyro_noise
+    << "\n  acc_bias_walk: " << e.imu.noise.acc_bias_walk << "\n  gyro_bias_walk: " << e.imu.noise.gyro_bias_walk
+    << "\n  integration_sigma: " << e.imu.noise.integration_sigma << "\n  gravity: " << -e.imu.noise.gravity.z()
+    << "\n  use_orientation: " << (e.imu.use_orientation ? "true" : "false") << "\n  init_window: " << e.imu.init_window
+    << "\n  max_gap: " << e.imu.max_gap << "\n  bias_prior_acc_sigma: " << e.imu.bias_prior_acc_sigma
+    << "\n  bias_prior_gyro_sigma: " << e.imu.bias_prior_gyro_sigma << "\n";
+  o << "robot:\n  urdf: \"" << c.robot.urdf << "\"\n  foot_links: [";
+  for (size_t i = 0; i < c.robot.foot_links.size(); ++i) o << (i ? ", " : "") << c.robot.foot_links[i];
+  o << "]\n";
+  o << "features:\n  curvature_half_window: " << e.features.curvature_half_window
+    << "\n  edge_threshold: " << e.features.edge_threshold << "\n  surf_threshold: " << e.features.surf_threshold
+    << "\n  sectors_per_ring: " << e.features.sectors_per_ring << "\n  edges_per_sector: " << e.features.edges_per_sector
+    << "\n  occlusion_depth_jump: " << e.features.occlusion_depth_jump
+    << "\n  parallel_beam_ratio: " << e.features.parallel_beam_ratio << "\n  edge_leaf: " << e.features.edge_leaf
+    << "\n  surf_leaf: " << e.features.surf_leaf << "\n";
+  o << "matcher:\n  max_iterations: " << e.matcher.max_iterations << "\n  knn: " << e.matcher.knn
+    << "\n  max_neighbor_dist: " << e.matcher.max_neighbor_dist << "\n  plane_max_residual: "
+    << e.matcher.plane_max_residual << "\n  robust_scale: " << e.matcher.robust_scale
+    << "\n  max_residual: " << e.matcher.max_residual << "\n  degeneracy_threshold: " << e.matcher.degeneracy_threshold
+    << "\n  min_edges: " << e.matcher.min_edges << "\n  min_planes: " << e.matcher.min_planes << "\n";
+  o << "keyframes:\n  distance: " << e.keyframes.distance << "\n  angle: " << e.keyframes.angle
+    << "\n  max_interval: " << e.keyframes.max_interval << "\n";
+  o << "mapping:\n  radius: " << e.map.radius << "\n  keyframe_density: " << e.map.keyframe_density
+    << "\n  recent_time: " << e.map.recent_time << "\n  edge_leaf: " << e.map.edge_leaf
+    << "\n  surf_leaf: " << e.map.surf_leaf << "\n  map_leaf: " << e.map.map_leaf << "\n";
+  o << "lidar_odometry:\n  sigmas: " << listOf(e.lidar_odometry.sigmas)
+    << "\n  degenerate_inflation: " << e.lidar_odometry.degenerate_inflation
+    << "\n  max_speed: " << e.lidar_odometry.max_speed << "\n  max_correction: " << e.lidar_odometry.max_correction
+    << "\n";
+  o << "smoother:\n  window_keyframes: " << e.smoother.window_keyframes
+    << "\n  window_iterations: " << e.smoother.window_iterations
+    << "\n  final_iterations: " << e.smoother.final_iterations
+    << "\n  final_batch: " << (e.smoother.final_batch ? "true" : "false") << "\n  threads: " << e.smoother.threads
+    << "\n";
+  o << "kinematic:\n  mode: " << toString(e.kinematic.mode) << "\n  coupling_frame: "
+    << (e.kinematic.coupling_frame == CouplingFrame::kBody ? "body" : "world")
+    << "\n  coupling_sigmas: " << listOf(e.kinematic.coupling_sigmas)
+    << "\n  odometry_sigmas: " << listOf(e.kinematic.odometry_sigmas)
+    << "\n  elevation_priors: " << (e.kinematic.elevation_priors ? "true" : "false")
+    << "\n  elevation_prior_sigma: " << e.kinematic.elevation_prior_sigma
+    << "\n  time_offset: " << e.kinematic.buffer.time_offset << "\n  max_gap: " << e.kinematic.buffer.max_gap
+    << "\n  reset_jump: " << e.kinematic.buffer.reset_jump << "\n";
+  return o.str();
+}
+
+}  // namespace legslam::io

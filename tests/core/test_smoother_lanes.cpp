@@ -1,0 +1,91 @@
+// The paper's mechanism on a small graph: a LiDAR lane with a per-step z bias is pulled back to the
+// true elevation by the kinematic lane, while x and y stay where the LiDAR put them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "legslam/core/backend/smoother.hpp"
+
+namespace legslam {
+namespace {
+
+constexpr int kSteps = 40;
+constexpr double kZBias = 0.05;     // m per keyframe step: the LiDAR lane climbs 2 m over 40 m
+constexpr double kLegScale = 1.05;  // leg odometry over-reports distance by 5%
+
+const Vector6d kLidarSigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.02, 0.02, 0.02).finished();
+const Vector6d kLegSigmas = (Vector6d() << 0.01, 0.01, 0.02, 0.05, 0.05, 0.01).finished();
+const Vector6d kCouplingSigmas = (Vector6d() << 1.0, 1.0, 1.0, 10.0, 10.0, 0.02).finished();
+
+struct Lanes {
+  bool kinematic = true;
+  bool serial = false;
+  CouplingFrame frame = CouplingFrame::kBody;
+};
+
+std::vector<Pose3> solve(const Lanes& lanes, bool window_only = false) {
+  SmootherConfig cfg;
+  cfg.window_keyframes = 10;
+  cfg.final_iterations = 100;
+  Smoother s(cfg);
+  const Pose3 step_lidar(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.0, 0.0, kZBias));
+  const Pose3 step_leg(Eigen::Quaterniond::Identity(), Eigen::Vector3d(kLegScale, 0.0, 0.0));
+  Pose3 x;  // dead-reckoned LiDAR lane: the initial guess
+  for (int k = 0; k < kSteps; ++k) {
+    if (k > 0) x = x * step_lidar;
+    s.addKeyframe(k, x, Eigen::Vector3d::Zero(), ImuBias());
+    if (k == 0) s.addPosePrior(0, Pose3(), Vector6d::Constant(1e-4));
+    if (k > 0) s.addLidarOdometry(k - 1, k, step_lidar, kLidarSigmas);
+    if (lanes.serial && k > 0) s.addLegOdometry(k - 1, k, step_leg, kLegSigmas, true);
+    if (lanes.kinematic) {
+      s.addKinematicNode(k, x);
+      s.addCoupling(k, lanes.frame, kCouplingSigmas);
+      s.addElevationPrior(k, 0.0, 0.05);
+      if (k > 0) s.addLegOdometry(k - 1, k, step_leg, kLegSigmas, false);
+    }
+    if (window_only) s.optimizeWindow();
+  }
+  if (!window_only) s.optimizeAll();
+  std::vector<Pose3> out;
+  for (int k = 0; k < kSteps; ++k) out.push_back(s.pose(k));
+  return out;
+}
+
+double maxAbsZ(const std::vector<Pose3>& poses) {
+  double m = 0;
+  for (const Pose3& p : poses) m = std::max(m, std::abs(p.t.z()));
+  return m;
+}
+
+TEST(SmootherLanes, BaselineKeepsTheLidarBias) {
+  const auto poses = solve({false, false});
+  EXPECT_NEAR(poses.back().t.z(), kZBias * (kSteps - 1), 1e-3);
+}
+
+TEST(SmootherLanes, ParallelLanePullsZBackAndKeepsXY) {
+  for (CouplingFrame frame : {CouplingFrame::kBody, CouplingFrame::kWorld}) {
+    const auto poses = solve({true, false, frame});
+    EXPECT_LT(maxAbsZ(poses), 0.15) << "frame " << static_cast<int>(frame);
+    for (int k = 0; k < kSteps; ++k) {
+      // The LiDAR's step length (sqrt(1 + bias^2) once its climb is levelled), not the leg odometry's 1.05.
+      EXPECT_NEAR(poses[k].t.x(), k * std::hypot(1.0, kZBias), 0.01) << k;
+      EXPECT_NEAR(poses[k].t.y(), 0.0, 0.01) << k;
+    }
+  }
+}
+
+TEST(SmootherLanes, FixedLagWindowAlsoCorrectsZ) {
+  const auto poses = solve({true, false}, /*window_only=*/true);
+  EXPECT_LT(maxAbsZ(poses), 0.25);
+}
+
+TEST(SmootherLanes, SerialDesignDistortsHorizontalMotion) {
+  // Serial: leg odometry on the same node pair as the LiDAR factors fights them in x (the paper's finding
+  // that it "introduces conflicting horizontal information").
+  const auto serial = solve({false, true});
+  const auto parallel = solve({true, false});
+  EXPECT_GT(std::abs(serial.back().t.x() - (kSteps - 1)), std::abs(parallel.back().t.x() - (kSteps - 1)));
+}
+
+}  // namespace
+}  // namespace legslam

@@ -1,0 +1,80 @@
+// YAML config: defaults, key-by-key mapping, unknown keys and bad values named in the error.
+#include <gtest/gtest.h>
+
+#include "legslam/core/error.hpp"
+#include "legslam/io/config_loader.hpp"
+
+namespace legslam::io {
+namespace {
+
+std::string errorOf(const std::string& yaml) {
+  try {
+    parseConfig(yaml, "test.yaml");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ConfigLoader, EmptyFileGivesDefaults) {
+  const RunConfig c = parseConfig("", "empty.yaml");
+  EXPECT_EQ(c.estimator.keyframes.distance, 1.0);
+  EXPECT_EQ(c.estimator.kinematic.mode, FusionMode::kParallel);
+  EXPECT_EQ(c.topics.lidar, "/points_raw");
+}
+
+TEST(ConfigLoader, ReadsNestedKeysAndExtrinsics) {
+  const RunConfig c = parseConfig(R"(
+topics: {lidar: /velodyne_points, imu: /imu, leg_odometry: /odom}
+extrinsics:
+  lidar: {translation: [0.1, 0.0, 0.3], rpy: [0.0, 0.0, 1.5707963267948966]}
+lidar: {rings: 32, vertical_fov_deg: [-30.0, 10.0]}
+kinematic: {mode: serial, coupling_frame: world, coupling_sigmas: [1, 1, 1, 5, 5, 0.01]}
+keyframes: {distance: 0.5}
+)",
+                                  "t.yaml");
+  EXPECT_EQ(c.topics.lidar, "/velodyne_points");
+  EXPECT_EQ(c.topics.leg_odometry, "/odom");
+  EXPECT_EQ(c.estimator.lidar.rings, 32);
+  EXPECT_EQ(c.estimator.lidar.vertical_fov_min_deg, -30.0);
+  EXPECT_EQ(c.estimator.kinematic.mode, FusionMode::kSerial);
+  EXPECT_EQ(c.estimator.kinematic.coupling_frame, CouplingFrame::kWorld);
+  EXPECT_DOUBLE_EQ(c.estimator.kinematic.coupling_sigmas[5], 0.01);
+  EXPECT_DOUBLE_EQ(c.estimator.keyframes.distance, 0.5);
+  const Pose3& T = c.estimator.extrinsics.base_lidar;
+  EXPECT_NEAR((T * Eigen::Vector3d(1, 0, 0) - Eigen::Vector3d(0.1, 1.0, 0.3)).norm(), 0.0, 1e-12);
+}
+
+TEST(ConfigLoader, DumpRoundTrips) {
+  RunConfig c = parseConfig("kinematic: {mode: off, elevation_prior_sigma: 0.2}\nmapping: {radius: 30}", "a.yaml");
+  const RunConfig d = parseConfig(dumpConfig(c), "dump.yaml");
+  EXPECT_EQ(d.estimator.kinematic.mode, FusionMode::kOff);
+  EXPECT_DOUBLE_EQ(d.estimator.kinematic.elevation_prior_sigma, 0.2);
+  EXPECT_DOUBLE_EQ(d.estimator.map.radius, 30.0);
+  EXPECT_EQ(dumpConfig(d), dumpConfig(c));
+}
+
+TEST(ConfigLoader, ErrorsNameTheKey) {
+  EXPECT_NE(errorOf("mapping: {radius: -1}").find("mapping.radius"), std::string::npos);
+  EXPECT_NE(errorOf("mapping: {radiuss: 3}").find("mapping.radiuss"), std::string::npos);
+  EXPECT_NE(errorOf("mapping: {radiuss: 3}").find("unknown key"), std::string::npos);
+  EXPECT_NE(errorOf("kinematic: {mode: sideways}").find("kinematic.mode"), std::string::npos);
+  EXPECT_NE(errorOf("lidar: {rings: many}").find("lidar.rings"), std::string::npos);
+  EXPECT_NE(errorOf("kinematic: {coupling_sigmas: [1, 2]}").find("6 numbers"), std::string::npos);
+  EXPECT_NE(errorOf("imu: {gravity: 1.0}").find("imu.gravity"), std::string::npos);
+  EXPECT_NE(errorOf("bogus_section: {}").find("bogus_section"), std::string::npos);
+  EXPECT_NE(errorOf("[1, 2").find("not valid YAML"), std::string::npos);
+  EXPECT_NE(errorOf("lidar: {vertical_fov_deg: [10, -10]}").find("min < max"), std::string::npos);
+}
+
+TEST(ConfigLoader, MissingFileNamesIt) {
+  try {
+    loadConfig("/nonexistent/legslam.yaml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/legslam.yaml"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace legslam::io
