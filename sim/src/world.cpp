@@ -150,8 +150,8 @@ void checkDevice(RTCDevice device, const char* what) {
 }  // namespace
 
 std::unique_ptr<World> World::create(const WorldConfig& config) {
-  if (config.name != "factory" && config.name != "cocopark") {
-    throw Error("unknown world '" + config.name + "': expected factory or cocopark");
+  if (config.name != "factory" && config.name != "cocopark" && config.name != "flat") {
+    throw Error("unknown world '" + config.name + "': expected factory, cocopark or flat");
   }
   if (!(config.length_m == 0.0 || config.length_m >= 50.0) || !std::isfinite(config.length_m)) {
     throw Error("world length_m = " + std::to_string(config.length_m) +
@@ -159,7 +159,9 @@ std::unique_ptr<World> World::create(const WorldConfig& config) {
   }
   auto impl = std::make_unique<Impl>();
   impl->config = config;
-  impl->desc = config.name == "factory" ? buildFactory(config) : buildCocopark(config);
+  impl->desc = config.name == "factory"    ? buildFactory(config)
+               : config.name == "cocopark" ? buildCocopark(config)
+                                           : buildFlat(config);
   impl->loop_length = polylineLength(impl->desc.loop);
 
   impl->device = rtcNewDevice(nullptr);

@@ -116,9 +116,12 @@ struct LoopFrame {
 };
 LoopFrame loopFrameAt(const std::vector<Eigen::Vector2d>& loop, double s);
 
-// --- generators (world_factory.cpp, world_cocopark.cpp) ---
+// --- generators (world_factory.cpp, world_cocopark.cpp, world_flat.cpp) ---
 WorldDescription buildFactory(const WorldConfig& config);
 WorldDescription buildCocopark(const WorldConfig& config);
+WorldDescription buildFlat(const WorldConfig& config);
+constexpr double kFlatFullLength = 100.0;  ///< default loop length of the flat world
+constexpr double kFlatWallMargin = 15.0;   ///< walls stand this far outside the loop's bounding box
 
 /// Meshes the terrain over the loop's bounding box plus `margin` and records the bounds.
 void addGround(WorldDescription& world, double margin, double cell);

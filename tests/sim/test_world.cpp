@@ -223,7 +223,7 @@ TEST(World, BadNameOrLengthIsAnErrorNamingIt) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("'moon'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("factory or cocopark"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("factory, cocopark or flat"), std::string::npos) << e.what();
   }
   try {
     World::create({"factory", 1, 10});

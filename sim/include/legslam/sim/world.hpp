@@ -11,7 +11,9 @@
 namespace legslam::sim {
 
 struct WorldConfig {
-  std::string name = "factory";  ///< "factory" or "cocopark"
+  /// "factory", "cocopark", or "flat" (a level plane z = 0 inside four walls 15 m outside the loop's bounding
+  /// box, 20 m tall: surfaces known in closed form, for sensor tests and calibration studies; loop 100 m).
+  std::string name = "factory";
   uint64_t seed = 1;             ///< everything random in the world is drawn from this seed
   /// 0 = the world's full loop length (~700 m factory, ~600 m cocopark); otherwise the loop (and the terrain
   /// relief with it, so slopes keep their character) is scaled to about this length.
@@ -32,7 +34,7 @@ struct RayHit {
 
 class World {
  public:
-  /// Builds a world; throws legslam::Error("unknown world 'x': expected factory or cocopark") for a bad name
+  /// Builds a world; throws legslam::Error("unknown world 'x': expected factory, cocopark or flat") for a bad name
   /// and legslam::Error naming length_m when it is negative or too short to hold a loop (< 50 m).
   static std::unique_ptr<World> create(const WorldConfig& config);
   ~World();

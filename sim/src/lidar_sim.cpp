@@ -1,0 +1,164 @@
+// Spinning LiDAR model: per-column firing times along the true trajectory, erroneous true beam elevations,
+// range noise, dropouts, foliage noise and a material/incidence intensity model.
+#include "legslam/sim/lidar_sim.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "legslam/core/error.hpp"
+
+namespace legslam::sim {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// Counter-based random numbers: every draw is a hash of (seed, scan, ray, stream), so results do not depend on
+// the order in which threads process the columns.
+uint64_t mix(uint64_t z) {
+  z += 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+uint64_t combine(uint64_t a, uint64_t b) { return mix(a ^ mix(b + 0x51ED270B27A3F1C5ull)); }
+double uniform01(uint64_t h) { return (h >> 11) * 0x1.0p-53; }
+/// Uniform [0, 1) draw number `stream` of the ray (or ring) identified by key.
+double uniform(uint64_t key, uint64_t stream) { return uniform01(combine(combine(key, stream), 0)); }
+/// Standard normal draw number `stream` (Box-Muller on two draws of its own).
+double gaussian(uint64_t key, uint64_t stream) {
+  const uint64_t k = combine(key, stream);
+  const double u1 = 1.0 - uniform01(combine(k, 1)), u2 = uniform01(combine(k, 2));
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
+}
+
+enum Stream : uint64_t { kRangeNoise = 1, kFoliageNoise, kDropout, kFoliageDropout, kIntensityNoise };
+
+void require(bool ok, const std::string& field, const std::string& expected) {
+  if (!ok) throw Error("lidar config '" + field + "': expected " + expected);
+}
+
+}  // namespace
+
+double materialReflectivity(Material m) {
+  switch (m) {
+    case Material::kGround: return 0.25;      // asphalt, gravel, grass
+    case Material::kBuilding: return 0.45;    // concrete, painted metal
+    case Material::kFoliage: return 0.35;
+    case Material::kTrunk: return 0.2;
+    case Material::kObject: return 0.7;       // painted metal, reflective paint
+    case Material::kPedestrian: return 0.3;
+    case Material::kNone: break;
+  }
+  return 0.0;
+}
+
+LidarSimulator::LidarSimulator(const LidarSimConfig& c, uint64_t seed) : config_(c), seed_(seed) {
+  require(c.rings >= 1 && c.rings <= 512, "rings", "1..512");
+  require(c.columns >= 1 && c.columns <= 100000, "columns", "1..100000");
+  require(c.rate_hz > 0 && std::isfinite(c.rate_hz), "rate_hz", "> 0");
+  require(c.vertical_fov_max_deg > c.vertical_fov_min_deg || c.rings == 1, "vertical_fov_max_deg",
+          "> vertical_fov_min_deg");
+  require(c.vertical_fov_min_deg >= -90 && c.vertical_fov_max_deg <= 90, "vertical_fov_min_deg/max_deg",
+          "within [-90, 90] deg");
+  require(c.min_range >= 0 && c.max_range > c.min_range, "max_range", "> min_range >= 0");
+  require(c.range_noise_sigma >= 0, "range_noise_sigma", ">= 0");
+  require(c.ring_elevation_noise_deg >= 0, "ring_elevation_noise_deg", ">= 0");
+  require(std::abs(c.ring_elevation_bias_deg) < 5, "ring_elevation_bias_deg", "|bias| < 5 deg");
+  require(c.dropout_probability >= 0 && c.dropout_probability <= 1, "dropout_probability", "in [0, 1]");
+  require(c.foliage_noise_sigma >= 0, "foliage_noise_sigma", ">= 0");
+  require(c.foliage_dropout_probability >= 0 && c.foliage_dropout_probability <= 1, "foliage_dropout_probability",
+          "in [0, 1]");
+  require(c.intensity_min_cos >= 0 && c.intensity_min_cos <= 1, "intensity_min_cos", "in [0, 1]");
+  require(c.intensity_noise_sigma >= 0, "intensity_noise_sigma", ">= 0");
+  const uint64_t sensor_key = combine(seed, 0xCA11B8A7ull);
+  for (int r = 0; r < c.rings; ++r) {
+    const double nominal =
+        c.rings == 1 ? c.vertical_fov_min_deg
+                     : c.vertical_fov_min_deg + (c.vertical_fov_max_deg - c.vertical_fov_min_deg) * r / (c.rings - 1);
+    const double error = c.ring_elevation_bias_deg + c.ring_elevation_noise_deg * gaussian(sensor_key, r);
+    nominal_elevation_.push_back(nominal * kDeg);
+    true_elevation_.push_back((nominal + error) * kDeg);
+  }
+}
+
+double LidarSimulator::columnAzimuth(int column) const {
+  const double step = 2.0 * M_PI / config_.columns;
+  return config_.start_azimuth_deg * kDeg + (config_.clockwise ? -step : step) * column;
+}
+
+Scan LidarSimulator::simulate(const World& world, const std::function<Pose3(double)>& pose_at, double t0) const {
+  const LidarSimConfig& c = config_;
+  const int rings = c.rings, columns = c.columns;
+  // The caller's pose function may not be thread-safe: evaluate it here, in column order.
+  std::vector<Eigen::Matrix3f> rotation(columns);
+  std::vector<Eigen::Vector3f> origin(columns);
+  for (int col = 0; col < columns; ++col) {
+    const Pose3 T = pose_at(t0 + columnTime(col));
+    rotation[col] = T.R().cast<float>();
+    origin[col] = T.t.cast<float>();
+  }
+  uint64_t t0_bits;
+  std::memcpy(&t0_bits, &t0, sizeof(t0));
+  const uint64_t scan_key = combine(combine(seed_, 0x5CA9ull), t0_bits);
+
+  std::vector<LidarPoint> slots(static_cast<size_t>(rings) * columns);
+  std::vector<uint8_t> valid(slots.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<int>(0, columns, 16), [&](const tbb::blocked_range<int>& range) {
+    std::vector<Eigen::Vector3f> origins(rings), dirs(rings), nominal_dirs(rings);
+    std::vector<RayHit> hits(rings);
+    for (int col = range.begin(); col != range.end(); ++col) {
+      const double az = columnAzimuth(col);
+      const double ca = std::cos(az), sa = std::sin(az);
+      for (int r = 0; r < rings; ++r) {
+        const double et = true_elevation_[r], en = nominal_elevation_[r];
+        const Eigen::Vector3f d_true(std::cos(et) * ca, std::cos(et) * sa, std::sin(et));
+        nominal_dirs[r] = Eigen::Vector3f(std::cos(en) * ca, std::cos(en) * sa, std::sin(en));
+        origins[r] = origin[col];
+        dirs[r] = (rotation[col] * d_true).normalized();
+      }
+      const double t_col = columnTime(col);
+      world.castRays(origins.data(), dirs.data(), rings, static_cast<float>(c.max_range + 1.0), t0 + t_col,
+                     hits.data());
+      for (int r = 0; r < rings; ++r) {
+        const RayHit& hit = hits[r];
+        if (hit.range < 0) continue;
+        const uint64_t key = combine(scan_key, static_cast<uint64_t>(col) * rings + r);
+        if (uniform(key, kDropout) < c.dropout_probability) continue;
+        double range = hit.range + c.range_noise_sigma * gaussian(key, kRangeNoise);
+        if (hit.material == Material::kFoliage) {
+          if (uniform(key, kFoliageDropout) < c.foliage_dropout_probability) continue;
+          // Returns come from inside the crown: the extra noise only adds range.
+          range += c.foliage_noise_sigma * std::abs(gaussian(key, kFoliageNoise));
+        }
+        if (range < c.min_range || range > c.max_range) continue;
+        const double cos_incidence = std::abs(hit.normal.dot(dirs[r]));
+        double intensity = 255.0 * materialReflectivity(hit.material) * std::max(cos_incidence, c.intensity_min_cos) +
+                           c.intensity_noise_sigma * gaussian(key, kIntensityNoise);
+        LidarPoint& p = slots[static_cast<size_t>(col) * rings + r];
+        // The sensor reports the point along the beam direction it believes in (nominal elevation).
+        const Eigen::Vector3f xyz = static_cast<float>(range) * nominal_dirs[r];
+        p.x = xyz.x(), p.y = xyz.y(), p.z = xyz.z();
+        p.intensity = static_cast<float>(std::clamp(intensity, 0.0, 255.0));
+        p.time = static_cast<float>(t_col);
+        p.ring = static_cast<uint16_t>(r);
+        valid[static_cast<size_t>(col) * rings + r] = 1;
+      }
+    }
+  });
+  Scan scan;
+  scan.stamp = t0;
+  scan.has_time = true;
+  scan.has_ring = true;
+  scan.points.reserve(slots.size());
+  for (size_t i = 0; i < slots.size(); ++i) {
+    if (valid[i]) scan.points.push_back(slots[i]);
+  }
+  return scan;
+}
+
+}  // namespace legslam::sim
