@@ -51,71 +51,102 @@ inline Matrix6d adjoint(const Pose3& T) {
   return A;
 }
 
-// Correspondences at pose T and the Gauss-Newton normal equations of the weighted point-to-line and
-// point-to-plane distances with respect to a right perturbation T * Exp([phi; rho]).
-}  // namespace
+// One feature matched to the map: a line (point c, direction u) or a plane (point c, normal n).
+struct Correspondence {
+  Eigen::Vector3d p;  // feature in the sensor frame
+  Eigen::Vector3d c;  // centroid of the map neighbours
+  Eigen::Vector3d d;  // line direction (edge) or plane normal
+  bool edge;
+};
 
-MatchLinearization linearizeScanToMap(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
+// Neighbour search at pose T: the LOAM / LIO-SAM line and plane tests on the k nearest map points.
+std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
                                       const MatcherConfig& cfg) {
-  NormalEquations ne;
+  std::vector<Correspondence> out;
+  out.reserve(scan.edges.size() + scan.planes.size());
   const Eigen::Matrix3d R = T.R();
   const int k = std::min(cfg.knn, Neighbors::kMax);
   const float max_sq = static_cast<float>(cfg.max_neighbor_dist * cfg.max_neighbor_dist);
-  const double inv_scale2 = 1.0 / (cfg.robust_scale * cfg.robust_scale);
+  const double max_r2 = cfg.max_residual * cfg.max_residual;
   Neighbors nb;
   Eigen::Vector3d mean;
   Eigen::Matrix3d cov;
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
 
   if (map.edgeCount() >= static_cast<size_t>(k)) {
-    for (const Eigen::Vector3f& p : scan.edges) {
-      const Eigen::Vector3d q = R * p.cast<double>() + T.t;  // double: residuals resolve sub-micrometre steps
+    for (const Eigen::Vector3f& pf : scan.edges) {
+      const Eigen::Vector3d p = pf.cast<double>();
+      const Eigen::Vector3d q = R * p + T.t;
       map.knnEdges(q.cast<float>(), k, &nb);
       if (nb.count < k || nb.sq_dist[k - 1] > max_sq) continue;
       neighbourMoments(map.edges(), nb, &mean, &cov);
-      eig.compute(cov);
+      eig.computeDirect(cov);
       const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
       if (!(lambda(2) > cfg.line_eigen_ratio * lambda(1))) continue;
       const Eigen::Vector3d u = eig.eigenvectors().col(2);
-      const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - u * u.transpose();
-      const Eigen::Vector3d r = P * (q - mean);
-      const double d2 = r.squaredNorm();
-      if (d2 > cfg.max_residual * cfg.max_residual) continue;
-      Eigen::Matrix<double, 3, 6> J;
-      J.leftCols<3>() = -P * R * so3::hat(p.cast<double>());
-      J.rightCols<3>() = P * R;
-      accumulate<3>(J, r, inv_scale2, &ne);
-      ++ne.edges;
+      const Eigen::Vector3d e = q - mean;
+      if ((e - u * u.dot(e)).squaredNorm() > max_r2) continue;
+      out.push_back({p, mean, u, true});
     }
   }
   if (map.planeCount() >= static_cast<size_t>(k)) {
     const double max_plane = cfg.plane_max_residual;
-    for (const Eigen::Vector3f& p : scan.planes) {
-      const Eigen::Vector3d q = R * p.cast<double>() + T.t;
+    for (const Eigen::Vector3f& pf : scan.planes) {
+      const Eigen::Vector3d p = pf.cast<double>();
+      const Eigen::Vector3d q = R * p + T.t;
       map.knnPlanes(q.cast<float>(), k, &nb);
       if (nb.count < k || nb.sq_dist[k - 1] > max_sq) continue;
       neighbourMoments(map.planes(), nb, &mean, &cov);
-      eig.compute(cov);
+      eig.computeDirect(cov);
+      const Eigen::Vector3d lambda = eig.eigenvalues();
       // Nearly collinear neighbours (one ring far away) leave the normal undetermined about their line.
-      if (eig.eigenvalues()(1) < cfg.plane_min_spread_ratio * eig.eigenvalues()(2)) continue;
+      if (lambda(1) < cfg.plane_min_spread_ratio * lambda(2)) continue;
       // A thin set, not a collinear set plus an off-plane point (which passes the residual check at a corner).
-      if (eig.eigenvalues()(0) > cfg.plane_max_thickness_ratio * eig.eigenvalues()(1)) continue;
+      if (lambda(0) > cfg.plane_max_thickness_ratio * lambda(1)) continue;
       const Eigen::Vector3d n = eig.eigenvectors().col(0);
       bool planar = true;
       for (int j = 0; j < nb.count && planar; ++j)
         planar = std::abs(n.dot(map.planes()[nb.index[j]].cast<double>() - mean)) <= max_plane;
       if (!planar) continue;
-      const double r = n.dot(q - mean);
-      if (std::abs(r) > cfg.max_residual) continue;
+      if (std::abs(n.dot(q - mean)) > cfg.max_residual) continue;
+      out.push_back({p, mean, n, false});
+    }
+  }
+  return out;
+}
+
+// Normal equations of the robust point-to-line / point-to-plane cost over fixed correspondences at pose T,
+// with respect to the right perturbation T * Exp([phi; rho]): d(T p)/d[phi; rho] = [-R hat(p), R].
+NormalEquations evaluate(const std::vector<Correspondence>& corrs, const Pose3& T, const MatcherConfig& cfg) {
+  NormalEquations ne;
+  const Eigen::Matrix3d R = T.R();
+  const double inv_scale2 = 1.0 / (cfg.robust_scale * cfg.robust_scale);
+  for (const Correspondence& c : corrs) {
+    const Eigen::Vector3d q = R * c.p + T.t;
+    const Eigen::Matrix3d dq_dphi = -R * so3::hat(c.p);
+    if (c.edge) {
+      const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - c.d * c.d.transpose();
+      Eigen::Matrix<double, 3, 6> J;
+      J.leftCols<3>() = P * dq_dphi;
+      J.rightCols<3>() = P * R;
+      accumulate<3>(J, P * (q - c.c), inv_scale2, &ne);
+      ++ne.edges;
+    } else {
       Eigen::Matrix<double, 1, 6> J;
-      const Eigen::RowVector3d nR = n.transpose() * R;
-      J.leftCols<3>() = -nR * so3::hat(p.cast<double>());
-      J.rightCols<3>() = nR;
-      accumulate<1>(J, Eigen::Matrix<double, 1, 1>(r), inv_scale2, &ne);
+      J.leftCols<3>() = c.d.transpose() * dq_dphi;
+      J.rightCols<3>() = c.d.transpose() * R;
+      accumulate<1>(J, Eigen::Matrix<double, 1, 1>(c.d.dot(q - c.c)), inv_scale2, &ne);
       ++ne.planes;
     }
   }
   return ne;
+}
+
+}  // namespace
+
+MatchLinearization linearizeScanToMap(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
+                                      const MatcherConfig& cfg) {
+  return evaluate(associate(scan, map, T, cfg), T, cfg);
 }
 
 ScanMatcher::ScanMatcher(const MatcherConfig& config) : config_(config) {}
@@ -129,48 +160,56 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
 
   Pose3 T = initial;
   NormalEquations ne;
-  for (int it = 0; it < std::max(1, config_.max_iterations); ++it) {
-    ne = linearizeScanToMap(scan, map, T, config_);
-    res.iterations = it + 1;
-    if (ne.edges + ne.planes < config_.min_matches) {
-      res.edge_matches = ne.edges;
-      res.plane_matches = ne.planes;
+  const int max_steps = std::max(1, config_.max_iterations);
+  const int steps_per_association = std::max(1, config_.steps_per_association);
+  while (res.iterations < max_steps && !res.converged) {
+    const std::vector<Correspondence> corrs = associate(scan, map, T, config_);
+    if (static_cast<int>(corrs.size()) < config_.min_matches) {
       res.pose = T;
+      res.edge_matches = res.plane_matches = 0;
+      for (const auto& c : corrs) ++(c.edge ? res.edge_matches : res.plane_matches);
       return res;  // not ok: too few correspondences
     }
-    if (it == 0) {
-      // Degeneracy from the first linearization (as in LIO-SAM): weakly constrained eigen-directions are
-      // frozen for the whole solve, so the initial guess (the prior) keeps them. The unweighted J^T J measures
-      // what the scene's geometry constrains, independently of how far the initial guess is off.
-      Eigen::SelfAdjointEigenSolver<Matrix6d> eig(ne.H_geometric);
-      res.eigenvalues = eig.eigenvalues();
-      for (int i = 0; i < 6; ++i) {
-        if (res.eigenvalues(i) < config_.degeneracy_threshold)
-          res.degenerate_directions.col(res.degenerate_count++) = eig.eigenvectors().col(i);
+    for (int step = 0; step < steps_per_association && res.iterations < max_steps; ++step) {
+      ne = evaluate(corrs, T, config_);
+      if (res.iterations == 0) {
+        // Degeneracy from the first linearization (as in LIO-SAM): weakly constrained eigen-directions are
+        // frozen for the whole solve, so the initial guess (the prior) keeps them. The unweighted J^T J
+        // measures what the scene's geometry constrains, independently of how far the initial guess is off.
+        Eigen::SelfAdjointEigenSolver<Matrix6d> eig(ne.H_geometric);
+        res.eigenvalues = eig.eigenvalues();
+        for (int i = 0; i < 6; ++i) {
+          if (res.eigenvalues(i) < config_.degeneracy_threshold)
+            res.degenerate_directions.col(res.degenerate_count++) = eig.eigenvectors().col(i);
+        }
+        res.degenerate = res.degenerate_count > 0;
       }
-      res.degenerate = res.degenerate_count > 0;
+      ++res.iterations;
+      const int nd = res.degenerate_count;
+      if (nd == 6) break;
+      Vector6d xi;
+      if (nd == 0) {
+        xi = ne.H.ldlt().solve(-ne.g);
+      } else {
+        // The frozen directions are world-frame motions of the initial pose, carried to the current pose's
+        // tangent with the adjoint, so that the same world motion stays frozen while the pose changes.
+        const Eigen::MatrixXd D = adjoint(T).inverse() * adjoint(initial) * res.degenerate_directions.leftCols(nd);
+        const Eigen::HouseholderQR<Eigen::MatrixXd> qr(D);
+        const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(6, 6);
+        const Eigen::MatrixXd B = Q.rightCols(6 - nd);  // orthonormal complement of the frozen directions
+        // Gauss-Newton step restricted to the constrained subspace: xi = B y, (B^T H B) y = -B^T g.
+        xi = B * (B.transpose() * ne.H * B).ldlt().solve(-B.transpose() * ne.g);
+      }
+      if (!xi.allFinite()) break;
+      T = T.retract(xi);
+      const bool small = xi.head<3>().norm() < config_.convergence_rot && xi.tail<3>().norm() < config_.convergence_trans;
+      if (small) {
+        // Converged when a fresh search did not move the pose; otherwise search again.
+        res.converged = step == 0;
+        break;
+      }
     }
-    const int nd = res.degenerate_count;
-    if (nd == 6) break;
-    Vector6d xi;
-    if (nd == 0) {
-      xi = ne.H.ldlt().solve(-ne.g);
-    } else {
-      // The frozen directions are world-frame motions of the initial pose; carried to the current pose's
-      // tangent with the adjoint, so that the same world motion stays frozen while the pose changes.
-      const Eigen::MatrixXd D = adjoint(T).inverse() * adjoint(initial) * res.degenerate_directions.leftCols(nd);
-      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(D);
-      const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(6, 6);
-      const Eigen::MatrixXd B = Q.rightCols(6 - nd);  // orthonormal complement of the frozen directions
-      // Gauss-Newton step restricted to the constrained subspace: xi = B y, (B^T H B) y = -B^T g.
-      xi = B * (B.transpose() * ne.H * B).ldlt().solve(-B.transpose() * ne.g);
-    }
-    if (!xi.allFinite()) break;
-    T = T.retract(xi);
-    if (xi.head<3>().norm() < config_.convergence_rot && xi.tail<3>().norm() < config_.convergence_trans) {
-      res.converged = true;
-      break;
-    }
+    if (res.degenerate_count == 6) break;
   }
   res.pose = T;
   res.edge_matches = ne.edges;

@@ -8,7 +8,10 @@
 namespace legslam {
 
 struct MatcherConfig {
-  int max_iterations = 30;           ///< Gauss-Newton iterations (each re-associates)
+  int max_iterations = 30;           ///< Gauss-Newton steps at most (LIO-SAM: 30)
+  /// Gauss-Newton steps on fixed correspondences between two neighbour searches; the search is repeated until a
+  /// fresh search no longer moves the pose. 1 = search before every step (as LIO-SAM); larger saves searches.
+  int steps_per_association = 4;
   int knn = 5;                       ///< neighbours per feature (LIO-SAM: 5)
   double max_neighbor_dist = 1.0;    ///< the k-th neighbour must be this close, m (LIO-SAM: 1 m)
   double line_eigen_ratio = 3.0;     ///< edge neighbours form a line when the largest eigenvalue is this many times the middle one
