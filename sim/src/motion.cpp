@@ -241,7 +241,7 @@ GaitTrajectory::GaitTrajectory(const std::vector<Eigen::Vector2d>& loop, const G
   const auto hold = [&](double seconds) {
     for (int k = 0; k < static_cast<int>(std::round(seconds / kProfileDt)); ++k) v.push_back(0.0);
   };
-  hold(c.start_hold_s);
+  hold(c.start_hold_s + c.speed_smoothing_s);
   double s = 0.0, speed = 0.0;
   for (size_t b = 0; b < barriers.size(); ++b) {
     const double sb = barriers[b];
@@ -255,7 +255,9 @@ GaitTrajectory::GaitTrajectory(const std::vector<Eigen::Vector2d>& loop, const G
     }
     speed = 0.0;
     v.push_back(0.0);
-    hold(b + 1 < barriers.size() ? c.stop_duration_s : c.end_hold_s);
+    // The speed smoothing blurs a hold's edges by about one sigma each: hold that much longer so that the
+    // robot really stands (speed < 1 cm/s) for the configured time.
+    hold((b + 1 < barriers.size() ? c.stop_duration_s : c.end_hold_s) + 2.0 * c.speed_smoothing_s);
   }
   v.push_back(0.0);
   v = smoothClamped(v, c.speed_smoothing_s / kProfileDt);

@@ -21,10 +21,10 @@ struct MotionConfig {
   double cruise_speed = 1.0;          ///< m/s on straight segments
   double max_accel = 0.4;             ///< m/s^2, speeding up
   double max_decel = 0.4;             ///< m/s^2, braking for turns and stops
-  double turn_lateral_accel = 0.2;    ///< m/s^2, speed limit in turns: v <= sqrt(a_lat * radius)
+  double turn_lateral_accel = 0.15;   ///< m/s^2, speed limit in turns: v <= sqrt(a_lat * radius)
   double min_turn_speed = 0.4;        ///< m/s, turns never force the speed below this
   int stops = 3;                      ///< short stops spread evenly along the loop (not at start/end)
-  double stop_duration_s = 2.5;       ///< s standing still at each stop
+  double stop_duration_s = 2.5;       ///< s standing (speed < 1 cm/s) at each stop
   double start_hold_s = 2.0;          ///< s standing still before walking (IMU initialization)
   double end_hold_s = 2.0;            ///< s standing still after arriving
   double speed_smoothing_s = 0.3;     ///< s, Gaussian sigma applied to the speed profile (jerk limit)
