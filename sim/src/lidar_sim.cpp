@@ -106,6 +106,13 @@ Scan LidarSimulator::simulate(const World& world, const std::function<Pose3(doub
   std::memcpy(&t0_bits, &t0, sizeof(t0));
   const uint64_t scan_key = combine(combine(seed_, 0x5CA9ull), t0_bits);
 
+  std::vector<float> true_cos(rings), true_sin(rings), nominal_cos(rings), nominal_sin(rings);
+  for (int r = 0; r < rings; ++r) {
+    true_cos[r] = static_cast<float>(std::cos(true_elevation_[r]));
+    true_sin[r] = static_cast<float>(std::sin(true_elevation_[r]));
+    nominal_cos[r] = static_cast<float>(std::cos(nominal_elevation_[r]));
+    nominal_sin[r] = static_cast<float>(std::sin(nominal_elevation_[r]));
+  }
   std::vector<LidarPoint> slots(static_cast<size_t>(rings) * columns);
   std::vector<uint8_t> valid(slots.size(), 0);
   tbb::parallel_for(tbb::blocked_range<int>(0, columns, 16), [&](const tbb::blocked_range<int>& range) {
@@ -115,9 +122,8 @@ Scan LidarSimulator::simulate(const World& world, const std::function<Pose3(doub
       const double az = columnAzimuth(col);
       const double ca = std::cos(az), sa = std::sin(az);
       for (int r = 0; r < rings; ++r) {
-        const double et = true_elevation_[r], en = nominal_elevation_[r];
-        const Eigen::Vector3f d_true(std::cos(et) * ca, std::cos(et) * sa, std::sin(et));
-        nominal_dirs[r] = Eigen::Vector3f(std::cos(en) * ca, std::cos(en) * sa, std::sin(en));
+        const Eigen::Vector3f d_true(true_cos[r] * ca, true_cos[r] * sa, true_sin[r]);
+        nominal_dirs[r] = Eigen::Vector3f(nominal_cos[r] * ca, nominal_cos[r] * sa, nominal_sin[r]);
         origins[r] = origin[col];
         dirs[r] = (rotation[col] * d_true).normalized();
       }
@@ -129,7 +135,8 @@ Scan LidarSimulator::simulate(const World& world, const std::function<Pose3(doub
         if (hit.range < 0) continue;
         const uint64_t key = combine(scan_key, static_cast<uint64_t>(col) * rings + r);
         if (uniform(key, kDropout) < c.dropout_probability) continue;
-        double range = hit.range + c.range_noise_sigma * gaussian(key, kRangeNoise);
+        double range = hit.range;
+        if (c.range_noise_sigma > 0) range += c.range_noise_sigma * gaussian(key, kRangeNoise);
         if (hit.material == Material::kFoliage) {
           if (uniform(key, kFoliageDropout) < c.foliage_dropout_probability) continue;
           // Returns come from inside the crown: the extra noise only adds range.
@@ -137,8 +144,8 @@ Scan LidarSimulator::simulate(const World& world, const std::function<Pose3(doub
         }
         if (range < c.min_range || range > c.max_range) continue;
         const double cos_incidence = std::abs(hit.normal.dot(dirs[r]));
-        double intensity = 255.0 * materialReflectivity(hit.material) * std::max(cos_incidence, c.intensity_min_cos) +
-                           c.intensity_noise_sigma * gaussian(key, kIntensityNoise);
+        double intensity = 255.0 * materialReflectivity(hit.material) * std::max(cos_incidence, c.intensity_min_cos);
+        if (c.intensity_noise_sigma > 0) intensity += c.intensity_noise_sigma * gaussian(key, kIntensityNoise);
         LidarPoint& p = slots[static_cast<size_t>(col) * rings + r];
         // The sensor reports the point along the beam direction it believes in (nominal elevation).
         const Eigen::Vector3f xyz = static_cast<float>(range) * nominal_dirs[r];
