@@ -17,6 +17,8 @@ namespace {
 
 // A quaternion this close to unit norm is a printing artefact and gets normalized; further off is an error.
 constexpr double kQuaternionNormTolerance = 1e-3;
+// Norm deviation below which a quaternion counts as unit already (a few ulps of 1).
+constexpr double kUnitNormEpsilon = 1e-15;
 // Largest |R^T R - I| entry accepted for a KITTI rotation (their files print 6-9 digits).
 constexpr double kRotationTolerance = 1e-3;
 
@@ -148,7 +150,11 @@ Trajectory readTum(const std::string& path) {
       throw Error(where(path, line.number) + "quaternion (qx qy qz qw) has norm " + formatDouble(norm) +
                   " (expected a unit quaternion)");
     }
-    trajectory.push_back({v[0], Pose3(q, Eigen::Vector3d(v[1], v[2], v[3]))});
+    StampedPose pose{v[0], Pose3(q, Eigen::Vector3d(v[1], v[2], v[3]))};
+    // A quaternion that is unit to double precision is kept bit for bit, so that write-read round trips
+    // are exact (normalizing again would move it by an ulp).
+    if (std::abs(norm - 1.0) <= kUnitNormEpsilon) pose.pose.q = q;
+    trajectory.push_back(pose);
   }
   return trajectory;
 }
