@@ -54,6 +54,16 @@ struct SimOptions {
   bool quiet = false;
 };
 int runSim(const SimOptions& options);
+
+/// `legslam posegraph`: optimise a g2o 3D pose graph (VERTEX_SE3:QUAT / EDGE_SE3:QUAT).
+struct PosegraphOptions {
+  std::string input;    ///< g2o file
+  std::string output;   ///< optimised g2o file
+  int iterations = 100;
+  int threads = 1;
+  bool quiet = false;
+};
+int runPosegraph(const PosegraphOptions& options);
 }  // namespace legslam::apps
 
 namespace legslam::io {

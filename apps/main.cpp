@@ -87,6 +87,23 @@ int main(int argc, char** argv) {
     cmd->callback([opts, &exit_code] { exit_code = runSim(*opts); });
   }
 
+  {  // posegraph
+    auto opts = std::make_shared<PosegraphOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "posegraph",
+        "Optimise a 3D pose graph in g2o format (VERTEX_SE3:QUAT, EDGE_SE3:QUAT) with Levenberg-Marquardt on "
+        "SE(3) (first vertex fixed, sparse Cholesky) and write the optimised graph. Prints g2o's chi2 "
+        "(sum of e^T Omega e, e = [t; q_xyz] of Z^-1 Xi^-1 Xj) before and after, iterations and time.");
+    cmd->add_option("input", opts->input, "input g2o file")->required()->check(CLI::ExistingFile);
+    cmd->add_option("--out,-o", opts->output, "output g2o file with the optimised vertices")->required();
+    cmd->add_option("--iterations,-n", opts->iterations, "maximum solver iterations")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--threads,-j", opts->threads, "solver threads")->capture_default_str()->check(CLI::PositiveNumber);
+    cmd->add_flag("--quiet,-q", opts->quiet, "no output");
+    cmd->callback([opts, &exit_code] { exit_code = runPosegraph(*opts); });
+  }
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
