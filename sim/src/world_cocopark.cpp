@@ -50,13 +50,15 @@ Terrain parkTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop, dou
   Terrain terrain;
   // A broad hill the path climbs over, a hollow elsewhere, and gentle ripples.
   const double s_hill = rng.uniform(0, L);
-  const double s_hollow = s_hill + rng.uniform(0.35, 0.65) * L;
-  terrain.hills.push_back({loopFrameAt(loop, s_hill).p, 1.0, 0.85 * R});
-  terrain.hills.push_back({loopFrameAt(loop, s_hollow).p, -rng.uniform(0.25, 0.4), 0.6 * R});
+  const double s_hollow = s_hill + rng.uniform(0.4, 0.6) * L;
+  // Broad features: relief / max slope of a Gaussian hill grows with its width, and the path must climb ~15 m
+  // without exceeding ~10 %.
+  terrain.hills.push_back({loopFrameAt(loop, s_hill).p, 1.0, 1.1 * R});
+  terrain.hills.push_back({loopFrameAt(loop, s_hollow).p, -rng.uniform(0.25, 0.4), 0.8 * R});
   for (int k = 0; k < 2; ++k) {
     const double lambda = rng.uniform(30, 50) * std::max(scale, 0.3), dir = rng.uniform(0, 2 * M_PI);
     terrain.waves.push_back({2 * M_PI / lambda * Eigen::Vector2d(std::cos(dir), std::sin(dir)),
-                             rng.uniform(0.01, 0.02), rng.uniform(0, 2 * M_PI)});
+                             rng.uniform(0.004, 0.008), rng.uniform(0, 2 * M_PI)});
   }
   terrain.zeroAtOrigin();
   double zmin = 1e300, zmax = -1e300, max_slope = 0.0;

@@ -34,7 +34,7 @@ std::vector<Eigen::Vector2d> factoryLoop(WorldRng& rng, double target) {
   return loop;
 }
 
-Terrain factoryTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop, double relief_scale) {
+Terrain factoryTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop) {
   Terrain terrain;
   const double slope_dir = rng.uniform(0, 2 * M_PI);
   terrain.slope = 0.004 * Eigen::Vector2d(std::cos(slope_dir), std::sin(slope_dir));
@@ -44,7 +44,8 @@ Terrain factoryTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop, 
                              rng.uniform(0.8, 1.2), rng.uniform(0, 2 * M_PI)});
   }
   terrain.zeroAtOrigin();
-  // Normalise the relief over the area around the loop to 3.5 m (times the loop's scale).
+  // Normalise the relief over the area around the loop to 3.5 m, whatever the loop's length (the long
+  // wavelengths keep slopes below ~5 %, so short loops keep the gentle undulation).
   Eigen::Vector2d lo = loop.front(), hi = loop.front();
   for (const auto& p : loop) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
   double zmin = 1e300, zmax = -1e300;
@@ -54,7 +55,7 @@ Terrain factoryTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop, 
       zmin = std::min(zmin, z), zmax = std::max(zmax, z);
     }
   }
-  if (zmax > zmin) terrain.scaleRelief(3.5 * relief_scale / (zmax - zmin));
+  if (zmax > zmin) terrain.scaleRelief(3.5 / (zmax - zmin));
   return terrain;
 }
 
@@ -99,7 +100,7 @@ WorldDescription buildFactory(const WorldConfig& config) {
   WorldDescription w;
   w.name = "factory";
   w.loop = factoryLoop(rng, target);
-  w.terrain = factoryTerrain(rng, w.loop, target / kFullLength);
+  w.terrain = factoryTerrain(rng, w.loop);
   addGround(w, 60.0, 1.0);
   const double L = polylineLength(w.loop);
 
