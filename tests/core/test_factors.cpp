@@ -315,5 +315,57 @@ TEST(ImuFactor, CeresRecoversPredictedState) {
   EXPECT_LT((vj - sj.velocity).norm(), 1e-8);
 }
 
+// After gtsam/navigation/tests/testImuFactor.cpp, TEST bodyPSensorWithBias: a stationary IMU mounted
+// upside down (sensor z down, extrinsic = roll of pi) measures a gyroscope bias of 0.01 rad/s about its
+// y axis. Ten 1 s IMU factors with bias random-walk factors and priors on the first pose, velocity and
+// bias (the known bias) must keep that bias up to the last state, and the poses at rest.
+TEST(ImuFactor, CeresKeepsKnownBiasThroughExtrinsic) {
+  ImuNoiseParams params;
+  params.acc_noise = std::sqrt(1e-7);
+  params.gyro_noise = std::sqrt(1e-8);
+  params.integration_sigma = std::sqrt(1e-9);
+  params.acc_bias_walk = 2e-5;  // their between-bias sigmas over 1 s
+  params.gyro_bias_walk = 3e-6;
+  const Pose3 T_base_imu(so3::expQ(Eigen::Vector3d(M_PI, 0, 0)), Eigen::Vector3d::Zero());
+  const Eigen::Vector3d gyro(0, 0.01, 0), acc(0, 0, -9.81);
+  ImuBias prior_bias;
+  prior_bias.gyro = {0, 0.01, 0};
+  const int n = 10;
+  std::vector<std::vector<double>> poses(n, poseBlock(Pose3())), vels(n, std::vector<double>(3, 0.0)),
+      biases(n, std::vector<double>(6, 0.0));
+  for (auto& b : biases) biasToParams(prior_bias, b.data());
+  ceres::Problem problem;
+  PoseManifold* manifold = new PoseManifold;
+  for (auto& p : poses) problem.AddParameterBlock(p.data(), 7, manifold);
+  Vector6d prior_sigmas;
+  prior_sigmas << 0.001, 0.001, 0.001, 0.01, 0.01, 0.01;
+  problem.AddResidualBlock(new PosePriorFactor(Pose3(), prior_sigmas.cwiseInverse().asDiagonal()), nullptr,
+                           poses[0].data());
+  problem.AddResidualBlock(new VelocityPriorFactor(Eigen::Vector3d::Zero(), 0.1), nullptr, vels[0].data());
+  problem.AddResidualBlock(new BiasPriorFactor(prior_bias, 0.1, 0.05), nullptr, biases[0].data());
+  for (int i = 1; i < n; ++i) {
+    auto pim = std::make_shared<ImuPreintegration>(params, prior_bias);
+    for (int k = 0; k < 200; ++k) pim->integrate(acc, gyro, 0.005);
+    problem.AddResidualBlock(new ImuFactor(pim, T_base_imu), nullptr, poses[i - 1].data(), vels[i - 1].data(),
+                             poses[i].data(), vels[i].data(), biases[i - 1].data());
+    problem.AddResidualBlock(new BiasRandomWalkFactor(params, 1.0), nullptr, biases[i - 1].data(), biases[i].data());
+  }
+  // Start away from the answer so that the solver has work to do.
+  std::mt19937 rng(13);
+  for (int i = 1; i < n; ++i) {
+    poseToParams(Pose3::exp(randomVector(rng, 6, 0.05)), poses[i].data());
+    biases[i][4] += 0.005;
+  }
+  ceres::Solver::Options options;
+  options.max_num_iterations = 100;
+  options.function_tolerance = 1e-14;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  const ImuBias last = biasFromParams(biases[n - 1].data());
+  EXPECT_LT((last.gyro - prior_bias.gyro).norm(), 1e-3) << summary.BriefReport();
+  EXPECT_LT(last.acc.norm(), 1e-3);
+  for (int i = 0; i < n; ++i) EXPECT_LT(Pose3::log(poseFromParams(poses[i].data())).norm(), 1e-6) << i;
+}
+
 }  // namespace
 }  // namespace legslam
