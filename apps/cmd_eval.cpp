@@ -44,8 +44,8 @@ void printTable(const eval::Metrics& m, const EvalOptionsCli& options) {
   row("ATE max", formatValue(m.ate_max, "m"));
   std::string drift = formatValue(m.rpe_per_100m, "m / 100 m");
   if (m.rpe_segments > 0) {
-    drift += " (" + std::to_string(m.rpe_segments) + " segments of " + formatValue(m.rpe_segment_length_m, "m") +
-             " on average)";
+    drift += " (mean of " + std::to_string(m.rpe_segments) + " segment(s) of " +
+             formatValue(m.rpe_segment_length_m, "m") + " on average)";
   }
   row("RPE drift", drift);
 }
