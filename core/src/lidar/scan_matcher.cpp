@@ -104,6 +104,18 @@ std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& 
       // A thin set, not a collinear set plus an off-plane point (which passes the residual check at a corner).
       if (lambda(0) > cfg.plane_max_thickness_ratio * lambda(1)) continue;
       const Eigen::Vector3d n = eig.eigenvectors().col(0);
+      // Four collinear points (one ring) and one point off their line always fit a plane exactly, usually the
+      // wrong one (a wall's ring plus a ground point). Require support on both sides of the centroid along
+      // the second in-plane axis.
+      const Eigen::Vector3d e1 = eig.eigenvectors().col(1);
+      const double side_eps = 0.1 * std::sqrt(std::max(lambda(1), 0.0));
+      int below = 0, above = 0;
+      for (int j = 0; j < nb.count; ++j) {
+        const double s = e1.dot(map.planes()[nb.index[j]].cast<double>() - mean);
+        below += s < -side_eps;
+        above += s > side_eps;
+      }
+      if (std::min(below, above) < cfg.plane_min_side_support) continue;
       bool planar = true;
       for (int j = 0; j < nb.count && planar; ++j)
         planar = std::abs(n.dot(map.planes()[nb.index[j]].cast<double>() - mean)) <= max_plane;

@@ -21,6 +21,9 @@ struct MatcherConfig {
   double plane_min_spread_ratio = 0.01;
   /// and the smallest eigenvalue at most this fraction of the middle one (rejects sets that straddle a corner).
   double plane_max_thickness_ratio = 0.1;
+  /// and at least this many neighbours on each side of their centroid along the second in-plane axis (rejects a
+  /// ring's collinear points plus one point of another surface, which fit a wrong plane exactly). 0 = off.
+  int plane_min_side_support = 2;
   double robust_scale = 0.1;         ///< Cauchy kernel scale on point-to-line / point-to-plane distance, m
   double max_residual = 1.0;         ///< correspondences with a larger distance are dropped, m
   /// An eigenvalue of the unweighted J^T J (first iteration; residuals in m, tangent [rad; m]) below this marks
