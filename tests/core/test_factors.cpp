@@ -250,6 +250,34 @@ TEST(ImuFactor, ZeroResidualAtPredictionAndWhitening) {
   EXPECT_LT((SS * pim->covariance() - Eigen::Matrix<double, 9, 9>::Identity()).norm(), 1e-6);
 }
 
+// Degenerate inputs (no IMU samples, zero noise densities, dt = 0) give finite residuals and Jacobians.
+TEST(ImuFactor, DegenerateInputsStayFinite) {
+  ImuNoiseParams zero_noise;
+  zero_noise.acc_noise = zero_noise.gyro_noise = zero_noise.integration_sigma = 0.0;
+  std::mt19937 rng(14);
+  for (int samples : {0, 3}) {
+    auto pim = std::make_shared<ImuPreintegration>(zero_noise, ImuBias());
+    for (int k = 0; k < samples; ++k) pim->integrate(Eigen::Vector3d(0, 0, 9.81), Eigen::Vector3d(0.1, 0, 0), 0.01);
+    ImuFactor f(pim, Pose3());
+    auto pi = poseBlock(randomPose(rng)), pj = poseBlock(randomPose(rng));
+    std::vector<double> vi(3, 0.1), vj(3, 0.2), b(6, 0.0);
+    const double* p[5] = {pi.data(), vi.data(), pj.data(), vj.data(), b.data()};
+    Eigen::Matrix<double, 9, 1> r;
+    std::vector<double> J0(63), J1(27), J2(63), J3(27), J4(54);
+    double* J[5] = {J0.data(), J1.data(), J2.data(), J3.data(), J4.data()};
+    ASSERT_TRUE(f.Evaluate(p, r.data(), J));
+    EXPECT_TRUE(r.allFinite()) << samples;
+    for (const auto* Jk : {&J0, &J1, &J2, &J3, &J4})
+      for (double v : *Jk) ASSERT_TRUE(std::isfinite(v)) << samples;
+  }
+  BiasRandomWalkFactor walk(ImuNoiseParams(), 0.0);
+  std::vector<double> bi(6, 0.0), bj(6, 0.01);
+  const double* pw[2] = {bi.data(), bj.data()};
+  Eigen::Matrix<double, 6, 1> rw;
+  walk.Evaluate(pw, rw.data(), nullptr);
+  EXPECT_TRUE(rw.allFinite());
+}
+
 // Ceres with PoseManifold: pose chain with exact betweens and a prior, started tens of degrees away,
 // must land on the truth.
 TEST(PoseManifold, CeresSolvesPoseChainExactly) {

@@ -1,11 +1,12 @@
 #include "legslam/core/factors/bias_random_walk_factor.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace legslam {
 
 BiasRandomWalkFactor::BiasRandomWalkFactor(const ImuNoiseParams& params, double dt) {
-  const double sqrt_dt = std::sqrt(dt);
+  const double sqrt_dt = std::sqrt(std::max(dt, 1e-6));  // dt ~ 0: a stiff b_i = b_j, not a division by 0
   inv_sigmas_.head<3>().setConstant(1.0 / (params.acc_bias_walk * sqrt_dt));
   inv_sigmas_.tail<3>().setConstant(1.0 / (params.gyro_bias_walk * sqrt_dt));
 }

@@ -11,7 +11,11 @@ ImuFactor::ImuFactor(std::shared_ptr<const ImuPreintegration> preintegration, co
     : pim_(std::move(preintegration)), T_base_imu_(T_base_imu), Ad_imu_base_(adjoint(T_base_imu.inverse())) {
   // S = L^T with L L^T = covariance^-1, so that S^T S = covariance^-1.
   using Matrix9d = Eigen::Matrix<double, 9, 9>;
-  const Matrix9d information = pim_->covariance().ldlt().solve(Matrix9d::Identity());
+  // A tiny jitter keeps the whitening finite for degenerate preintegrations (no samples, or noise
+  // densities of zero): the factor then acts as a very stiff constraint instead of producing NaNs.
+  Matrix9d covariance = pim_->covariance();
+  covariance.diagonal().array() += 1e-18 + 1e-12 * covariance.diagonal().cwiseAbs().maxCoeff();
+  const Matrix9d information = covariance.ldlt().solve(Matrix9d::Identity());
   const Matrix9d symmetric = 0.5 * (information + information.transpose());
   sqrt_information_ = symmetric.llt().matrixL().transpose();
 }

@@ -10,7 +10,7 @@ namespace legslam {
 
 class BiasRandomWalkFactor : public ceres::SizedCostFunction<6, 6, 6> {
  public:
-  /// dt: time between the two bias states, s (> 0).
+  /// dt: time between the two bias states, s (values below 1e-6 s count as 1e-6 s).
   BiasRandomWalkFactor(const ImuNoiseParams& params, double dt);
   BiasRandomWalkFactor(double dt, const ImuNoiseParams& params) : BiasRandomWalkFactor(params, dt) {}
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
