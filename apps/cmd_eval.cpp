@@ -28,8 +28,8 @@ void printTable(const eval::Metrics& m, const EvalOptionsCli& options) {
   std::printf("estimate:      %s (%zu poses)\n", options.estimate.c_str(), m.estimate_poses);
   if (m.has_ground_truth) {
     std::printf("ground truth:  %s\n", options.ground_truth.c_str());
-    std::printf("matched:       %zu poses (%zu outside the ground-truth span, %zu in gaps > %g s)\n", m.matched,
-                m.skipped_outside, m.skipped_gap, options.max_time_gap);
+    std::printf("matched:       %zu poses (%zu outside the ground-truth span, %zu in gaps > %g s)\n",
+                m.matched, m.skipped_outside, m.skipped_gap, options.max_time_gap);
   } else {
     std::printf("ground truth:  none (dz/dxy are the estimate's own start-to-end displacement)\n");
   }

@@ -97,8 +97,8 @@ Association associate(const Trajectory& est, const Trajectory& gt, const EvalOpt
     cumulative[k] = cumulative[k - 1] + (gt[k].pose.t - gt[k - 1].pose.t).norm();
 
   for (const StampedPose& e : est) {
-    const auto after = std::upper_bound(gt.begin(), gt.end(), e.t,
-                                        [](double t, const StampedPose& g) { return t < g.t; });
+    const auto after =
+        std::upper_bound(gt.begin(), gt.end(), e.t, [](double t, const StampedPose& g) { return t < g.t; });
     if (after == gt.begin()) {
       ++a.skipped_outside;
       continue;

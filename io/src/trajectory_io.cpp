@@ -164,7 +164,7 @@ void writeTum(const std::string& path, const Trajectory& trajectory) {
   writeAtomically(path, [&](std::ostream& out) {
     out << "# t tx ty tz qx qy qz qw\n";
     for (const StampedPose& p : trajectory) {
-      const double values[8] = {p.t,          p.pose.t.x(),   p.pose.t.y(),   p.pose.t.z(),
+      const double values[8] = {p.t,          p.pose.t.x(), p.pose.t.y(), p.pose.t.z(),
                                 p.pose.q.x(), p.pose.q.y(), p.pose.q.z(), p.pose.q.w()};
       for (int k = 0; k < 8; ++k) out << (k == 0 ? "" : " ") << formatDouble(values[k]);
       out << '\n';

@@ -30,8 +30,9 @@ std::string slurp(const fs::path& path) {
 class EvalCli : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("legslam_eval_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ =
+        fs::temp_directory_path() /
+        ("legslam_eval_cli_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
@@ -62,7 +63,8 @@ void makeTrajectories(Trajectory& gt, Trajectory& est) {
     gt.push_back({t, Pose3(Eigen::Quaterniond(Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ())),
                            Eigen::Vector3d(25 * std::sin(a), 25 * (1 - std::cos(a)), 2 * std::sin(2 * a)))});
   }
-  const Pose3 shift(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(1, 2, 3));
+  const Pose3 shift(Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ())),
+                    Eigen::Vector3d(1, 2, 3));
   for (int k = 0; k < 1200; ++k) {
     const double t = 100.025 + 0.1 * k;
     const double a = 2.0 * M_PI * (t - 100.0) / 120.0;

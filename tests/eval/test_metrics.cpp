@@ -12,7 +12,8 @@ namespace legslam::eval {
 namespace {
 
 Eigen::Quaterniond rpy(double roll, double pitch, double yaw) {
-  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
 }
 
@@ -89,7 +90,8 @@ TEST(Metrics, StraightLineWithElevationRampByHand) {
   for (int i = 0; i <= 200; ++i) {
     const double x = i;
     gt.push_back({static_cast<double>(i), Pose3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, 0))});
-    est.push_back({static_cast<double>(i), Pose3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, k * x))});
+    est.push_back(
+        {static_cast<double>(i), Pose3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(x, 0, k * x))});
   }
   const Metrics m = evaluate(est, gt);
   EXPECT_NEAR(m.dz, 0.2, 1e-12);
@@ -165,7 +167,9 @@ TEST(Metrics, SeededNoiseGivesTheExpectedAte) {
 }
 
 // Constant velocity along x and constant yaw rate: linear/slerp interpolation is exact for it.
-Pose3 uniformMotion(double t) { return Pose3(rpy(0, 0, 0.2 * t), Eigen::Vector3d(1.5 * t, -0.5 * t, 0.1 * t)); }
+Pose3 uniformMotion(double t) {
+  return Pose3(rpy(0, 0, 0.2 * t), Eigen::Vector3d(1.5 * t, -0.5 * t, 0.1 * t));
+}
 
 TEST(Association, InterpolatesAtMismatchedStampsAndSkipsOutsideAndGaps) {
   Trajectory gt;

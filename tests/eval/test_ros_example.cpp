@@ -53,8 +53,8 @@ PositionPairs interpolatePositions(const Trajectory& est, const Trajectory& gt, 
 PositionPairs nearestPositions(const Trajectory& est, const Trajectory& gt, double max_diff) {
   PositionPairs pairs;
   for (const auto& e : est) {
-    const auto it = std::lower_bound(gt.begin(), gt.end(), e.t,
-                                     [](const StampedPose& g, double t) { return g.t < t; });
+    const auto it =
+        std::lower_bound(gt.begin(), gt.end(), e.t, [](const StampedPose& g, double t) { return g.t < t; });
     const StampedPose* best = nullptr;
     if (it != gt.end()) best = &*it;
     if (it != gt.begin() && (best == nullptr || e.t - (it - 1)->t < best->t - e.t)) best = &*(it - 1);
@@ -147,7 +147,8 @@ TEST_F(RosExampleBag, AteOfOrbSlamMatchesHornsMethod) {
   // 0.01 s of motion away from ours, so its APE RMSE must come out within 1 % of ours.
   const PositionPairs nearest = nearestPositions(est, gt, 0.01);
   const double horn_nearest = hornRmse(nearest);
-  std::printf("evo-style nearest-stamp association: %zu pairs, APE rmse %.6f\n", nearest.est.size(), horn_nearest);
+  std::printf("evo-style nearest-stamp association: %zu pairs, APE rmse %.6f\n", nearest.est.size(),
+              horn_nearest);
   EXPECT_GT(nearest.est.size(), 1000u);
   EXPECT_NEAR(m.ate_rmse, horn_nearest, 0.01 * horn_nearest);
 }

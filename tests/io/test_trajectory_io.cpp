@@ -96,17 +96,19 @@ TEST_F(TrajectoryIo, KittiRoundTripWithTimes) {
 
 TEST_F(TrajectoryIo, ReadsKittiAsPrintedByItsDevkit) {
   // First two poses of KITTI odometry ground truth 00 (six significant digits, as distributed).
-  const std::string path = write("00.txt",
-                                 "1.000000e+00 9.043680e-12 2.326809e-11 5.551115e-17 9.043683e-12 1.000000e+00 "
-                                 "2.392370e-10 3.330669e-16 2.326810e-11 2.392370e-10 9.999999e-01 -4.440892e-16\n"
-                                 "9.999978e-01 5.272628e-04 -2.066935e-03 -4.690294e-02 -5.296506e-04 "
-                                 "9.999992e-01 -1.154865e-03 -2.839928e-02 2.066324e-03 1.155958e-03 "
-                                 "9.999971e-01 8.586941e-01\n");
+  const std::string path =
+      write("00.txt",
+            "1.000000e+00 9.043680e-12 2.326809e-11 5.551115e-17 9.043683e-12 1.000000e+00 "
+            "2.392370e-10 3.330669e-16 2.326810e-11 2.392370e-10 9.999999e-01 -4.440892e-16\n"
+            "9.999978e-01 5.272628e-04 -2.066935e-03 -4.690294e-02 -5.296506e-04 "
+            "9.999992e-01 -1.154865e-03 -2.839928e-02 2.066324e-03 1.155958e-03 "
+            "9.999971e-01 8.586941e-01\n");
   const Trajectory traj = readTrajectory(path);  // recognized by its 12 numbers
   ASSERT_EQ(traj.size(), 2u);
   EXPECT_NEAR(traj[1].pose.t.z(), 0.8586941, 1e-12);
   EXPECT_NEAR(traj[1].pose.R()(0, 1), 5.272628e-04, 1e-6);
-  EXPECT_NEAR((traj[1].pose.R().transpose() * traj[1].pose.R() - Eigen::Matrix3d::Identity()).norm(), 0, 1e-14);
+  EXPECT_NEAR((traj[1].pose.R().transpose() * traj[1].pose.R() - Eigen::Matrix3d::Identity()).norm(), 0,
+              1e-14);
 }
 
 TEST_F(TrajectoryIo, TumCommentsBlankLinesAndNearUnitQuaternions) {
@@ -147,12 +149,14 @@ TEST_F(TrajectoryIo, BadLinesNameFileAndLine) {
   EXPECT_NE(errorOf([&] { readKitti(kitti); }).find(kitti + ":2: the 3x3 part is not a rotation"),
             std::string::npos);
   const std::string reflection = write("r.txt", "1 0 0 0 0 1 0 0 0 0 -1 0\n");
-  EXPECT_NE(errorOf([&] { readKitti(reflection); }).find(":1: the 3x3 part is not a rotation"), std::string::npos);
+  EXPECT_NE(errorOf([&] { readKitti(reflection); }).find(":1: the 3x3 part is not a rotation"),
+            std::string::npos);
   EXPECT_NE(errorOf([&] { readKitti(kitti, {0.0}); }).find("2 poses but 1 stamps"), std::string::npos);
 
   const std::string other = write("o.txt", "1 2 3\n");
-  EXPECT_EQ(errorOf([&] { readTrajectory(other); }),
-            other + ":1: expected 8 numbers (TUM: t tx ty tz qx qy qz qw) or 12 (KITTI: 3x4 matrix [R|t]), got 3");
+  EXPECT_EQ(
+      errorOf([&] { readTrajectory(other); }),
+      other + ":1: expected 8 numbers (TUM: t tx ty tz qx qy qz qw) or 12 (KITTI: 3x4 matrix [R|t]), got 3");
 
   const std::string missing = file("does_not_exist.tum");
   EXPECT_EQ(errorOf([&] { readTrajectory(missing); }), "trajectory file '" + missing + "' does not exist");
@@ -169,7 +173,8 @@ TEST_F(TrajectoryIo, WritersNeverLeaveHalfFiles) {
   EXPECT_FALSE(fs::exists(file("keep.tum.tmp")));
   // An unwritable destination is an error naming it, and leaves nothing behind.
   const std::string in_missing_dir = file("no/such/dir/x.tum");
-  EXPECT_NE(errorOf([&] { writeTum(in_missing_dir, good); }).find(in_missing_dir + ".tmp"), std::string::npos);
+  EXPECT_NE(errorOf([&] { writeTum(in_missing_dir, good); }).find(in_missing_dir + ".tmp"),
+            std::string::npos);
   EXPECT_FALSE(fs::exists(in_missing_dir));
 }
 

@@ -46,17 +46,17 @@ struct Metrics {
   static constexpr double kUndefined = std::numeric_limits<double>::quiet_NaN();
 
   bool has_ground_truth = false;
-  size_t estimate_poses = 0;       ///< poses in the estimate as given
-  size_t matched = 0;              ///< estimate poses with an interpolated ground-truth partner
-  size_t skipped_outside = 0;      ///< estimate stamps outside the ground-truth time span
-  size_t skipped_gap = 0;          ///< estimate stamps inside a ground-truth gap > max_time_gap
-  double dz = kUndefined;          ///< |d_z| of the end-point discrepancy, m
-  double dxy = kUndefined;         ///< horizontal norm of the end-point discrepancy, m
-  double max_abs_dz = kUndefined;  ///< max |z_est - z_gt| after start alignment, m
-  double ate_rmse = kUndefined;    ///< m
-  double ate_mean = kUndefined;    ///< m
-  double ate_median = kUndefined;  ///< m
-  double ate_max = kUndefined;     ///< m
+  size_t estimate_poses = 0;                 ///< poses in the estimate as given
+  size_t matched = 0;                        ///< estimate poses with an interpolated ground-truth partner
+  size_t skipped_outside = 0;                ///< estimate stamps outside the ground-truth time span
+  size_t skipped_gap = 0;                    ///< estimate stamps inside a ground-truth gap > max_time_gap
+  double dz = kUndefined;                    ///< |d_z| of the end-point discrepancy, m
+  double dxy = kUndefined;                   ///< horizontal norm of the end-point discrepancy, m
+  double max_abs_dz = kUndefined;            ///< max |z_est - z_gt| after start alignment, m
+  double ate_rmse = kUndefined;              ///< m
+  double ate_mean = kUndefined;              ///< m
+  double ate_median = kUndefined;            ///< m
+  double ate_max = kUndefined;               ///< m
   double rpe_per_100m = kUndefined;          ///< mean translation drift, m per 100 m of path
   size_t rpe_segments = 0;                   ///< segments averaged in rpe_per_100m
   double rpe_segment_length_m = kUndefined;  ///< mean ground-truth length of those segments, m
@@ -66,8 +66,8 @@ struct Metrics {
 
 /// Estimate poses paired with the ground truth interpolated at their stamps.
 struct Association {
-  Trajectory estimate;      ///< matched estimate poses (a subsequence of the input)
-  Trajectory ground_truth;  ///< ground truth at the same stamps
+  Trajectory estimate;              ///< matched estimate poses (a subsequence of the input)
+  Trajectory ground_truth;          ///< ground truth at the same stamps
   std::vector<double> gt_distance;  ///< ground-truth path length from gt.front() to each matched stamp, m
   size_t skipped_outside = 0;
   size_t skipped_gap = 0;
@@ -75,8 +75,8 @@ struct Association {
 
 /// Pairs every estimate pose with the ground truth interpolated (Pose3 interpolate) at its stamp.
 /// Stamps outside [gt.front().t, gt.back().t] or between two ground-truth poses further apart than
-/// options.max_time_gap are skipped; a stamp equal to a ground-truth stamp needs no interpolation and is never
-/// skipped. Both trajectories must have strictly increasing stamps (legslam::Error otherwise).
+/// options.max_time_gap are skipped; a stamp equal to a ground-truth stamp needs no interpolation and is
+/// never skipped. Both trajectories must have strictly increasing stamps (legslam::Error otherwise).
 Association associate(const Trajectory& est, const Trajectory& gt, const EvalOptions& options = {});
 
 /// All metrics of est against gt; an empty gt gives evaluateWithoutGroundTruth(est). Throws legslam::Error
