@@ -250,6 +250,55 @@ TEST(ImuFactor, ZeroResidualAtPredictionAndWhitening) {
   EXPECT_LT((SS * pim->covariance() - Eigen::Matrix<double, 9, 9>::Identity()).norm(), 1e-6);
 }
 
+// The whitened IMU residual at the true states is standard normal when the measurements carry the
+// modelled noise. Scenario constants from gtsam/navigation/tests/testImuFactorCovariance.cpp
+// (acc (0.3, -0.2, 9.7), gyro (0.15, -0.1, 1.0), 60 steps of 20 ms, gravity 10 along z down, no
+// integration noise, tolerance 0.12 on the relative Frobenius error); isotropic sigmas here.
+TEST(ImuFactor, WhitenedResidualIsStandardNormal) {
+  ImuNoiseParams params;
+  params.acc_noise = 0.08;
+  params.gyro_noise = 0.04;
+  params.integration_sigma = 0.0;
+  params.gravity = Eigen::Vector3d(0, 0, 10.0);
+  const Eigen::Vector3d acc(0.3, -0.2, 9.7), gyro(0.15, -0.10, 1.0);
+  const double dt = 0.02;
+  auto ideal = std::make_shared<ImuPreintegration>(params, ImuBias());
+  for (int k = 0; k < 60; ++k) ideal->integrate(acc, gyro, dt);
+  std::mt19937 rng(2384);
+  const Pose3 T_base_imu = randomPose(rng, 0.7, 0.2);
+  NavState si;
+  si.pose = randomPose(rng);
+  si.velocity = {0.4, -0.3, 0.1};
+  const NavState sj = ideal->predict(si, ImuBias());
+  auto pi = poseBlock(si.pose * T_base_imu.inverse()), pj = poseBlock(sj.pose * T_base_imu.inverse());
+  std::vector<double> b(6, 0.0);
+  const ImuFactor ideal_factor(ideal, T_base_imu);
+  const Eigen::Matrix<double, 9, 9> S = ideal_factor.sqrtInformation();
+  std::normal_distribution<double> n01(0.0, 1.0);
+  const double sa = params.acc_noise / std::sqrt(dt), sg = params.gyro_noise / std::sqrt(dt);
+  const int N = 5000;
+  Eigen::Matrix<double, 9, 9> raw = Eigen::Matrix<double, 9, 9>::Zero(), white = raw;
+  for (int n = 0; n < N; ++n) {
+    auto noisy = std::make_shared<ImuPreintegration>(params, ImuBias());
+    for (int k = 0; k < 60; ++k) {
+      noisy->integrate(acc + sa * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)),
+                       gyro + sg * Eigen::Vector3d(n01(rng), n01(rng), n01(rng)), dt);
+    }
+    ImuFactor f(noisy, T_base_imu);
+    const double* p[5] = {pi.data(), si.velocity.data(), pj.data(), sj.velocity.data(), b.data()};
+    Eigen::Matrix<double, 9, 1> r;
+    f.Evaluate(p, r.data(), nullptr);
+    // f whitens with the noisy preintegration's covariance; undo it to compare with the ideal one.
+    const Eigen::Matrix<double, 9, 1> e = f.sqrtInformation().triangularView<Eigen::Upper>().solve(r);
+    raw += e * e.transpose() / N;
+    white += (S * e) * (S * e).transpose() / N;
+  }
+  const double rel = (raw - ideal->covariance()).norm() / ideal->covariance().norm();
+  EXPECT_LT(rel, 0.12);
+  EXPECT_LT((white - Eigen::Matrix<double, 9, 9>::Identity()).cwiseAbs().maxCoeff(), 0.1) << white;
+  std::cout << "IMU residual covariance: relative error " << rel << " against the preintegration's\n";
+}
+
 // Degenerate inputs (no IMU samples, zero noise densities, dt = 0) give finite residuals and Jacobians.
 TEST(ImuFactor, DegenerateInputsStayFinite) {
   ImuNoiseParams zero_noise;
