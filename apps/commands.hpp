@@ -10,6 +10,13 @@ namespace legslam::apps {
 //   struct InfoOptions { std::string bag; };
 //   int runInfo(const InfoOptions&);
 
+/// `legslam info`: what a bag holds (duration, compression, topics with types, counts, rates, point fields).
+struct InfoOptions {
+  std::string bag;
+  bool json = false;  ///< print one JSON object instead of text
+};
+int runInfo(const InfoOptions& options);
+
 /// `legslam eval`: metrics of an estimated trajectory against ground truth (or alone).
 struct EvalOptionsCli {
   std::string estimate;      ///< TUM or KITTI file

@@ -16,6 +16,17 @@ int main(int argc, char** argv) {
   int exit_code = 0;
 
   // --- subcommands: each block registers one and sets exit_code from its callback ---
+  {  // info
+    auto opts = std::make_shared<InfoOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "info",
+        "Show what a ROS1 bag holds: path, duration, start/end, compression, and per topic its type, message "
+        "count and rate; for sensor_msgs/PointCloud2 topics the point fields and which ones legslam uses as "
+        "ring and per-point time (or that deskewing is off / rings come from elevation).");
+    cmd->add_option("bag", opts->bag, "ROS1 bag (.bag, format 2.0; uncompressed, lz4 or bz2)")->required();
+    cmd->add_flag("--json", opts->json, "print one JSON object instead of text");
+    cmd->callback([opts, &exit_code] { exit_code = runInfo(*opts); });
+  }
   {
     auto opts = std::make_shared<RunOptions>();
     CLI::App* cmd = app.add_subcommand("run", "Run SLAM over a ROS1 bag and write trajectory, keyframes, map and summary");
