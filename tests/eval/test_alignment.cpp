@@ -1,6 +1,7 @@
 // Umeyama and start alignment on synthetic point sets with known transforms.
 #include <gtest/gtest.h>
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <random>
 
@@ -64,6 +65,45 @@ TEST(Umeyama, NoisyFitIsNoWorseThanTheTrueTransform) {
   // The least-squares fit is close to the truth: 500 points spread over 100 m, noise 0.2 m.
   EXPECT_LT(Eigen::AngleAxisd(T.q.inverse() * truth.q).angle(), 2e-3);
   EXPECT_LT((T.t - truth.t).norm(), 0.05);
+}
+
+// Best proper rotation by Horn's closed-form quaternion method (eigenvector of the 4x4 matrix N), an
+// independent check on the SVD-based fit; returns the sum of squared residuals.
+double hornSse(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst) {
+  Eigen::Vector3d ms = Eigen::Vector3d::Zero(), md = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < src.size(); ++i) {
+    ms += src[i];
+    md += dst[i];
+  }
+  ms /= double(src.size());
+  md /= double(src.size());
+  Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < src.size(); ++i) S += (src[i] - ms) * (dst[i] - md).transpose();
+  Eigen::Matrix4d N;
+  N << S(0, 0) + S(1, 1) + S(2, 2), S(1, 2) - S(2, 1), S(2, 0) - S(0, 2), S(0, 1) - S(1, 0),  //
+      S(1, 2) - S(2, 1), S(0, 0) - S(1, 1) - S(2, 2), S(0, 1) + S(1, 0), S(2, 0) + S(0, 2),   //
+      S(2, 0) - S(0, 2), S(0, 1) + S(1, 0), -S(0, 0) + S(1, 1) - S(2, 2), S(1, 2) + S(2, 1),  //
+      S(0, 1) - S(1, 0), S(2, 0) + S(0, 2), S(1, 2) + S(2, 1), -S(0, 0) - S(1, 1) + S(2, 2);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(N);
+  const Eigen::Vector4d v = solver.eigenvectors().col(3);
+  const Eigen::Matrix3d R = Eigen::Quaterniond(v(0), v(1), v(2), v(3)).normalized().toRotationMatrix();
+  double sse = 0.0;
+  for (size_t i = 0; i < src.size(); ++i) sse += (R * (src[i] - ms) + md - dst[i]).squaredNorm();
+  return sse;
+}
+
+TEST(Umeyama, MirroredPointsGetTheBestProperRotationNotAReflection) {
+  // dst is a mirror image of src: a reflection would fit exactly, the best rotation cannot.
+  std::vector<Eigen::Vector3d> src = randomPoints(100, 11);
+  for (auto& p : src) p.z() *= 50.0;  // spread in all three axes
+  std::vector<Eigen::Vector3d> dst;
+  for (const auto& p : src) dst.push_back(Eigen::Vector3d(p.x(), -p.y(), p.z()) + Eigen::Vector3d(5, 6, 7));
+  const Pose3 T = umeyamaAlignment(src, dst);
+  double sse = 0.0;
+  for (size_t i = 0; i < src.size(); ++i) sse += (T * src[i] - dst[i]).squaredNorm();
+  const double horn = hornSse(src, dst);
+  EXPECT_GT(horn, 1.0);
+  EXPECT_NEAR(sse, horn, 1e-9 * horn);
 }
 
 TEST(Umeyama, RejectsMismatchedOrEmptyInput) {
