@@ -100,6 +100,7 @@ TEST(BetweenFactor, ResidualAndJacobians) {
   Vector6d r;
   f.Evaluate(p, r.data(), nullptr);
   EXPECT_LT(r.norm(), 1e-12);
+  maxJacobianError(f, {bi, bj}, {true, true});  // at the zero residual
 }
 
 TEST(PosePriorFactor, ResidualAndJacobians) {
@@ -245,6 +246,8 @@ TEST(ImuFactor, ZeroResidualAtPredictionAndWhitening) {
   Eigen::Matrix<double, 9, 1> r;
   f.Evaluate(p, r.data(), nullptr);
   EXPECT_LT(r.norm(), 1e-7);
+  // Jacobians at the zero residual (the small-angle branches of the SO(3) Jacobians).
+  maxJacobianError(f, {pi, vecBlock(si.velocity), pj, vecBlock(sj.velocity), bb}, {true, false, true, false, false});
   // The whitening satisfies S^T S = covariance^-1.
   const Eigen::Matrix<double, 9, 9> SS = f.sqrtInformation().transpose() * f.sqrtInformation();
   EXPECT_LT((SS * pim->covariance() - Eigen::Matrix<double, 9, 9>::Identity()).norm(), 1e-6);
