@@ -96,6 +96,19 @@ nlohmann::json runPipeline(const RunRequest& req) {
   topics.foot_contacts.clear();
   if (!req.ground_truth_file.empty()) topics.ground_truth.clear();
 
+  // Leg odometry is optional: a configured topic that the bag lacks leaves the baseline running.
+  std::vector<std::string> pre_warnings;
+  if (!topics.leg_odometry.empty()) {
+    const io::BagSummary summary = io::summarizeBag(req.bag);
+    const bool present = std::any_of(summary.topics.begin(), summary.topics.end(),
+                                     [&](const io::TopicSummary& t) { return t.name == topics.leg_odometry; });
+    if (!present) {
+      pre_warnings.push_back(req.bag + ": leg-odometry topic '" + topics.leg_odometry +
+                             "' is not in the bag: running without the kinematic lane");
+      topics.leg_odometry.clear();
+    }
+  }
+
   Trajectory gt_from_bag;
   Progress progress(req.quiet, req.label.empty() ? "run" : req.label);
   io::MeasurementSink sink;
@@ -135,6 +148,19 @@ nlohmann::json runPipeline(const RunRequest& req) {
   io::writeTum((out / "keyframes.tum").string(), keyframes);
   const Trajectory kinematic = estimator.kinematicPoses();
   if (!kinematic.empty()) io::writeTum((out / "kinematic_lane.tum").string(), kinematic);
+  {
+    // Per-scan diagnostics for plotting and for finding where a run went wrong.
+    const std::string tmp = (out / "scans.csv.tmp").string();
+    std::ofstream f(tmp);
+    f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms\n";
+    f.precision(15);
+    for (const ScanResult& r : estimator.scanResults()) {
+      f << r.t << "," << r.keyframe << "," << r.matched << "," << r.degenerate_directions << "," << r.edge_matches
+        << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
+    }
+    f.close();
+    fs::rename(tmp, out / "scans.csv");
+  }
   size_t map_points = 0;
   if (req.write_map) {
     const auto map = estimator.globalMap();
@@ -166,7 +192,13 @@ nlohmann::json runPipeline(const RunRequest& req) {
                  {"backend_p99_ms", percentile(d.backend_ms, 0.99)},
                  {"wall_s", wall_s},
                  {"data_s", data_s},
-                 {"realtime_factor", wall_s > 0 ? data_s / wall_s : 0.0}};
+                 {"realtime_factor", wall_s > 0 ? data_s / wall_s : 0.0},
+                 {"stages_total_ms",
+                  {{"deskew", d.deskew_ms},
+                   {"features", d.features_ms},
+                   {"local_map", d.local_map_ms},
+                   {"matching", d.matching_ms},
+                   {"backend", d.total_backend_ms}}}};
   j["memory"] = {{"peak_rss_mb", peakRssMb()}};
   j["diagnostics"] = {{"degenerate_scans", d.degenerate_scans},
                       {"failed_matches", d.failed_matches},
@@ -174,6 +206,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
                       {"divergence_episodes", d.divergence_episodes},
                       {"scans_without_time", d.scans_without_time},
                       {"scans_waiting_for_imu", d.scans_waiting_for_imu},
+                      {"max_pending_scans", d.max_pending_scans},
                       {"imu_gaps", d.imu_gaps},
                       {"imu_out_of_order", d.imu_out_of_order},
                       {"dropped_points", stats.dropped_points},
@@ -183,7 +216,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
                       {"leg_odometry_resets", d.leg_odometry_resets},
                       {"kinematic_lane_active", d.kinematic_lane_active},
                       {"warnings", d.warnings}};
-  std::vector<std::string> warnings = stats.warnings;
+  std::vector<std::string> warnings = pre_warnings;
+  warnings.insert(warnings.end(), stats.warnings.begin(), stats.warnings.end());
   if (ec_cfg.kinematic.mode != FusionMode::kOff && !d.kinematic_lane_active) {
     warnings.push_back("no usable leg odometry on '" + req.config.topics.leg_odometry +
                        "': the kinematic lane was inactive and the run is the baseline");

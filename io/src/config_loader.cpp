@@ -217,7 +217,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositiveInt("knn", e.matcher.knn);
     if (e.matcher.knn < 3 || e.matcher.knn > 16) s.fail("knn", "expected an integer in [3, 16]");
     s.getPositive("max_neighbor_dist", e.matcher.max_neighbor_dist);
-    s.getPositive("plane_max_residual", e.matcher.plane_max_residual);
+    s.getPositive("plane_max_residual", e.matcher.plane_fit.max_residual);
     s.getPositive("robust_scale", e.matcher.robust_scale);
     s.getPositive("max_residual", e.matcher.max_residual);
     s.getPositive("degeneracy_threshold", e.matcher.degeneracy_threshold);
@@ -353,7 +353,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  surf_leaf: " << e.features.surf_leaf << "\n";
   o << "matcher:\n  max_iterations: " << e.matcher.max_iterations << "\n  knn: " << e.matcher.knn
     << "\n  max_neighbor_dist: " << e.matcher.max_neighbor_dist << "\n  plane_max_residual: "
-    << e.matcher.plane_max_residual << "\n  robust_scale: " << e.matcher.robust_scale
+    << e.matcher.plane_fit.max_residual << "\n  robust_scale: " << e.matcher.robust_scale
     << "\n  max_residual: " << e.matcher.max_residual << "\n  degeneracy_threshold: " << e.matcher.degeneracy_threshold
     << "\n  min_edges: " << e.matcher.min_edges << "\n  min_planes: " << e.matcher.min_planes << "\n";
   o << "keyframes:\n  distance: " << e.keyframes.distance << "\n  angle: " << e.keyframes.angle

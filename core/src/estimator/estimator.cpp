@@ -39,22 +39,36 @@ double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+/// Mixes a packed voxel key so that tsl::robin_map's power-of-two buckets see all of its bits.
+struct VoxelKeyMix {
+  size_t operator()(int64_t k) const {
+    uint64_t x = static_cast<uint64_t>(k);
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdULL;
+    x ^= x >> 33;
+    return static_cast<size_t>(x);
+  }
+};
+
+/// Packs integer voxel coordinates (21 bits each) into one key.
+int64_t packVoxel(double x, double y, double z, double leaf) {
+  const int64_t ix = static_cast<int64_t>(std::floor(x / leaf)) & 0x1FFFFF;
+  const int64_t iy = static_cast<int64_t>(std::floor(y / leaf)) & 0x1FFFFF;
+  const int64_t iz = static_cast<int64_t>(std::floor(z / leaf)) & 0x1FFFFF;
+  return (ix << 42) | (iy << 21) | iz;
+}
+
 /// Voxel average of x y z intensity points, in first-seen voxel order (deterministic).
 std::vector<Eigen::Vector4f> voxelDownsample4(const std::vector<Eigen::Vector4f>& points, double leaf) {
   struct Acc {
     Eigen::Vector4d sum{Eigen::Vector4d::Zero()};
     int n = 0;
   };
-  auto key = [leaf](const Eigen::Vector4f& p) {
-    const int64_t x = static_cast<int64_t>(std::floor(p.x() / leaf)) & 0x1FFFFF;
-    const int64_t y = static_cast<int64_t>(std::floor(p.y() / leaf)) & 0x1FFFFF;
-    const int64_t z = static_cast<int64_t>(std::floor(p.z() / leaf)) & 0x1FFFFF;
-    return (x << 42) | (y << 21) | z;
-  };
-  tsl::robin_map<int64_t, size_t> index;
+  tsl::robin_map<int64_t, size_t, VoxelKeyMix> index;
+  index.reserve(points.size() / 4);
   std::vector<Acc> acc;
   for (const Eigen::Vector4f& p : points) {
-    auto [it, inserted] = index.try_emplace(key(p), acc.size());
+    auto [it, inserted] = index.try_emplace(packVoxel(p.x(), p.y(), p.z(), leaf), acc.size());
     if (inserted) acc.emplace_back();
     Acc& a = acc[it->second];
     a.sum += p.cast<double>();
@@ -111,6 +125,7 @@ struct Estimator::Impl {
   std::deque<Scan> pending;
   std::vector<Keyframe> keyframes;
   std::vector<ScanRecord> scans;
+  std::vector<ScanResult> results;
   LocalMap local_map;
   bool map_dirty = true;
   bool initialized = false;
@@ -164,7 +179,7 @@ struct Estimator::Impl {
     const Eigen::Vector3d here = last_pose.t;
     const double newest = keyframes.empty() ? 0.0 : keyframes.back().t;
     const double cell = std::max(1e-3, config.map.keyframe_density);
-    tsl::robin_map<int64_t, int> by_cell;  // newest keyframe per density cell
+    tsl::robin_map<int64_t, int, VoxelKeyMix> by_cell;  // newest keyframe per density cell
     std::vector<int> chosen;
     for (int i = static_cast<int>(keyframes.size()) - 1; i >= 0; --i) {
       const Pose3 x = smoother.pose(i);
@@ -173,10 +188,7 @@ struct Estimator::Impl {
         continue;
       }
       if ((x.t - here).norm() > config.map.radius) continue;
-      const int64_t cx = static_cast<int64_t>(std::floor(x.t.x() / cell)) & 0x1FFFFF;
-      const int64_t cy = static_cast<int64_t>(std::floor(x.t.y() / cell)) & 0x1FFFFF;
-      const int64_t cz = static_cast<int64_t>(std::floor(x.t.z() / cell)) & 0x1FFFFF;
-      if (by_cell.try_emplace((cx << 42) | (cy << 21) | cz, i).second) chosen.push_back(i);
+      if (by_cell.try_emplace(packVoxel(x.t.x(), x.t.y(), x.t.z(), cell), i).second) chosen.push_back(i);
     }
     std::sort(chosen.begin(), chosen.end());
     std::vector<Eigen::Vector3f> edges, planes;
@@ -353,11 +365,20 @@ struct Estimator::Impl {
     const Pose3 pred_prev = pred[0].pose * T_imu_base, pred_now = pred[1].pose * T_imu_base;
     const Pose3 guess = last_pose * (pred_prev.inverse() * pred_now);
     // Deskew relative to the IMU's motion during the sweep (only its relative motion matters).
+    auto t0 = Clock::now();
     deskewWithImu(scan, pred[1], scan.stamp, bK);
-
-    if (map_dirty) rebuildLocalMap();
+    diag.deskew_ms += msSince(t0);
+    if (map_dirty) {
+      t0 = Clock::now();
+      rebuildLocalMap();
+      diag.local_map_ms += msSince(t0);
+    }
+    t0 = Clock::now();
     const FeatureCloud features = extractor.extract(scan);
+    diag.features_ms += msSince(t0);
+    t0 = Clock::now();
     const MatchResult m = matcher.match(features, local_map, guess * T_base_lidar);
+    diag.matching_ms += msSince(t0);
     Pose3 pose = guess;
     bool accepted = false;
     if (m.ok) {
@@ -385,6 +406,10 @@ struct Estimator::Impl {
     r.t = scan.stamp;
     r.matched = accepted;
     r.degenerate = m.degenerate;
+    r.degenerate_directions = m.degenerate_count;
+    r.edge_matches = m.edge_matches;
+    r.plane_matches = m.plane_matches;
+    r.correction_m = m.ok ? ((m.pose * T_lidar_base).t - guess.t).norm() : 0.0;
     const double moved = (pose.t - xK.t).norm();
     const double turned = so3::log(xK.q.conjugate() * pose.q).norm();
     const bool keyframe = moved >= config.keyframes.distance || turned >= config.keyframes.angle ||
@@ -414,6 +439,7 @@ struct Estimator::Impl {
       map_dirty = true;
       imu.dropBefore(tK - 1.0);
       diag.backend_ms.push_back(msSince(backend_start));
+      diag.total_backend_ms += diag.backend_ms.back();
       r.keyframe = true;
     }
     last_pose = pose;
@@ -427,6 +453,7 @@ struct Estimator::Impl {
   void recordScan(const ScanResult& r) {
     const int k = smoother.numKeyframes() - 1;
     scans.push_back({r.t, r.T_world_base, k, smoother.pose(k).inverse() * r.T_world_base});
+    results.push_back(r);
     diag.scan_ms.push_back(r.process_ms);
   }
 };
@@ -440,6 +467,7 @@ void Estimator::addLegOdometry(const LegOdometry& odom) { impl_->legs.add(odom);
 
 std::vector<ScanResult> Estimator::addScan(const Scan& scan) {
   impl_->pending.push_back(scan);
+  impl_->diag.max_pending_scans = std::max(impl_->diag.max_pending_scans, impl_->pending.size());
   return impl_->drain(false);
 }
 
@@ -504,6 +532,8 @@ const EstimatorDiagnostics& Estimator::diagnostics() const {
   d.leg_odometry_out_of_order = impl_->legs.outOfOrder();
   return d;
 }
+
+const std::vector<ScanResult>& Estimator::scanResults() const { return impl_->results; }
 
 const EstimatorConfig& Estimator::config() const { return impl_->config; }
 

@@ -24,6 +24,9 @@ struct ScanResult {
   bool matched = false;     ///< scan-to-map matching succeeded and was accepted
   bool degenerate = false;  ///< the match had degenerate directions
   double process_ms = 0;    ///< front end + back end time for this scan
+  int degenerate_directions = 0;
+  int edge_matches = 0, plane_matches = 0;
+  double correction_m = 0;  ///< how far scan matching moved the pose from the IMU prediction
 };
 
 struct EstimatorDiagnostics {
@@ -43,6 +46,9 @@ struct EstimatorDiagnostics {
   bool kinematic_lane_active = false; ///< the mode asks for leg odometry and some arrived
   std::vector<double> scan_ms;        ///< per-scan processing time
   std::vector<double> backend_ms;     ///< per-keyframe back-end update time
+  /// total milliseconds per stage: deskew, features, local_map, matching, backend
+  double deskew_ms = 0, features_ms = 0, local_map_ms = 0, matching_ms = 0, total_backend_ms = 0;
+  size_t max_pending_scans = 0;       ///< most scans queued waiting for IMU
   std::vector<std::string> warnings;
 };
 
@@ -60,6 +66,8 @@ class Estimator {
   /// Processes queued scans and runs the final whole-graph optimization. Call once at the end.
   std::vector<ScanResult> finish();
 
+  /// Every processed scan's result, in order.
+  const std::vector<ScanResult>& scanResults() const;
   /// T_world_base at every processed scan, re-anchored on the smoothed keyframes.
   Trajectory trajectory() const;
   /// T_world_base at every processed scan as estimated online (before later smoothing).

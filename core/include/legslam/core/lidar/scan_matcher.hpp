@@ -3,6 +3,7 @@
 // detection: directions the scene does not constrain are not updated and are reported.
 #include "legslam/core/lidar/feature_extractor.hpp"
 #include "legslam/core/lidar/local_map.hpp"
+#include "legslam/core/lidar/plane_fit.hpp"
 #include "legslam/core/math/pose3.hpp"
 
 namespace legslam {
@@ -15,25 +16,25 @@ struct MatcherConfig {
   int knn = 5;                       ///< neighbours per feature (LIO-SAM: 5)
   double max_neighbor_dist = 1.0;    ///< the k-th neighbour must be this close, m (LIO-SAM: 1 m)
   double line_eigen_ratio = 3.0;     ///< edge neighbours form a line when the largest eigenvalue is this many times the middle one
-  double plane_max_residual = 0.2;   ///< every neighbour must lie this close to the fitted plane, m (LIO-SAM: 0.2)
-  /// Plane neighbours must spread in two directions: middle eigenvalue of their covariance at least this
-  /// fraction of the largest (rejects nearly collinear sets, whose normal is undetermined).
-  double plane_min_spread_ratio = 0.01;
-  /// and the smallest eigenvalue at most this fraction of the middle one (rejects sets that straddle a corner).
-  double plane_max_thickness_ratio = 0.1;
-  /// and at least this many neighbours on each side of their centroid along the second in-plane axis (rejects a
-  /// ring's collinear points plus one point of another surface, which fit a wrong plane exactly). 0 = off.
-  int plane_min_side_support = 2;
+  PlaneFitConfig plane_fit;          ///< checks on the neighbours' plane fit
+  /// When the map has plane surfels (LocalMap::computePlaneSurfels), match each planar feature to the surfel of
+  /// its nearest map point (1-NN) instead of fitting its k neighbours (LIO-SAM's way).
+  bool use_map_surfels = true;
   double robust_scale = 0.1;         ///< Cauchy kernel scale on point-to-line / point-to-plane distance, m
   double max_residual = 1.0;         ///< correspondences with a larger distance are dropped, m
-  /// An eigenvalue of the unweighted J^T J (first iteration; residuals in m, tangent [rad; m]) below this marks
-  /// a degenerate direction (LIO-SAM: 100).
-  double degeneracy_threshold = 100.0;
+  /// Eigenvalue of the unweighted J^T J (first iteration; one row per matched feature, residuals in m, tangent
+  /// [rad; m]) below which a direction is degenerate. LIO-SAM uses 100 on scans with several thousand features; legslam matches ~1000 downsampled
+  /// features of a 16-ring scan, where 100 flags well-constrained streets as degenerate (measured on the
+  /// simulated factory loop: 417 of 923 scans, ATE 1.05 m; with 25: none, ATE 0.03 m).
+  double degeneracy_threshold = 25.0;
   int min_edges = 10;                ///< fewer edge features than this: the scan is not matched (ok = false)
   int min_planes = 100;              ///< fewer planar features than this: not matched
   int min_matches = 50;              ///< fewer valid correspondences than this: the match is not ok (LIO-SAM: 50)
   double convergence_rot = 0.05 * 3.14159265358979323846 / 180.0;  ///< stop when the update rotates less, rad (0.05 deg)
   double convergence_trans = 0.0005;  ///< and translates less, m (0.05 cm)
+  /// Threads for the neighbour search (TBB); 1 = serial. Results do not depend on it (bench_lidar measures
+  /// what it pays).
+  int threads = 1;
 };
 
 struct MatchResult {
@@ -80,7 +81,7 @@ class ScanMatcher {
 };
 
 /// Registration of an unorganized source cloud to an unorganized target cloud (no rings): both are
-/// voxel-downsampled, all points are planar features, normals come from the target's neighbours.
+/// voxel-downsampled, all points are planar features, normals come from the target's neighbours (surfels).
 /// Returns T_target_source.
 MatchResult registerUnorganized(const std::vector<Eigen::Vector3f>& source, const std::vector<Eigen::Vector3f>& target,
                                 const Pose3& initial_T_target_source, double source_leaf = 0.5,

@@ -1,0 +1,121 @@
+// End to end on a short simulated loop with ground truth (fixed seed): `legslam sim` then `legslam run`.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "legslam/io/trajectory_io.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+int sh(const std::string& cmd) { return std::system(cmd.c_str()); }
+
+nlohmann::json readJson(const fs::path& p) {
+  std::ifstream in(p);
+  nlohmann::json j;
+  in >> j;
+  return j;
+}
+
+class EndToEnd : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("legslam_e2e_" + std::to_string(::getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    const std::string bin = LEGSLAM_BINARY;
+    ASSERT_EQ(sh(bin + " sim --world factory --seed 7 --length-m 50 --out " + (dir_ / "sim").string() + " > /dev/null"), 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static nlohmann::json run(const std::string& mode, const std::string& extra_config = "") {
+    const fs::path out = dir_ / ("run_" + mode + (extra_config.empty() ? "" : "_x"));
+    std::string config = (dir_ / "sim" / "config.yaml").string();
+    if (!extra_config.empty()) {
+      const fs::path patched = dir_ / "patched.yaml";
+      std::ifstream in(config);
+      std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      std::ofstream(patched) << text << extra_config;
+      config = patched.string();
+    }
+    const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() +
+                            " --config " + config + " --out " + out.string() + " --mode " + mode + " --gt " +
+                            (dir_ / "sim" / "ground_truth.tum").string() + " --quiet";
+    EXPECT_EQ(sh(cmd), 0) << cmd;
+    return readJson(out / "summary.json");
+  }
+
+  static fs::path dir_;
+};
+fs::path EndToEnd::dir_;
+
+TEST_F(EndToEnd, BaselineCompletesWithinOnePercentAte) {
+  const auto s = run("off");
+  EXPECT_TRUE(s["completed"].get<bool>());
+  EXPECT_FALSE(s["diverged"].get<bool>());
+  const double path = s["metrics"]["path_length_m"].get<double>();
+  EXPECT_GT(path, 40.0);
+  EXPECT_LT(s["metrics"]["ate_rmse"].get<double>(), 0.01 * path);
+  EXPECT_GT(s["counts"]["keyframes"].get<int>(), 20);
+  EXPECT_TRUE(s["diagnostics"].contains("degenerate_scans"));
+  // The output contract's files exist and the trajectory has a pose per scan.
+  const fs::path out = dir_ / "run_off";
+  for (const char* f : {"trajectory.tum", "keyframes.tum", "map.pcd", "summary.json"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  EXPECT_EQ(legslam::io::readTum((out / "trajectory.tum").string()).size(), s["counts"]["scans"].get<size_t>());
+}
+
+TEST_F(EndToEnd, ParallelLaneReducesElevationError) {
+  const auto off = run("off");
+  const auto par = run("parallel");
+  EXPECT_TRUE(par["completed"].get<bool>());
+  EXPECT_TRUE(par["diagnostics"]["kinematic_lane_active"].get<bool>());
+  EXPECT_LT(par["metrics"]["max_abs_dz"].get<double>(), off["metrics"]["max_abs_dz"].get<double>());
+  EXPECT_LT(par["metrics"]["dz"].get<double>(), 0.1);
+  const double path = par["metrics"]["path_length_m"].get<double>();
+  EXPECT_LT(par["metrics"]["ate_rmse"].get<double>(), 0.01 * path);
+}
+
+TEST_F(EndToEnd, MissingLegOdometryDegradesToTheBaseline) {
+  const auto off = run("off");
+  // Point the leg-odometry topic at one the bag lacks: the run completes as the baseline and says so.
+  const fs::path patched = dir_ / "missing_leg.yaml";
+  {
+    std::ifstream in(dir_ / "sim" / "config.yaml");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string key = "leg_odometry: /leg_odom";
+    const auto pos = text.find(key);
+    ASSERT_NE(pos, std::string::npos) << "sim config changed its leg odometry topic";
+    text.replace(pos, key.size(), "leg_odometry: /not_in_bag");
+    std::ofstream(patched) << text;
+  }
+  const fs::path out = dir_ / "run_missing";
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() + " --config " +
+                          patched.string() + " --out " + out.string() + " --mode parallel --no-map --quiet";
+  ASSERT_EQ(sh(cmd), 0);
+  const auto s = readJson(out / "summary.json");
+  EXPECT_TRUE(s["completed"].get<bool>());
+  EXPECT_FALSE(s["diagnostics"]["kinematic_lane_active"].get<bool>());
+  ASSERT_FALSE(s["warnings"].empty());
+  EXPECT_NE(s["warnings"][0].get<std::string>().find("/not_in_bag"), std::string::npos);
+  // Same answer as the baseline, pose for pose.
+  const auto a = legslam::io::readTum((dir_ / "run_off" / "trajectory.tum").string());
+  const auto b = legslam::io::readTum((out / "trajectory.tum").string());
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_LT((a[i].pose.t - b[i].pose.t).norm(), 1e-9) << i;
+}
+
+TEST_F(EndToEnd, SameInputSameAnswer) {
+  const auto first = run("parallel");
+  const auto a = legslam::io::readTum((dir_ / "run_parallel" / "trajectory.tum").string());
+  const auto second = run("parallel");
+  const auto b = legslam::io::readTum((dir_ / "run_parallel" / "trajectory.tum").string());
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].pose.t, b[i].pose.t) << i;
+}
+
+}  // namespace
