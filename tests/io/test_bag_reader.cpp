@@ -1,11 +1,14 @@
 // Reading real ROS1 bags (evo's example bags) and round trips through bags written with rosbag::Bag.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include "legslam/core/error.hpp"
@@ -491,4 +494,92 @@ TEST(BagReaderFixture, OneTopicMayServeTwoRoles) {
   EXPECT_EQ(stats.ground_truth, 5u);
   EXPECT_EQ(odom_x, (std::vector<double>{0, 1, 2, 3, 4}));
   EXPECT_EQ(gt_x, odom_x);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// `legslam info` on a bag with two PointCloud2 layouts.
+
+namespace {
+
+std::string runCommand(const std::string& cmd, int* exit_code) {
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (pipe && std::fgets(buf, sizeof(buf), pipe)) out += buf;
+  const int status = pipe ? ::pclose(pipe) : -1;
+  *exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+std::string infoFixture(const TempDir& dir) {
+  const std::string path = (dir.path / "info.bag").string();
+  fixtures::TestBagWriter w(path, fixtures::BagCompression::kLz4);
+  for (int k = 0; k < 11; ++k) {
+    test::CloudBuilder v(test::velodyneFields(), test::kVelodynePointStep);
+    v.add({{"x", 1}, {"y", 2}, {"z", 3}, {"time", 0.01}});
+    fixtures::RawCloud c;
+    c.stamp = 100.0 + 0.1 * k;
+    c.fields = v.fields();
+    c.data = v.data();
+    c.width = 1;
+    c.point_step = c.row_step = v.pointStep();
+    w.writeCloud("/velodyne_points", c.stamp + 0.1, c);
+    fixtures::RawCloud plain;  // x y z only
+    plain.stamp = c.stamp;
+    plain.fields = {{"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1}, {"z", 8, kPointFloat32, 1}};
+    plain.data.assign(12, 0);
+    plain.width = 1;
+    plain.point_step = plain.row_step = 12;
+    w.writeCloud("/plain_points", c.stamp + 0.1, plain);
+  }
+  w.close();
+  return path;
+}
+
+}  // namespace
+
+TEST(InfoCommand, TextNamesFieldsAndTheirUse) {
+  TempDir dir;
+  const std::string path = infoFixture(dir);
+  int rc = -1;
+  const std::string out = runCommand(std::string(LEGSLAM_BINARY) + " info " + path, &rc);
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find(path), std::string::npos) << out;
+  EXPECT_NE(out.find("lz4"), std::string::npos);
+  EXPECT_NE(out.find("x:float32 y:float32 z:float32 intensity:float32 ring:uint16 time:float32"), std::string::npos);
+  EXPECT_NE(out.find("time (float32), seconds relative to the header stamp"), std::string::npos) << out;
+  EXPECT_NE(out.find("ring (uint16)"), std::string::npos);
+  EXPECT_NE(out.find("time field missing: deskewing off"), std::string::npos);
+  EXPECT_NE(out.find("ring missing: computed from elevation"), std::string::npos);
+  EXPECT_NE(out.find("10.0 Hz"), std::string::npos);
+}
+
+TEST(InfoCommand, JsonMatchesTheLibrarySummary) {
+  TempDir dir;
+  const std::string path = infoFixture(dir);
+  int rc = -1;
+  const std::string out = runCommand(std::string(LEGSLAM_BINARY) + " info --json " + path, &rc);
+  ASSERT_EQ(rc, 0) << out;
+  const nlohmann::json j = nlohmann::json::parse(out);
+  const BagSummary s = summarizeBag(path);
+  EXPECT_EQ(j["path"], path);
+  EXPECT_EQ(j["compression"], "lz4");
+  EXPECT_EQ(j["compressed"], true);
+  EXPECT_EQ(j["messages"].get<size_t>(), s.messages);
+  EXPECT_DOUBLE_EQ(j["duration"].get<double>(), s.duration);
+  ASSERT_EQ(j["topics"].size(), 2u);
+  for (const auto& t : j["topics"]) {
+    EXPECT_EQ(t["count"], 11);
+    EXPECT_NEAR(t["rate_hz"].get<double>(), 10.0, 1e-6);
+    if (t["name"] == "/velodyne_points") {
+      EXPECT_EQ(t["time_field"], "time (float32)");
+      EXPECT_EQ(t["ring_field"], "ring (uint16)");
+      EXPECT_EQ(t["point_fields"].size(), 6u);
+      EXPECT_EQ(t["point_fields"][4]["offset"], 20);
+    } else {
+      EXPECT_TRUE(t["time_field"].is_null());
+      EXPECT_TRUE(t["ring_field"].is_null());
+      EXPECT_EQ(t["xyz_ok"], true);
+    }
+  }
 }
