@@ -124,10 +124,25 @@ LegSimulator::LegSimulator(const LegSimConfig& config, const GaitTrajectory& tra
   require(reach > traj_.config().body_height + 0.02, "geometry", "legs longer than the body height");
 
   // Per-step odometry errors: a step touches down every half stride (alternating trot pairs).
+  // Footholds per leg, recursively: a swing whose mid-time finds the robot standing is skipped (the foot stays
+  // where it is and keeps contact), otherwise the foot steps to the nominal foothold of its next stance.
   const double half = 0.5 / f;
-  for (long j = 0; j * half <= traj_.duration(); ++j) {
+  const long strides = static_cast<long>(std::ceil(traj_.duration() * f)) + 2;
+  for (int leg = 0; leg < kLegCount; ++leg) {
+    auto& fh = footholds_[leg];
+    auto& stepped = stepped_[leg];
+    fh.push_back(nominalFoothold(leg, -1));
+    for (long k = -1; k <= strides; ++k) {
+      const double t_mid = (k + phaseOffset(leg) + 0.75) / f;
+      const bool step = traj_.state(t_mid).gait_weight >= kStandingWeight;
+      stepped.push_back(step);
+      fh.push_back(step ? nominalFoothold(leg, k + 1) : fh.back());
+    }
+  }
+  // Per-step odometry errors: a step touches down every half stride (alternating trot pairs).
+  for (long j = 1; j * half <= traj_.duration(); ++j) {
     const double tj = j * half;
-    if (traj_.state(tj).gait_weight < kStandingWeight) continue;
+    if (traj_.state(tj - 0.5 * half).gait_weight < kStandingWeight) continue;
     step_times_.push_back(tj);
     const double ex = c.step_xy_sigma * normal_(rng_), ey = c.step_xy_sigma * normal_(rng_);
     step_errors_.push_back({ex, ey, c.step_height_sigma * normal_(rng_)});
@@ -162,6 +177,16 @@ Eigen::Vector3d LegSimulator::nominalFootBase(int leg) const {
 }
 
 Eigen::Vector3d LegSimulator::foothold(int leg, long k) const {
+  const auto& fh = footholds_[leg];
+  return fh[static_cast<size_t>(std::clamp<long>(k + 1, 0, static_cast<long>(fh.size()) - 1))];
+}
+
+bool LegSimulator::steps(int leg, long k) const {
+  const auto& st = stepped_[leg];
+  return st[static_cast<size_t>(std::clamp<long>(k + 1, 0, static_cast<long>(st.size()) - 1))];
+}
+
+Eigen::Vector3d LegSimulator::nominalFoothold(int leg, long k) const {
   // Placed under the nominal foot position of the body at mid-stance, on the terrain.
   const double f = traj_.config().gait_frequency_hz;
   const double tm = std::clamp((k + phaseOffset(leg) + 0.25) / f, 0.0, traj_.duration());
@@ -205,11 +230,18 @@ std::array<Eigen::Vector3d, kLegCount> LegSimulator::footPositions(double t) con
       continue;
     }
     a.head<2>() += slipOffset(leg, (k + phaseOffset(leg) + 0.5) / f - 1e-9);  // where the foot lifted off
+    if (!steps(leg, k)) {  // standing: the foot stays on the ground
+      out[leg] = a;
+      continue;
+    }
     const Eigen::Vector3d b = foothold(leg, k + 1);
     const double sigma = (frac - 0.5) / 0.5;
     const double blend = smooth5(sigma);
     out[leg] = a + blend * (b - a);
-    out[leg].z() += config_.swing_height * w * std::sin(kPi * sigma);
+    // Foot arc 64 s^3 (1 - s)^3: apex swing_height at mid-swing, lift-off and touchdown without a velocity
+    // jump (the joint velocities stay continuous).
+    const double arc = sigma * (1 - sigma);
+    out[leg].z() += config_.swing_height * w * 64.0 * arc * arc * arc;
   }
   return out;
 }
@@ -217,8 +249,9 @@ std::array<Eigen::Vector3d, kLegCount> LegSimulator::footPositions(double t) con
 bool LegSimulator::inContact(int leg, double t) const {
   const double f = traj_.config().gait_frequency_hz;
   const double phase = f * t - phaseOffset(leg);
-  if (phase - std::floor(phase) < 0.5) return true;
-  return traj_.state(t).gait_weight < kStandingWeight;
+  const double k = std::floor(phase);
+  if (phase - k < 0.5) return true;
+  return !steps(leg, static_cast<long>(k));
 }
 
 std::array<double, kLegCount> LegSimulator::normalForces(double t) const {

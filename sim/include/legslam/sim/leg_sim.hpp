@@ -103,7 +103,9 @@ class LegSimulator {
     int leg;
     Eigen::Vector2d direction;  // unit, world, the way the foot slides
   };
-  Eigen::Vector3d foothold(int leg, long k) const;
+  Eigen::Vector3d foothold(int leg, long k) const;         // stance k of leg (precomputed)
+  bool steps(int leg, long k) const;                        // swing after stance k lifts the foot
+  Eigen::Vector3d nominalFoothold(int leg, long k) const;  // under the body at mid-stance, on the terrain
   Eigen::Vector3d nominalFootBase(int leg) const;
   Eigen::Vector2d slipOffset(int leg, double t) const;  // foot slide so far (world xy)
   double odomSlipDisplacement(double t) const;           // total slide of all slips so far
@@ -115,6 +117,8 @@ class LegSimulator {
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   std::vector<Slip> slips_;
+  std::array<std::vector<Eigen::Vector3d>, kLegCount> footholds_;  // index k + 1
+  std::array<std::vector<bool>, kLegCount> stepped_;              // index k + 1
   std::vector<double> step_times_;
   std::vector<Eigen::Vector3d> step_errors_;  // per step: (dx, dy) in the heading frame, dz
   std::vector<Eigen::Vector3d> step_error_sums_;  // sum of the errors of the steps before step i
