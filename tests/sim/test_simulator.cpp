@@ -1,0 +1,232 @@
+// The whole simulated run: bag contents and rates read back with io::readBag, ground truth in the bag and the
+// TUM file, config.yaml accepted by the run config loader, determinism by seed, and CLI errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "legslam/core/error.hpp"
+#include "legslam/io/bag_reader.hpp"
+#include "legslam/io/config_loader.hpp"
+#include "legslam/sim/simulator.hpp"
+
+namespace legslam::sim {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string readFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+fs::path tempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("legslam_test_sim_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  return p;
+}
+
+SimConfig shortRun(double duration_s = 6.0, uint64_t seed = 1) {
+  SimConfig c;
+  c.world = WorldConfig{"factory", seed, 60.0};
+  c.seed = seed;
+  c.duration_s = duration_s;
+  return c;
+}
+
+std::vector<StampedPose> readTum(const std::string& path) {
+  std::vector<StampedPose> out;
+  std::ifstream f(path);
+  StampedPose p;
+  double x, y, z, qx, qy, qz, qw;
+  while (f >> p.t >> x >> y >> z >> qx >> qy >> qz >> qw) {
+    p.pose = Pose3(Eigen::Quaterniond(qw, qx, qy, qz), Eigen::Vector3d(x, y, z));
+    out.push_back(p);
+  }
+  return out;
+}
+
+TEST(Simulator, BagHoldsEveryStreamAtItsRate) {
+  const fs::path dir = tempDir("bag");
+  const SimConfig cfg = shortRun(6.0);
+  const SimResult r = simulate(cfg, dir.string());
+  EXPECT_DOUBLE_EQ(r.duration_s, 6.0);
+  EXPECT_EQ(r.imu, 3001u);
+  EXPECT_EQ(r.leg_odometry, 1201u);
+  EXPECT_EQ(r.ground_truth, 601u);
+  EXPECT_EQ(r.scans, 60u);  // sweeps that end within the 6 s
+  EXPECT_EQ(r.messages, r.imu + r.scans + 3 * r.leg_odometry + r.ground_truth);
+
+  const io::BagSummary summary = io::summarizeBag(r.bag_path);
+  EXPECT_EQ(summary.messages, r.messages);
+  std::map<std::string, io::TopicSummary> topics;
+  for (const auto& t : summary.topics) topics[t.name] = t;
+  EXPECT_EQ(topics["/points_raw"].type, "sensor_msgs/PointCloud2");
+  EXPECT_EQ(topics["/imu/data"].type, "sensor_msgs/Imu");
+  EXPECT_EQ(topics["/leg_odom"].type, "nav_msgs/Odometry");
+  EXPECT_EQ(topics["/joint_states"].type, "sensor_msgs/JointState");
+  EXPECT_EQ(topics["/foot_contacts"].type, "sensor_msgs/JointState");
+  EXPECT_EQ(topics["/ground_truth"].type, "nav_msgs/Odometry");
+  EXPECT_NEAR(topics["/imu/data"].rate_hz, 500.0, 0.5);
+  EXPECT_NEAR(topics["/leg_odom"].rate_hz, 200.0, 0.2);
+  EXPECT_NEAR(topics["/points_raw"].rate_hz, 10.0, 0.01);
+  EXPECT_NEAR(topics["/ground_truth"].rate_hz, 100.0, 0.1);
+
+  io::BagTopics bt{"/points_raw", "/imu/data", "/leg_odom", "/joint_states", "/foot_contacts", "/ground_truth"};
+  std::vector<Scan> scans;
+  std::vector<ImuSample> imu;
+  std::vector<LegOdometry> odo;
+  std::vector<JointState> joints, contacts;
+  std::vector<StampedPose> gt;
+  io::MeasurementSink sink;
+  sink.on_scan = [&](const Scan& s) { scans.push_back(s); };
+  sink.on_imu = [&](const ImuSample& s) { imu.push_back(s); };
+  sink.on_leg_odometry = [&](const LegOdometry& s) { odo.push_back(s); };
+  sink.on_joint_state = [&](const JointState& s) { joints.push_back(s); };
+  sink.on_foot_contacts = [&](const JointState& s) { contacts.push_back(s); };
+  sink.on_ground_truth = [&](const StampedPose& s) { gt.push_back(s); };
+  const io::BagReadStats stats = io::readBag(r.bag_path, bt, sink);
+  EXPECT_EQ(stats.dropped_messages, 0u);
+  ASSERT_EQ(scans.size(), r.scans);
+  ASSERT_EQ(imu.size(), r.imu);
+  ASSERT_EQ(joints.size(), r.joint_states);
+  ASSERT_EQ(contacts.size(), r.foot_contacts);
+  ASSERT_EQ(gt.size(), r.ground_truth);
+
+  // Stamps: epoch start_time, LiDAR stamped with its 3 ms clock lag, 0.1 s sweeps with per-point times and rings.
+  EXPECT_DOUBLE_EQ(imu.front().t, cfg.start_time);
+  EXPECT_NEAR(imu[1].t - imu[0].t, 0.002, 1e-9);
+  for (size_t i = 0; i < scans.size(); ++i) {
+    EXPECT_NEAR(scans[i].stamp, cfg.start_time + 0.1 * i + cfg.lidar_time_offset_s, 1e-6);
+    ASSERT_TRUE(scans[i].has_time);
+    ASSERT_TRUE(scans[i].has_ring);
+    EXPECT_GT(scans[i].points.size(), 5000u);
+    float max_time = 0;
+    uint16_t max_ring = 0;
+    for (const LidarPoint& p : scans[i].points) {
+      max_time = std::max(max_time, p.time);
+      max_ring = std::max(max_ring, p.ring);
+      EXPECT_GE(p.time, 0.0f);
+    }
+    EXPECT_GT(max_time, 0.09f);
+    EXPECT_LT(max_time, 0.1f);
+    EXPECT_EQ(max_ring, 15);
+  }
+  // Gravity dominates the standing IMU: |acc| ~ 9.81 in the first second.
+  EXPECT_NEAR(imu[100].acc.norm(), 9.81, 0.1);
+  ASSERT_TRUE(imu[100].orientation.has_value());
+  // Joints: 12 named joints; contacts 4 feet with 0/1 and forces summing to the weight while standing.
+  ASSERT_EQ(joints[10].names.size(), 12u);
+  EXPECT_EQ(joints[10].names[0], "FL_hip_joint");
+  EXPECT_EQ(joints[10].names[11], "RR_calf_joint");
+  ASSERT_EQ(contacts[10].names.size(), 4u);
+  EXPECT_EQ(contacts[10].names[0], "FL_foot");
+  double force = 0;
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(contacts[10].position[i], 1.0);
+    force += contacts[10].effort[i];
+  }
+  EXPECT_NEAR(force, cfg.leg.mass * 9.81, 0.5);
+  // Leg odometry starts at the true pose and has a covariance.
+  ASSERT_TRUE(odo.front().covariance.has_value());
+  EXPECT_LT((odo.front().pose.t - gt.front().pose.t).norm(), 1e-6);
+
+  // Ground truth topic == TUM file, 100 Hz.
+  const auto tum = readTum(r.ground_truth_path);
+  ASSERT_EQ(tum.size(), gt.size());
+  for (size_t i = 0; i < tum.size(); i += 50) {
+    EXPECT_NEAR(tum[i].t, gt[i].t, 1e-6);
+    EXPECT_LT((tum[i].pose.t - gt[i].pose.t).norm(), 2e-6);
+  }
+  EXPECT_GT((tum.back().pose.t - tum.front().pose.t).norm(), 1.0);  // walked off after the 2 s start hold
+  fs::remove_all(dir);
+}
+
+TEST(Simulator, ConfigYamlIsAcceptedAndNominal) {
+  const fs::path dir = tempDir("config");
+  const SimConfig cfg = shortRun(1.0);
+  const SimResult r = simulate(cfg, dir.string());
+  const io::RunConfig rc = io::loadConfig(r.config_path);
+  EXPECT_TRUE(fs::exists(rc.robot.urdf)) << rc.robot.urdf;
+  EXPECT_EQ(rc.robot.foot_links.size(), 4u);
+  const std::string yaml = readFile(r.config_path);
+  // The nominal LiDAR mounting, not the hidden misaligned one.
+  EXPECT_NE(yaml.find("lidar: {translation: [0.1, 0, 0.25], rpy: [0, 0, 0]}"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("/points_raw"), std::string::npos);
+  EXPECT_EQ(readFile((dir / "robot.urdf").string()), quadrupedUrdf(cfg.leg.geometry, cfg.leg.mass));
+  fs::remove_all(dir);
+}
+
+TEST(Simulator, SameSeedSameBytesOtherSeedOtherBytes) {
+  const fs::path a = tempDir("seed_a"), b = tempDir("seed_b"), c = tempDir("seed_c");
+  simulate(shortRun(3.0, 5), a.string());
+  simulate(shortRun(3.0, 5), b.string());
+  SimConfig other = shortRun(3.0, 5);
+  other.seed = 6;  // same world, other sensor noise
+  simulate(other, c.string());
+  for (const char* f : {"data.bag", "ground_truth.tum", "config.yaml", "robot.urdf"}) {
+    const std::string fa = readFile((a / f).string()), fb = readFile((b / f).string());
+    EXPECT_FALSE(fa.empty()) << f;
+    EXPECT_TRUE(fa == fb) << f << " differs between two runs with the same seed";
+  }
+  EXPECT_FALSE(readFile((a / "data.bag").string()) == readFile((c / "data.bag").string()));
+  EXPECT_TRUE(readFile((a / "ground_truth.tum").string()) == readFile((c / "ground_truth.tum").string()));
+  for (const auto& d : {a, b, c}) fs::remove_all(d);
+}
+
+TEST(Simulator, BadParametersNameTheField) {
+  const fs::path dir = tempDir("bad");
+  SimConfig c = shortRun();
+  c.world.name = "moon";
+  try {
+    simulate(c, dir.string());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("moon"), std::string::npos) << e.what();
+  }
+  c = shortRun();
+  c.duration_s = -3;
+  EXPECT_THROW(simulate(c, dir.string()), Error);
+  c = shortRun();
+  c.leg.scale_error = 2.0;
+  try {
+    simulate(c, dir.string());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("scale_error"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+int runCli(const std::string& args, std::string& err) {
+  const fs::path err_file = tempDir("cli_err");
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " sim " + args + " > /dev/null 2> " + err_file.string();
+  const int status = std::system(cmd.c_str());
+  err = readFile(err_file.string());
+  fs::remove(err_file);
+  return WEXITSTATUS(status);
+}
+
+TEST(Simulator, CliReportsBadWorldAndParametersOnOneLine) {
+  const fs::path out = tempDir("cli");
+  std::string err;
+  EXPECT_EQ(runCli("--world moon --out " + out.string(), err), 1);
+  EXPECT_NE(err.find("moon"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_EQ(runCli("--world factory --length-m -5 --out " + out.string(), err), 1);
+  EXPECT_NE(err.find("length"), std::string::npos) << err;
+  EXPECT_EQ(runCli("--world factory --duration-s -1 --out " + out.string(), err), 1);
+  EXPECT_NE(err.find("duration"), std::string::npos) << err;
+  // A short valid run succeeds and writes the three outputs.
+  EXPECT_EQ(runCli("--world cocopark --length-m 60 --duration-s 1.5 --quiet --out " + out.string(), err), 0) << err;
+  for (const char* f : {"data.bag", "ground_truth.tum", "config.yaml"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  fs::remove_all(out);
+}
+
+}  // namespace
+}  // namespace legslam::sim
