@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "commands.hpp"
 #include "legslam/core/error.hpp"
@@ -59,10 +60,15 @@ int runEval(const EvalOptionsCli& options) {
   eval_options.estimate_name = "'" + options.estimate + "'";
   eval_options.ground_truth_name = "'" + options.ground_truth + "'";
 
-  const Trajectory estimate = io::readTrajectory(options.estimate);
+  auto stampsFrom = [](const std::string& times) {
+    return times.empty() ? std::vector<double>{} : io::readTimes(times);
+  };
+  const Trajectory estimate = io::readTrajectory(options.estimate, stampsFrom(options.estimate_times));
   Trajectory ground_truth;
+  if (options.ground_truth.empty() && !options.ground_truth_times.empty())
+    throw Error("--gt-times '" + options.ground_truth_times + "' given without --gt");
   if (!options.ground_truth.empty()) {
-    ground_truth = io::readTrajectory(options.ground_truth);
+    ground_truth = io::readTrajectory(options.ground_truth, stampsFrom(options.ground_truth_times));
     if (ground_truth.empty())
       throw Error("ground-truth file '" + options.ground_truth + "' holds no poses (expected at least 2)");
   }

@@ -21,6 +21,7 @@ int runInfo(const InfoOptions& options);
 struct EvalOptionsCli {
   std::string estimate;      ///< TUM or KITTI file
   std::string ground_truth;  ///< TUM or KITTI file; empty: metrics that need no ground truth
+  std::string estimate_times, ground_truth_times;  ///< KITTI times files (stamps); empty: line index
   bool json = false;         ///< print the summary.json "metrics" object instead of a table
   double max_time_gap = 0.1;
   double rpe_segment_m = 100.0;

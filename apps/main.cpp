@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
         "drift per 100 m. Without --gt only the start-to-end discrepancy and path length are reported.");
     cmd->add_option("--est", opts->estimate, "estimated trajectory, TUM or KITTI file")->required();
     cmd->add_option("--gt", opts->ground_truth, "ground-truth trajectory, TUM or KITTI file");
+    cmd->add_option("--est-times", opts->estimate_times, "stamps of a KITTI --est file, one per line");
+    cmd->add_option("--gt-times", opts->ground_truth_times, "stamps of a KITTI --gt file, one per line");
     cmd->add_flag("--json", opts->json, "print the metrics object of summary.json instead of a table");
     cmd->add_option("--max-time-gap", opts->max_time_gap,
                     "skip estimate stamps inside ground-truth gaps longer than this (s)")

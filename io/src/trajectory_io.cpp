@@ -232,12 +232,17 @@ void writeTimes(const std::string& path, const std::vector<double>& stamps) {
   });
 }
 
-Trajectory readTrajectory(const std::string& path) {
+Trajectory readTrajectory(const std::string& path, const std::vector<double>& kitti_stamps) {
   const std::vector<DataLine> lines = parseNumberLines(path, "trajectory file");
   if (lines.empty()) return {};
   const DataLine& first = lines.front();
-  if (first.values.size() == 8) return readTum(path);
-  if (first.values.size() == 12) return readKitti(path);
+  if (first.values.size() == 8) {
+    if (!kitti_stamps.empty())
+      throw Error("'" + path +
+                  "' is a TUM file with its own stamps (a times file applies to KITTI files only)");
+    return readTum(path);
+  }
+  if (first.values.size() == 12) return readKitti(path, kitti_stamps);
   throw Error(where(path, first.number) + "expected 8 numbers (TUM: t tx ty tz qx qy qz qw) or 12 (KITTI: " +
               "3x4 matrix [R|t]), got " + std::to_string(first.values.size()));
 }

@@ -120,6 +120,27 @@ TEST_F(EvalCli, TableAndKittiEstimateWithoutGroundTruth) {
   EXPECT_NEAR(j["dxy"].get<double>(), (est.back().pose.t - est.front().pose.t).head<2>().norm(), 1e-9);
 }
 
+TEST_F(EvalCli, KittiFilesWithTimesMatchTheTumResult) {
+  Trajectory gt, est;
+  makeTrajectories(gt, est);
+  std::vector<double> gt_stamps, est_stamps;
+  for (const auto& p : gt) gt_stamps.push_back(p.t);
+  for (const auto& p : est) est_stamps.push_back(p.t);
+  io::writeKitti(path("gt.txt"), gt);
+  io::writeTimes(path("gt_times.txt"), gt_stamps);
+  io::writeKitti(path("est.txt"), est);
+  io::writeTimes(path("est_times.txt"), est_stamps);
+  const RunResult r = run("--est " + path("est.txt") + " --est-times " + path("est_times.txt") + " --gt " +
+                          path("gt.txt") + " --gt-times " + path("gt_times.txt") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  const Metrics m = evaluate(est, gt);
+  EXPECT_EQ(j["matched"].get<size_t>(), m.matched);
+  // KITTI keeps rotations to ~1e-16 and translations exactly: the same metrics up to rounding.
+  for (const char* key : {"dz", "dxy", "ate_rmse", "rpe_per_100m", "max_abs_dz", "path_length_m"})
+    EXPECT_NEAR(j[key].get<double>(), io::metricsToJson(m)[key].get<double>(), 1e-9) << key;
+}
+
 TEST_F(EvalCli, MissingFileIsOneLineNamingItAndExitOne) {
   Trajectory gt, est;
   makeTrajectories(gt, est);

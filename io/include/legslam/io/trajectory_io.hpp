@@ -32,7 +32,8 @@ std::vector<double> readTimes(const std::string& path);
 /// Writes one stamp per line, as KITTI times files have them.
 void writeTimes(const std::string& path, const std::vector<double>& stamps);
 
-/// Reads a TUM or KITTI file, chosen by the count of numbers on the first data line (8 or 12).
-Trajectory readTrajectory(const std::string& path);
+/// Reads a TUM or KITTI file, chosen by the count of numbers on the first data line (8 or 12). kitti_stamps
+/// are handed to readKitti; giving them for a TUM file (which has its own) is an error.
+Trajectory readTrajectory(const std::string& path, const std::vector<double>& kitti_stamps = {});
 
 }  // namespace legslam::io
