@@ -61,7 +61,8 @@ LidarSimulator::LidarSimulator(const LidarSimConfig& c, uint64_t seed) : config_
   require(c.rings >= 1 && c.rings <= 512, "rings", "1..512");
   require(c.columns >= 1 && c.columns <= 100000, "columns", "1..100000");
   require(c.rate_hz > 0 && std::isfinite(c.rate_hz), "rate_hz", "> 0");
-  require(c.vertical_fov_max_deg > c.vertical_fov_min_deg || c.rings == 1, "vertical_fov_max_deg",
+  require(c.vertical_fov_max_deg > c.vertical_fov_min_deg || c.rings == 1 || !c.ring_elevations_deg.empty(),
+          "vertical_fov_max_deg",
           "> vertical_fov_min_deg");
   require(c.vertical_fov_min_deg >= -90 && c.vertical_fov_max_deg <= 90, "vertical_fov_min_deg/max_deg",
           "within [-90, 90] deg");
@@ -75,11 +76,19 @@ LidarSimulator::LidarSimulator(const LidarSimConfig& c, uint64_t seed) : config_
           "in [0, 1]");
   require(c.intensity_min_cos >= 0 && c.intensity_min_cos <= 1, "intensity_min_cos", "in [0, 1]");
   require(c.intensity_noise_sigma >= 0, "intensity_noise_sigma", ">= 0");
+  const auto& table = c.ring_elevations_deg;
+  require(table.empty() || static_cast<int>(table.size()) == c.rings, "ring_elevations_deg",
+          "empty or one entry per ring (" + std::to_string(c.rings) + ")");
+  for (size_t r = 0; r < table.size(); ++r) {
+    require(std::abs(table[r]) <= 90 && (r == 0 || table[r] > table[r - 1]), "ring_elevations_deg",
+            "ascending angles within [-90, 90] deg (ring 0 = lowest beam)");
+  }
   const uint64_t sensor_key = combine(seed, 0xCA11B8A7ull);
   for (int r = 0; r < c.rings; ++r) {
     const double nominal =
-        c.rings == 1 ? c.vertical_fov_min_deg
-                     : c.vertical_fov_min_deg + (c.vertical_fov_max_deg - c.vertical_fov_min_deg) * r / (c.rings - 1);
+        !table.empty() ? table[r]
+        : c.rings == 1 ? c.vertical_fov_min_deg
+                       : c.vertical_fov_min_deg + (c.vertical_fov_max_deg - c.vertical_fov_min_deg) * r / (c.rings - 1);
     const double error = c.ring_elevation_bias_deg + c.ring_elevation_noise_deg * gaussian(sensor_key, r);
     nominal_elevation_.push_back(nominal * kDeg);
     true_elevation_.push_back((nominal + error) * kDeg);

@@ -106,7 +106,7 @@ WorldDescription buildFactory(const WorldConfig& config) {
 
   // Open yards: stretches without buildings, where vertical structure is sparse.
   std::vector<Interval> yards;
-  const double yard_len = std::max(20.0, 0.1 * L);
+  const double yard_len = std::max(20.0, 0.07 * L);
   const double first = rng.uniform(0.15, 0.35) * L;
   yards.push_back({first, first + yard_len});
   const double second = first + rng.uniform(0.35, 0.5) * L;
@@ -117,6 +117,12 @@ WorldDescription buildFactory(const WorldConfig& config) {
     }
     return false;
   };
+  // Buildings keep well away from the yards (also those lining the neighbouring streets).
+  constexpr double kYardClearance = 25.0;
+  std::vector<Eigen::Vector2d> yard_points;
+  for (size_t i = 0; i < w.loop.size(); ++i) {
+    if (inYard(0.5 * i)) yard_points.push_back(w.loop[i]);
+  }
 
   TriangleMesh& buildings = w.mesh(Material::kBuilding);
   TriangleMesh& objects = w.mesh(Material::kObject);
@@ -130,20 +136,29 @@ WorldDescription buildFactory(const WorldConfig& config) {
   for (double side : {1.0, -1.0}) {
     const double setback = rng.uniform(7.0, 10.0);  // street half width on this side
     for (double s = rng.uniform(0, 10); s < L;) {
-      const double len = rng.uniform(20, 60), depth = rng.uniform(15, 35), height = rng.uniform(10, 20);
-      const double jitter = rng.uniform(0, 1.5);
-      const LoopFrame f = loopFrameAt(w.loop, s + len / 2);
-      const Footprint fp{f.p + side * f.left * (setback + jitter + depth / 2), {len / 2, depth / 2},
-                         std::atan2(f.tangent.y(), f.tangent.x())};
-      if (!inYard(s + len / 2) && fp.distanceTo(w.loop) >= setback - 0.5 && isFree(fp, 1.0)) {
+      // Try a large building first, then smaller ones to fill the ends of streets; if none fits, move on.
+      bool built = false;
+      for (const double max_len : {60.0, 30.0, 15.0}) {
+        const double len = rng.uniform(0.4 * max_len, max_len), depth = rng.uniform(15, 35);
+        const double height = rng.uniform(10, 20), jitter = rng.uniform(0, 1.5);
+        const LoopFrame f = loopFrameAt(w.loop, s + len / 2);
+        // Streets run along x and y: buildings are aligned with the grid, also those beside a corner.
+        const double yaw = std::round(std::atan2(f.tangent.y(), f.tangent.x()) / (M_PI / 2)) * (M_PI / 2);
+        const Footprint fp{f.p + side * f.left * (setback + jitter + depth / 2), {len / 2, depth / 2}, yaw};
+        if (fp.distanceTo(yard_points) < kYardClearance || fp.distanceTo(w.loop) < setback - 0.5 || !isFree(fp, 1.0)) {
+          continue;
+        }
         const auto [zlo, zhi] = fp.heightRange(w.terrain);
         addWarehouse(buildings, rng, fp, side, zlo - 0.5, zhi + height);
         placed.push_back(fp);
+        s += len + (rng.bernoulli(0.15) ? rng.uniform(10, 20) : rng.uniform(2, 6));  // alleys, some wide gaps
+        built = true;
+        break;
       }
-      s += len + (rng.bernoulli(0.2) ? rng.uniform(10, 25) : rng.uniform(2, 6));
+      if (!built) s += 3.0;
     }
   }
-  // Containers, scattered in the yards, sometimes stacked.
+  // Containers, scattered in the yards away from the path, sometimes stacked.
   for (const auto& yard : yards) {
     const int count = rng.uniformInt(3, 8);
     for (int k = 0; k < count; ++k) {
@@ -152,7 +167,7 @@ WorldDescription buildFactory(const WorldConfig& config) {
       const double half_len = rng.bernoulli(0.5) ? 6.06 / 2 : 12.19 / 2;
       const double yaw = std::atan2(f.tangent.y(), f.tangent.x()) + (rng.bernoulli(0.3) ? M_PI / 2 : 0.0) +
                          rng.uniform(-0.1, 0.1);
-      const Footprint fp{f.p + side * f.left * rng.uniform(9, 25), {half_len, 1.22}, yaw};
+      const Footprint fp{f.p + side * f.left * rng.uniform(15, 35), {half_len, 1.22}, yaw};
       if (fp.distanceTo(w.loop) < 4.0 || !isFree(fp, 0.5)) continue;
       const auto [zlo, zhi] = fp.heightRange(w.terrain);
       const double bottom = zlo - 0.15, top = zhi + 2.59;  // a standard container is 2.59 m tall

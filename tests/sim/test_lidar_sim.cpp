@@ -262,6 +262,29 @@ TEST(LidarSim, IntensityDependsOnMaterialAndIncidence) {
   }
 }
 
+TEST(LidarSim, ExplicitRingTableSetsUnevenBeams) {
+  LidarSimConfig c = noiseless();
+  c.rings = 4;
+  c.ring_elevations_deg = {-24.9, -8.0, -2.0, 2.0};  // uneven, HDL-64-like lower block
+  const LidarSimulator lidar(c, 1);
+  const double h = 1.73;  // KITTI's HDL-64 mounting height
+  const Scan scan = lidar.simulate(flatWorld(), [&](double) { return staticPose(h); }, 0.0);
+  int ground = 0;
+  for (const LidarPoint& p : scan.points) {
+    const double e = c.ring_elevations_deg[p.ring] * kDeg;
+    EXPECT_NEAR(std::atan2(p.z, std::hypot(p.x, p.y)), e, 1e-5);
+    if (p.ring < 2) {
+      EXPECT_NEAR(std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z), h / std::sin(-e), 1e-3);
+      ++ground;
+    }
+  }
+  EXPECT_EQ(ground, 2 * c.columns);
+  c.ring_elevations_deg = {-2.0, -8.0, 1.0, 2.0};
+  EXPECT_THROW(LidarSimulator(c, 1), Error);
+  c.ring_elevations_deg = {-2.0};
+  EXPECT_THROW(LidarSimulator(c, 1), Error);
+}
+
 TEST(LidarSim, BadConfigIsAnErrorNamingTheField) {
   LidarSimConfig c;
   c.dropout_probability = 1.5;

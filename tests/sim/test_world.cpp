@@ -119,6 +119,8 @@ TEST_P(WorldByName, RaysStraightDownHitTheGroundAtGroundHeight) {
     worst = std::max(worst, std::abs((z + 30.0 - hit.range) - z));
     EXPECT_GT(hit.normal.z(), 0.95f);
   }
+  std::printf("[ground] %s: %d downward rays on the ground, worst |hit z - groundHeight| = %.2f mm\n",
+              GetParam().c_str(), ground_hits, 1e3 * worst);
   EXPECT_GT(ground_hits, 1000);
   EXPECT_LT(worst, 0.01) << "mesh deviates from groundHeight";
 }
@@ -189,6 +191,41 @@ TEST(World, FactoryIsNearlyFlatAndCocoparkIsHilly) {
   EXPECT_LT(chi - clo, 20.0);
   EXPECT_LT(max_slope, 0.12);
   EXPECT_GT(max_slope, 0.05);
+}
+
+// Fraction of horizontal rays (16 directions, 0.5 m above the ground, 25 m reach) that hit something standing.
+double structureSeen(const World& w, const Eigen::Vector2d& p) {
+  const float z = static_cast<float>(w.groundHeight(p.x(), p.y()) + 0.5);
+  int hits = 0;
+  for (int a = 0; a < 16; ++a) {
+    const Eigen::Vector3f d(std::cos(a * M_PI / 8), std::sin(a * M_PI / 8), 0.f);
+    const RayHit h = castOne(w, Eigen::Vector3f(p.x(), p.y(), z), d, 0.0, 25.f);
+    hits += h.range > 0 && h.material != Material::kGround;
+  }
+  return hits / 16.0;
+}
+
+TEST(World, FactoryHasStreetsLinedWithBuildingsAndOpenYards) {
+  const World& w = world("factory");
+  const auto& loop = w.loop();
+  // Per 10 m stretch of the loop: the mean fraction of horizontal rays that hit structure.
+  std::vector<double> stretch;
+  for (size_t i = 0; i + 20 < loop.size(); i += 20) {
+    double sum = 0;
+    for (size_t k = i; k < i + 20; k += 4) sum += structureSeen(w, loop[k]);
+    stretch.push_back(sum / 5);
+  }
+  // Longest run of open stretches (< 25 % of the rays hit anything within 25 m) and of built-up ones (> 50 %).
+  int open_run = 0, built = 0, run = 0;
+  for (double f : stretch) {
+    run = f < 0.25 ? run + 1 : 0;
+    open_run = std::max(open_run, run);
+    built += f > 0.5;
+  }
+  std::printf("[factory] longest open stretch %d m, built-up stretches %d of %zu\n", 10 * open_run, built,
+              stretch.size());
+  EXPECT_GE(open_run, 3);                         // a yard of >= 30 m where pitch and z are weakly constrained
+  EXPECT_GT(built, static_cast<int>(stretch.size()) / 3);  // but mostly streets between warehouses
 }
 
 TEST(World, PedestriansMoveWithTime) {

@@ -16,6 +16,9 @@ struct LidarSimConfig {
   int columns = 1800;                  ///< firings per revolution (0.2 deg at 10 Hz)
   double vertical_fov_min_deg = -15.0;  ///< nominal elevation of ring 0 (the lowest beam)
   double vertical_fov_max_deg = 15.0;   ///< nominal elevation of the top ring
+  /// Optional explicit nominal ring elevations (deg, ascending, `rings` entries) for sensors whose beams are not
+  /// evenly spaced (HDL-32/64, VLP-32C); empty = evenly spaced over [vertical_fov_min_deg, vertical_fov_max_deg].
+  std::vector<double> ring_elevations_deg;
   double rate_hz = 10.0;               ///< revolutions per second; one scan per revolution
   bool clockwise = true;               ///< spin direction seen from above (Velodynes spin clockwise)
   double start_azimuth_deg = 180.0;    ///< azimuth of the first column in the sensor frame (seam behind)
