@@ -16,10 +16,7 @@
 #include "legslam/eval/metrics.hpp"
 #include "legslam/io/bag_reader.hpp"
 #include "legslam/io/metrics_json.hpp"
-#if __has_include("legslam/io/point_cloud_files.hpp")
 #include "legslam/io/point_cloud_files.hpp"
-#define LEGSLAM_HAVE_PCD_WRITER 1
-#endif
 #include "legslam/io/trajectory_io.hpp"
 
 namespace legslam::apps {
@@ -165,9 +162,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   if (req.write_map) {
     const auto map = estimator.globalMap();
     map_points = map.size();
-#ifdef LEGSLAM_HAVE_PCD_WRITER
     io::writePcdBinary((out / "map.pcd").string(), map);
-#endif
   }
 
   const EstimatorDiagnostics& d = estimator.diagnostics();

@@ -33,8 +33,10 @@ class EndToEnd : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
-  static nlohmann::json run(const std::string& mode, const std::string& extra_config = "") {
+  /// Runs once per (mode, tag); later calls reuse the summary unless fresh is asked for.
+  static nlohmann::json run(const std::string& mode, const std::string& extra_config = "", bool fresh = false) {
     const fs::path out = dir_ / ("run_" + mode + (extra_config.empty() ? "" : "_x"));
+    if (!fresh && fs::exists(out / "summary.json")) return readJson(out / "summary.json");
     std::string config = (dir_ / "sim" / "config.yaml").string();
     if (!extra_config.empty()) {
       const fs::path patched = dir_ / "patched.yaml";
@@ -112,7 +114,7 @@ TEST_F(EndToEnd, MissingLegOdometryDegradesToTheBaseline) {
 TEST_F(EndToEnd, SameInputSameAnswer) {
   const auto first = run("parallel");
   const auto a = legslam::io::readTum((dir_ / "run_parallel" / "trajectory.tum").string());
-  const auto second = run("parallel");
+  const auto second = run("parallel", "", /*fresh=*/true);
   const auto b = legslam::io::readTum((dir_ / "run_parallel" / "trajectory.tum").string());
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].pose.t, b[i].pose.t) << i;

@@ -128,7 +128,10 @@ double Smoother::solve(int first_keyframe, int iterations) {
   }
   if (problem.NumResidualBlocks() == 0) return 0.0;
   ceres::Solver::Options options;
-  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  // The window is small and dense-ish: dense Cholesky beats sparse there; the whole graph needs sparse.
+  options.linear_solver_type = first_keyframe > 0 || numKeyframes() <= config_.window_keyframes
+                                   ? ceres::DENSE_NORMAL_CHOLESKY
+                                   : ceres::SPARSE_NORMAL_CHOLESKY;
   options.max_num_iterations = iterations;
   options.num_threads = config_.threads;
   options.logging_type = ceres::SILENT;
