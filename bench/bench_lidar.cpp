@@ -41,7 +41,8 @@ struct Fixture {
                                                               Eigen::Vector3d(1.0, 0.1, 0.05));
   Scan raw;     // scanned while moving
   Scan still;   // scanned at rest at truth
-  LocalMap map;
+  LocalMap map;          // plane fit per feature (LIO-SAM)
+  LocalMap surfel_map;   // the same points with precomputed plane surfels
   Fixture() {
     raw = test::scanScene(scene, model, [&](double dt) { return truth * motion(dt); });
     still = test::scanScene(scene, model, truth);
@@ -61,6 +62,9 @@ struct Fixture {
       for (const auto& p : f.planes) planes.push_back((T * p.cast<double>()).cast<float>());
     }
     map.build(voxelDownsample(edges, 0.2), voxelDownsample(planes, 0.4));
+    surfel_map.build(map.edges(), map.planes());
+    const MatcherConfig cfg;
+    surfel_map.computePlaneSurfels(cfg.knn, cfg.max_neighbor_dist, cfg.plane_fit);
   }
 };
 
@@ -210,21 +214,45 @@ void BM_ScanToMap(benchmark::State& state) {
   const FeatureCloud features = f.extractor.extract(f.still);
   MatcherConfig cfg;
   cfg.steps_per_association = static_cast<int>(state.range(0));
+  cfg.threads = static_cast<int>(state.range(1));
+  const LocalMap& map = state.range(2) ? f.surfel_map : f.map;
   const ScanMatcher matcher(cfg);
   const Pose3 initial = initialGuess(f.truth);
   MatchResult r;
   for (auto _ : state) {
-    r = matcher.match(features, f.map, initial);
+    r = matcher.match(features, map, initial);
     benchmark::DoNotOptimize(&r);
   }
   state.counters["iterations"] = r.iterations;
   state.counters["matches"] = r.edge_matches + r.plane_matches;
   state.counters["err_mm"] = 1000 * (r.pose.t - f.truth.t).norm();
 }
-BENCHMARK(BM_ScanToMap)->Arg(1)->Arg(4)->Unit(benchmark::kMillisecond);
+// Arguments: Gauss-Newton steps per neighbour search, threads, map surfels (0 = plane fit per feature).
+BENCHMARK(BM_ScanToMap)
+    ->Args({1, 1, 0})
+    ->Args({4, 1, 0})
+    ->Args({4, 2, 0})
+    ->Args({1, 1, 1})
+    ->Args({4, 1, 1})
+    ->Unit(benchmark::kMillisecond);
+
+void BM_ComputePlaneSurfels(benchmark::State& state) {
+  const Fixture f;
+  const MatcherConfig cfg;
+  LocalMap map;
+  for (auto _ : state) {
+    state.PauseTiming();
+    map.build(f.map.edges(), f.map.planes());
+    state.ResumeTiming();
+    map.computePlaneSurfels(cfg.knn, cfg.max_neighbor_dist, cfg.plane_fit);
+  }
+  state.counters["map_planes"] = double(f.map.planeCount());
+}
+BENCHMARK(BM_ComputePlaneSurfels)->Unit(benchmark::kMillisecond);
 
 void BM_WholePipeline(benchmark::State& state) {
   const Fixture f;
+  const LocalMap& map = state.range(0) ? f.surfel_map : f.map;
   const ScanMatcher matcher(MatcherConfig{});
   const Pose3 initial = initialGuess(f.truth);
   MatchResult r;
@@ -232,14 +260,15 @@ void BM_WholePipeline(benchmark::State& state) {
     Scan s = f.raw;
     deskewScan(s, f.motion);
     const FeatureCloud features = f.extractor.extract(s);
-    r = matcher.match(features, f.map, initial);
+    r = matcher.match(features, map, initial);
     benchmark::DoNotOptimize(&r);
   }
   state.counters["err_mm"] = 1000 * (r.pose.t - f.truth.t).norm();
   state.counters["iterations"] = r.iterations;
   state.counters["converged"] = r.converged;
 }
-BENCHMARK(BM_WholePipeline)->Unit(benchmark::kMillisecond);
+// Argument: map surfels (0 = plane fit per feature). Deskew + features + scan-to-map on one thread.
+BENCHMARK(BM_WholePipeline)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace legslam

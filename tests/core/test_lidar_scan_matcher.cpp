@@ -54,13 +54,20 @@ double rotationErrorDeg(const Pose3& a, const Pose3& b) {
   return so3::log(a.q.conjugate() * b.q).norm() * 180.0 / M_PI;
 }
 
-TEST(ScanMatcher, RecoversOffsetInRoomWithBoxes) {
+// Both plane-matching modes: a plane fit of each feature's k neighbours (LIO-SAM), and 1-NN to precomputed
+// map surfels.
+class RoomMatch : public ::testing::TestWithParam<bool> {};
+
+TEST_P(RoomMatch, RecoversOffsetInRoomWithBoxes) {
+  const bool surfels = GetParam();
   LidarModel model;
   const test::Scene scene = roomWithBoxes();
   FeatureExtractor extractor(model, FeatureConfig{});
-  const LocalMap map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1.5, 0.5, 0, 10)}, extractor);
+  LocalMap map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1.5, 0.5, 0.1, 10, 1, 0)}, extractor);
   ASSERT_GT(map.edgeCount(), 50u);
   ASSERT_GT(map.planeCount(), 1000u);
+  const MatcherConfig cfg;
+  if (surfels) map.computePlaneSurfels(cfg.knn, cfg.max_neighbor_dist, cfg.plane_fit);
 
   const Pose3 truth = poseXYZYaw(0.8, 0.3, 0.05, 5, 1, -1);
   const FeatureCloud scan = extractor.extract(test::scanScene(scene, model, truth));
@@ -68,8 +75,9 @@ TEST(ScanMatcher, RecoversOffsetInRoomWithBoxes) {
   Vector6d offset;
   offset << Eigen::Vector3d(0.5, -0.6, 0.8).normalized() * (3.0 * M_PI / 180), Eigen::Vector3d(0.2, -0.2, 0.1);
   const Pose3 initial = truth.retract(offset);
+  ASSERT_NEAR(offset.tail<3>().norm(), 0.3, 1e-12);
 
-  const ScanMatcher matcher(MatcherConfig{});
+  const ScanMatcher matcher(cfg);
   const MatchResult r = matcher.match(scan, map, initial);
   EXPECT_TRUE(r.ok);
   EXPECT_TRUE(r.converged);
@@ -80,9 +88,31 @@ TEST(ScanMatcher, RecoversOffsetInRoomWithBoxes) {
   EXPECT_GT(r.plane_matches, 500);
   EXPECT_LT(r.rmse, 0.03);
   // Information is symmetric positive definite and agrees with a fresh linearization at the solution.
-  const MatchLinearization lin = linearizeScanToMap(scan, map, r.pose, MatcherConfig{});
+  const MatchLinearization lin = linearizeScanToMap(scan, map, r.pose, cfg);
   EXPECT_LT((r.information - lin.H).norm(), 0.05 * lin.H.norm());
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Matrix6d>(r.information).eigenvalues().minCoeff(), 100.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(PlaneModes, RoomMatch, ::testing::Values(false, true),
+                         [](const auto& info) { return info.param ? "MapSurfels" : "PerFeatureFit"; });
+
+TEST(ScanMatcher, ParallelSearchGivesIdenticalResults) {
+  LidarModel model;
+  const test::Scene scene = roomWithBoxes();
+  FeatureExtractor extractor(model, FeatureConfig{});
+  const LocalMap map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0)}, extractor);
+  const FeatureCloud scan = extractor.extract(test::scanScene(scene, model, poseXYZYaw(0.5, 0.2, 0, 3)));
+  MatcherConfig serial, parallel;
+  parallel.threads = 2;
+  const Pose3 initial = poseXYZYaw(0.6, 0.1, 0.05, 1);
+  const MatchResult a = ScanMatcher(serial).match(scan, map, initial);
+  const MatchResult b = ScanMatcher(parallel).match(scan, map, initial);
+  ASSERT_TRUE(a.ok);
+  EXPECT_EQ(a.iterations, b.iterations);
+  EXPECT_EQ(a.plane_matches, b.plane_matches);
+  EXPECT_EQ(a.pose.t, b.pose.t);  // bitwise: the same sums in the same order
+  EXPECT_EQ(a.pose.q.coeffs(), b.pose.q.coeffs());
+  EXPECT_EQ(a.information, b.information);
 }
 
 TEST(ScanMatcher, GradientMatchesNumericDifferentiationOfTheRobustCost) {

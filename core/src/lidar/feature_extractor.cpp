@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 
 #include "legslam/core/lidar/voxel_grid.hpp"
 
@@ -132,27 +131,38 @@ FeatureCloud FeatureExtractor::extract(const Scan& scan, FeatureLabels* labels) 
     for (int s = 0; s < sectors; ++s) {
       const int sp = start + (end - start) * s / sectors;
       const int ep = start + (end - start) * (s + 1) / sectors;  // exclusive
-      order.resize(ep - sp);
-      std::iota(order.begin(), order.end(), sp);
+      // Only the candidates are sorted: sharpest first for edges, flattest first for planes.
+      order.clear();
+      for (int k = sp; k < ep; ++k) {
+        if (curvature[k] > config_.edge_threshold && !picked[k]) order.push_back(k);
+      }
       std::sort(order.begin(), order.end(), [&](int a, int b) {
-        return curvature[a] != curvature[b] ? curvature[a] < curvature[b] : a < b;
+        return curvature[a] != curvature[b] ? curvature[a] > curvature[b] : a < b;
       });
       int edge_count = 0;
-      for (auto it = order.rbegin(); it != order.rend(); ++it) {
-        const int k = *it;
-        if (curvature[k] <= config_.edge_threshold) break;
+      for (int k : order) {
         if (picked[k]) continue;
         if (++edge_count > config_.edges_per_sector) break;
         label[k] = FeatureLabels::kEdge;
         picked[k] = 1;
         mark_neighbours(k, ring_begin[ring], ring_end[ring]);
       }
-      for (int k : order) {
-        if (curvature[k] >= config_.surf_threshold) break;
-        if (picked[k]) continue;
-        label[k] = FeatureLabels::kPlane;
-        picked[k] = 1;
-        mark_neighbours(k, ring_begin[ring], ring_end[ring]);
+      // With planes_from_all_non_edges every remaining point becomes planar, so the flat-point pass (which only
+      // spreads the selection) is needed only in the strict mode.
+      if (!config_.planes_from_all_non_edges) {
+        order.clear();
+        for (int k = sp; k < ep; ++k) {
+          if (curvature[k] < config_.surf_threshold && !picked[k]) order.push_back(k);
+        }
+        std::sort(order.begin(), order.end(), [&](int a, int b) {
+          return curvature[a] != curvature[b] ? curvature[a] < curvature[b] : a < b;
+        });
+        for (int k : order) {
+          if (picked[k]) continue;
+          label[k] = FeatureLabels::kPlane;
+          picked[k] = 1;
+          mark_neighbours(k, ring_begin[ring], ring_end[ring]);
+        }
       }
       for (int k = sp; k < ep; ++k) {
         if (label[k] == FeatureLabels::kNone && config_.planes_from_all_non_edges) label[k] = FeatureLabels::kPlane;

@@ -15,10 +15,9 @@ uint16_t ringFromElevation(const LidarModel& model, float x, float y, float z) {
 }
 
 int columnFromAzimuth(const LidarModel& model, float x, float y) {
-  // Azimuth measured clockwise from -x, in [0, 2 pi).
-  double a = M_PI - std::atan2(double(y), double(x));
-  const double resolution = 2.0 * M_PI / model.columns;
-  int column = static_cast<int>(std::lround(a / resolution));
+  // Azimuth measured clockwise from -x, in [0, 2 pi]; a is >= 0 so adding 0.5 and truncating rounds.
+  const double a = M_PI - std::atan2(double(y), double(x));
+  int column = static_cast<int>(a * (model.columns / (2.0 * M_PI)) + 0.5);
   if (column >= model.columns) column -= model.columns;
   if (column < 0) column += model.columns;
   return column;

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "legslam/core/lidar/plane_fit.hpp"
+
 namespace legslam {
 
 namespace {
@@ -57,6 +59,22 @@ void PointIndex::knn(const Eigen::Vector3f& q, int k, Neighbors* out) const {
 void LocalMap::build(std::vector<Eigen::Vector3f> edges_world, std::vector<Eigen::Vector3f> planes_world) {
   edges_.build(std::move(edges_world));
   planes_.build(std::move(planes_world));
+  surfels_.clear();
+}
+
+void LocalMap::computePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit) {
+  const auto& pts = planes_.points();
+  surfels_.assign(pts.size(), PlaneSurfel{});
+  const float max_sq = static_cast<float>(max_neighbor_dist * max_neighbor_dist);
+  const int k = std::clamp(knn, 3, Neighbors::kMax);
+  Neighbors nb;
+  Eigen::Vector3d c, n;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    planes_.knn(pts[i], k, &nb);
+    if (nb.count < k || nb.sq_dist[k - 1] > max_sq) continue;
+    if (!fitPlane(pts, nb, fit, &c, &n)) continue;
+    surfels_[i] = {c.cast<float>(), n.cast<float>(), true};
+  }
 }
 
 }  // namespace legslam

@@ -1,6 +1,11 @@
 #include "legslam/core/lidar/scan_matcher.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 
 #include "legslam/core/lidar/voxel_grid.hpp"
@@ -10,20 +15,6 @@ namespace legslam {
 namespace {
 
 using NormalEquations = MatchLinearization;
-
-// Mean and covariance of the neighbours.
-inline void neighbourMoments(const std::vector<Eigen::Vector3f>& pts, const Neighbors& nb, Eigen::Vector3d* mean,
-                             Eigen::Matrix3d* cov) {
-  mean->setZero();
-  for (int j = 0; j < nb.count; ++j) *mean += pts[nb.index[j]].cast<double>();
-  *mean /= nb.count;
-  cov->setZero();
-  for (int j = 0; j < nb.count; ++j) {
-    const Eigen::Vector3d d = pts[nb.index[j]].cast<double>() - *mean;
-    *cov += d * d.transpose();
-  }
-  *cov /= nb.count;
-}
 
 // Accumulates one residual block r (rows x 1) with Jacobian J (rows x 6) under the Cauchy kernel: the IRLS
 // weight w = rho'(d^2) = 1 / (1 + d^2 / s^2) makes g the exact gradient of the robust cost.
@@ -59,70 +50,102 @@ struct Correspondence {
   bool edge;
 };
 
-// Neighbour search at pose T: the LOAM / LIO-SAM line and plane tests on the k nearest map points.
+// Neighbour search for single features at pose T: the LOAM / LIO-SAM line and plane tests on the k nearest
+// map points. Thread-safe (const map, no shared state).
+class Associator {
+ public:
+  Associator(const LocalMap& map, const Pose3& T, const MatcherConfig& cfg)
+      : map_(map),
+        cfg_(cfg),
+        R_(T.R()),
+        t_(T.t),
+        k_(std::min(cfg.knn, Neighbors::kMax)),
+        max_sq_(static_cast<float>(cfg.max_neighbor_dist * cfg.max_neighbor_dist)) {}
+
+  bool edgesUsable() const { return map_.edgeCount() >= static_cast<size_t>(k_); }
+  bool planesUsable() const { return map_.planeCount() >= static_cast<size_t>(k_); }
+
+  bool edge(const Eigen::Vector3f& pf, Correspondence* out) const {
+    const Eigen::Vector3d p = pf.cast<double>();
+    const Eigen::Vector3d q = R_ * p + t_;
+    Neighbors nb;
+    map_.knnEdges(q.cast<float>(), k_, &nb);
+    if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
+    Eigen::Vector3d mean;
+    Eigen::Matrix3d cov;
+    neighbourMoments(map_.edges(), nb, &mean, &cov);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+    eig.computeDirect(cov);
+    const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+    if (!(lambda(2) > cfg_.line_eigen_ratio * lambda(1))) return false;
+    const Eigen::Vector3d u = eig.eigenvectors().col(2);
+    const Eigen::Vector3d e = q - mean;
+    if ((e - u * u.dot(e)).squaredNorm() > cfg_.max_residual * cfg_.max_residual) return false;
+    *out = {p, mean, u, true};
+    return true;
+  }
+
+  bool plane(const Eigen::Vector3f& pf, Correspondence* out) const {
+    const Eigen::Vector3d p = pf.cast<double>();
+    const Eigen::Vector3d q = R_ * p + t_;
+    Neighbors nb;
+    Eigen::Vector3d c, n;
+    if (cfg_.use_map_surfels && !map_.planeSurfels().empty()) {
+      map_.knnPlanes(q.cast<float>(), 1, &nb);
+      if (nb.count < 1 || nb.sq_dist[0] > max_sq_) return false;
+      const PlaneSurfel& s = map_.planeSurfels()[nb.index[0]];
+      if (!s.valid) return false;
+      c = s.centroid.cast<double>();
+      n = s.normal.cast<double>();
+    } else {
+      map_.knnPlanes(q.cast<float>(), k_, &nb);
+      if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
+      if (!fitPlane(map_.planes(), nb, cfg_.plane_fit, &c, &n)) return false;
+    }
+    if (std::abs(n.dot(q - c)) > cfg_.max_residual) return false;
+    *out = {p, c, n, false};
+    return true;
+  }
+
+ private:
+  const LocalMap& map_;
+  const MatcherConfig& cfg_;
+  Eigen::Matrix3d R_;
+  Eigen::Vector3d t_;
+  int k_;
+  float max_sq_;
+};
+
+// All correspondences at pose T, edges first, each group in feature order (also when searched in parallel).
 std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
                                       const MatcherConfig& cfg) {
+  const Associator assoc(map, T, cfg);
+  const size_t ne = assoc.edgesUsable() ? scan.edges.size() : 0;
+  const size_t np = assoc.planesUsable() ? scan.planes.size() : 0;
+  auto one = [&](size_t i, Correspondence* c) {
+    return i < ne ? assoc.edge(scan.edges[i], c) : assoc.plane(scan.planes[i - ne], c);
+  };
   std::vector<Correspondence> out;
-  out.reserve(scan.edges.size() + scan.planes.size());
-  const Eigen::Matrix3d R = T.R();
-  const int k = std::min(cfg.knn, Neighbors::kMax);
-  const float max_sq = static_cast<float>(cfg.max_neighbor_dist * cfg.max_neighbor_dist);
-  const double max_r2 = cfg.max_residual * cfg.max_residual;
-  Neighbors nb;
-  Eigen::Vector3d mean;
-  Eigen::Matrix3d cov;
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-
-  if (map.edgeCount() >= static_cast<size_t>(k)) {
-    for (const Eigen::Vector3f& pf : scan.edges) {
-      const Eigen::Vector3d p = pf.cast<double>();
-      const Eigen::Vector3d q = R * p + T.t;
-      map.knnEdges(q.cast<float>(), k, &nb);
-      if (nb.count < k || nb.sq_dist[k - 1] > max_sq) continue;
-      neighbourMoments(map.edges(), nb, &mean, &cov);
-      eig.computeDirect(cov);
-      const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
-      if (!(lambda(2) > cfg.line_eigen_ratio * lambda(1))) continue;
-      const Eigen::Vector3d u = eig.eigenvectors().col(2);
-      const Eigen::Vector3d e = q - mean;
-      if ((e - u * u.dot(e)).squaredNorm() > max_r2) continue;
-      out.push_back({p, mean, u, true});
+  if (cfg.threads <= 1) {
+    out.reserve(ne + np);
+    Correspondence c;
+    for (size_t i = 0; i < ne + np; ++i) {
+      if (one(i, &c)) out.push_back(c);
     }
+    return out;
   }
-  if (map.planeCount() >= static_cast<size_t>(k)) {
-    const double max_plane = cfg.plane_max_residual;
-    for (const Eigen::Vector3f& pf : scan.planes) {
-      const Eigen::Vector3d p = pf.cast<double>();
-      const Eigen::Vector3d q = R * p + T.t;
-      map.knnPlanes(q.cast<float>(), k, &nb);
-      if (nb.count < k || nb.sq_dist[k - 1] > max_sq) continue;
-      neighbourMoments(map.planes(), nb, &mean, &cov);
-      eig.computeDirect(cov);
-      const Eigen::Vector3d lambda = eig.eigenvalues();
-      // Nearly collinear neighbours (one ring far away) leave the normal undetermined about their line.
-      if (lambda(1) < cfg.plane_min_spread_ratio * lambda(2)) continue;
-      // A thin set, not a collinear set plus an off-plane point (which passes the residual check at a corner).
-      if (lambda(0) > cfg.plane_max_thickness_ratio * lambda(1)) continue;
-      const Eigen::Vector3d n = eig.eigenvectors().col(0);
-      // Four collinear points (one ring) and one point off their line always fit a plane exactly, usually the
-      // wrong one (a wall's ring plus a ground point). Require support on both sides of the centroid along
-      // the second in-plane axis.
-      const Eigen::Vector3d e1 = eig.eigenvectors().col(1);
-      const double side_eps = 0.1 * std::sqrt(std::max(lambda(1), 0.0));
-      int below = 0, above = 0;
-      for (int j = 0; j < nb.count; ++j) {
-        const double s = e1.dot(map.planes()[nb.index[j]].cast<double>() - mean);
-        below += s < -side_eps;
-        above += s > side_eps;
-      }
-      if (std::min(below, above) < cfg.plane_min_side_support) continue;
-      bool planar = true;
-      for (int j = 0; j < nb.count && planar; ++j)
-        planar = std::abs(n.dot(map.planes()[nb.index[j]].cast<double>() - mean)) <= max_plane;
-      if (!planar) continue;
-      if (std::abs(n.dot(q - mean)) > cfg.max_residual) continue;
-      out.push_back({p, mean, n, false});
-    }
+  // Each feature writes its own slot, then the valid slots are compacted in order: deterministic.
+  std::vector<Correspondence> slots(ne + np);
+  std::vector<uint8_t> valid(ne + np, 0);
+  tbb::task_arena arena(cfg.threads);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, ne + np, 256), [&](const tbb::blocked_range<size_t>& r) {
+      for (size_t i = r.begin(); i < r.end(); ++i) valid[i] = one(i, &slots[i]);
+    });
+  });
+  out.reserve(ne + np);
+  for (size_t i = 0; i < slots.size(); ++i) {
+    if (valid[i]) out.push_back(slots[i]);
   }
   return out;
 }
@@ -237,6 +260,7 @@ MatchResult registerUnorganized(const std::vector<Eigen::Vector3f>& source, cons
                                 MatcherConfig config) {
   LocalMap map;
   map.build({}, voxelDownsample(target, target_leaf));
+  map.computePlaneSurfels(config.knn, config.max_neighbor_dist, config.plane_fit);
   const FeatureCloud features = planarFeaturesFromCloud(source, source_leaf);
   config.min_edges = 0;
   return ScanMatcher(config).match(features, map, initial_T_target_source);

@@ -35,6 +35,15 @@ class PointIndex {
   std::unique_ptr<Tree> tree_;
 };
 
+struct PlaneFitConfig;
+
+/// A plane fitted around one map point (its own k nearest neighbours), for 1-NN point-to-plane matching.
+struct PlaneSurfel {
+  Eigen::Vector3f centroid{Eigen::Vector3f::Zero()};
+  Eigen::Vector3f normal{Eigen::Vector3f::Zero()};
+  bool valid = false;  ///< the neighbourhood passed the plane checks
+};
+
 class LocalMap {
  public:
   /// Replaces the map's content. Points are in the world frame (downsample them before, e.g. voxelDownsample).
@@ -48,8 +57,16 @@ class LocalMap {
   void knnEdges(const Eigen::Vector3f& q, int k, Neighbors* out) const { edges_.knn(q, k, out); }
   void knnPlanes(const Eigen::Vector3f& q, int k, Neighbors* out) const { planes_.knn(q, k, out); }
 
+  /// Fits a plane around every plane point once (k neighbours within max_neighbor_dist). Afterwards the
+  /// matcher can use 1-NN lookups instead of a k-NN search and a fit per feature: worth it when the map is
+  /// matched against several scans before it is rebuilt (bench_lidar measures both). build() clears them.
+  void computePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit);
+  bool hasPlaneSurfels() const { return !surfels_.empty() || planes_.size() == 0; }
+  const std::vector<PlaneSurfel>& planeSurfels() const { return surfels_; }
+
  private:
   PointIndex edges_, planes_;
+  std::vector<PlaneSurfel> surfels_;
 };
 
 }  // namespace legslam
