@@ -80,4 +80,10 @@ struct RunConfig;
 namespace legslam::apps {
 /// Loads the config (defaults when path is empty) and applies --mode / --coupling-frame overrides.
 io::RunConfig loadRunConfig(const std::string& config_path, const std::string& mode, const std::string& coupling);
+
+/// `legslam config show [FILE]`.
+struct ConfigShowOptions {
+  std::string config;
+};
+int runConfigShow(const ConfigShowOptions& options);
 }  // namespace legslam::apps

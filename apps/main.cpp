@@ -16,6 +16,14 @@ int main(int argc, char** argv) {
   int exit_code = 0;
 
   // --- subcommands: each block registers one and sets exit_code from its callback ---
+  {
+    auto opts = std::make_shared<ConfigShowOptions>();
+    CLI::App* cmd = app.add_subcommand("config", "Configuration tools");
+    cmd->require_subcommand(1);
+    CLI::App* show = cmd->add_subcommand("show", "Print the effective configuration (defaults merged with FILE) as YAML");
+    show->add_option("file", opts->config, "YAML config; omitted: the defaults")->check(CLI::ExistingFile);
+    show->callback([opts, &exit_code] { exit_code = runConfigShow(*opts); });
+  }
   {  // info
     auto opts = std::make_shared<InfoOptions>();
     CLI::App* cmd = app.add_subcommand(
