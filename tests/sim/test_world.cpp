@@ -7,6 +7,8 @@
 #include <map>
 #include <random>
 
+#include <tbb/parallel_for.h>
+
 #include "legslam/core/error.hpp"
 #include "legslam/sim/world.hpp"
 
@@ -226,6 +228,68 @@ TEST(World, FactoryHasStreetsLinedWithBuildingsAndOpenYards) {
               stretch.size());
   EXPECT_GE(open_run, 3);                         // a yard of >= 30 m where pitch and z are weakly constrained
   EXPECT_GT(built, static_cast<int>(stretch.size()) / 3);  // but mostly streets between warehouses
+}
+
+TEST(World, FactoryFacadesRepeatRegularPillars) {
+  const World& w = world("factory");
+  // Walk 300 m of the loop at 0.1 m steps looking sideways at 1 m height; a pillar shows as a run of returns
+  // 0.3-0.5 m closer than the wall on both sides of it.
+  std::vector<double> spacings;
+  for (double side : {-1.0, 1.0}) {
+    std::vector<std::pair<double, float>> samples;  // arc length, range to a building (or -1)
+    double s = 0.0;
+    for (size_t i = 1; i < w.loop().size() && s < 300.0; ++i) {
+      const Eigen::Vector2d a = w.loop()[i - 1], b = w.loop()[i];
+      const Eigen::Vector2d t = (b - a).normalized();
+      for (double u = 0; u < (b - a).norm(); u += 0.1) {
+        const Eigen::Vector2d p = a + u * t;
+        const Eigen::Vector3f o(p.x(), p.y(), w.groundHeight(p.x(), p.y()) + 1.0);
+        const Eigen::Vector3f d(-side * t.y(), side * t.x(), 0.f);
+        const RayHit h = castOne(w, o, d, 0.0, 20.f);
+        samples.push_back({s + u, h.material == Material::kBuilding ? h.range : -1.f});
+      }
+      s += (b - a).norm();
+    }
+    double last_pillar = -1e9;
+    for (size_t k = 3; k + 8 < samples.size(); ++k) {  // pillars are 0.6 m wide: wall again 0.8 m later
+      const float r = samples[k].second, before = samples[k - 3].second, after = samples[k + 8].second;
+      const bool start = r > 0 && samples[k - 1].second > 0 && samples[k - 1].second - r > 0.3f &&
+                         samples[k - 1].second - r < 0.5f && before > 0 && after > 0 && std::abs(before - after) < 0.3f;
+      if (!start) continue;
+      if (samples[k].first - last_pillar < 10.0) spacings.push_back(samples[k].first - last_pillar);
+      last_pillar = samples[k].first;
+    }
+  }
+  ASSERT_GT(spacings.size(), 10u);
+  int regular = 0;
+  for (double d : spacings) regular += d > 3.8 && d < 7.2;
+  std::printf("[factory] %zu pillar spacings along 2 x 300 m of facade, %d within 4-7 m\n", spacings.size(), regular);
+  EXPECT_GT(regular, 0.8 * spacings.size());
+}
+
+TEST(World, CastingFromManyThreadsGivesTheSerialAnswer) {
+  const World& w = world("cocopark");
+  const size_t n = 20000;
+  std::vector<Eigen::Vector3f> o(n), d(n);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> g;
+  for (size_t i = 0; i < n; ++i) {
+    const auto& p = w.loop()[i % w.loop().size()];
+    o[i] = Eigen::Vector3f(p.x(), p.y(), w.groundHeight(p.x(), p.y()) + 0.7);
+    d[i] = Eigen::Vector3f(g(rng), g(rng), 0.3f * g(rng)).normalized();
+  }
+  std::vector<RayHit> serial(n), parallel(n);
+  w.castRays(o.data(), d.data(), n, 100.f, 4.0, serial.data());
+  tbb::parallel_for(size_t{0}, n / 16, [&](size_t b) {
+    w.castRays(o.data() + 16 * b, d.data() + 16 * b, 16, 100.f, 4.0, parallel.data() + 16 * b);
+  });
+  int hit = 0;
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_EQ(serial[i].range, parallel[i].range) << i;
+    ASSERT_EQ(serial[i].material, parallel[i].material) << i;
+    hit += serial[i].range > 0;
+  }
+  EXPECT_GT(hit, static_cast<int>(n) / 3);
 }
 
 TEST(World, PedestriansMoveWithTime) {
