@@ -69,8 +69,9 @@ int runInfo(const InfoOptions& options) {
     j["messages"] = s.messages;
     j["topics"] = nlohmann::json::array();
     for (const auto& t : s.topics) {
-      nlohmann::json tj{{"name", t.name},         {"type", t.type},          {"count", t.count},
-                        {"first_time", t.first_time}, {"last_time", t.last_time}, {"rate_hz", t.rate_hz}};
+      nlohmann::json tj{{"name", t.name},           {"type", t.type},
+                        {"count", t.count},         {"first_time", t.first_time},
+                        {"last_time", t.last_time}, {"rate_hz", t.rate_hz}};
       if (!t.point_field_descs.empty()) {
         tj["point_fields"] = nlohmann::json::array();
         for (const auto& f : t.point_field_descs)

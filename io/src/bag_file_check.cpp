@@ -34,7 +34,8 @@ struct FileCloser {
 
 class BagWalker {
  public:
-  BagWalker(const std::string& path, std::FILE* file, uint64_t size) : path_(path), file_(file), size_(size) {}
+  BagWalker(const std::string& path, std::FILE* file, uint64_t size)
+      : path_(path), file_(file), size_(size) {}
 
   [[noreturn]] void truncated(uint64_t at, const std::string& what) const {
     throw Error("bag file '" + path_ + "' is truncated: " + what + " at byte " + std::to_string(at) +
@@ -47,6 +48,10 @@ class BagWalker {
 
   void readAt(uint64_t pos, void* out, size_t n, const char* what) const {
     if (pos > size_ || n > size_ - pos) truncated(pos, what);
+    if (pos >= cache_pos_ && pos - cache_pos_ <= cache_.size() && n <= cache_.size() - (pos - cache_pos_)) {
+      std::memcpy(out, cache_.data() + (pos - cache_pos_), n);
+      return;
+    }
     if (fseeko(file_, static_cast<off_t>(pos), SEEK_SET) != 0 || std::fread(out, 1, n, file_) != n)
       throw Error("bag file '" + path_ + "': read error at byte " + std::to_string(pos) + ": " +
                   std::strerror(errno));
@@ -79,10 +84,10 @@ class BagWalker {
   }
 
   struct Record {
-    uint64_t pos = 0;         // start of the record
+    uint64_t pos = 0;  // start of the record
     uint8_t op = 0;
     Fields fields;
-    uint64_t data_pos = 0;    // start of the data block
+    uint64_t data_pos = 0;  // start of the data block
     uint32_t data_len = 0;
     uint64_t end() const { return data_pos + data_len; }
   };
@@ -93,7 +98,8 @@ class BagWalker {
     r.pos = pos;
     if (limit - pos < 4) truncated(pos, std::string(context) + " record");
     const uint32_t header_len = readU32(pos, context);
-    if (header_len > kMaxHeaderLength) corrupt(pos, "implausible record header length " + std::to_string(header_len));
+    if (header_len > kMaxHeaderLength)
+      corrupt(pos, "implausible record header length " + std::to_string(header_len));
     if (header_len > limit - pos - 4) truncated(pos, std::string(context) + " record header");
     std::vector<uint8_t> header(header_len);
     readAt(pos + 4, header.data(), header_len, context);
@@ -106,7 +112,8 @@ class BagWalker {
     r.data_len = readU32(len_pos, context);
     r.data_pos = len_pos + 4;
     if (r.data_len > limit - r.data_pos) {
-      if (limit == size_) truncated(pos, std::string(context) + " record of " + std::to_string(r.data_len) + " bytes");
+      if (limit == size_)
+        truncated(pos, std::string(context) + " record of " + std::to_string(r.data_len) + " bytes");
       corrupt(pos, std::string(context) + " record of " + std::to_string(r.data_len) +
                        " bytes extends past its chunk");
     }
@@ -130,7 +137,7 @@ class BagWalker {
     uint64_t pos = 13;
     uint64_t index_pos = 0;
     bool seen_header = false;
-    std::vector<uint64_t> record_starts;       // top-level records, for the index position
+    std::vector<uint64_t> record_starts;  // top-level records, for the index position
     std::set<uint64_t> chunk_starts;
     // The most recent chunk, which the following index-data records describe.
     uint64_t chunk_size = 0;
@@ -146,7 +153,8 @@ class BagWalker {
           seen_header = true;
           index_pos = fieldUint(r, "index_pos", 8);
           if (index_pos == 0)
-            throw Error("bag file '" + path_ + "' is not indexed (the recording was interrupted?); run "
+            throw Error("bag file '" + path_ +
+                        "' is not indexed (the recording was interrupted?); run "
                         "`rosbag reindex` on it");
           if (index_pos >= size_) truncated(index_pos, "index (index_pos)");
           break;
@@ -167,6 +175,11 @@ class BagWalker {
             if (chunk_size != r.data_len)
               corrupt(pos, "uncompressed chunk of " + std::to_string(r.data_len) + " bytes declares size " +
                                std::to_string(chunk_size));
+            // One read per chunk; its records are then parsed from memory.
+            std::vector<uint8_t> chunk(r.data_len);
+            readAt(r.data_pos, chunk.data(), chunk.size(), "chunk");
+            cache_.swap(chunk);
+            cache_pos_ = r.data_pos;
             uint64_t inner = r.data_pos;
             while (inner < r.end()) {
               const Record m = readRecord(inner, r.end(), "chunk");
@@ -179,6 +192,7 @@ class BagWalker {
               }
               inner = m.end();
             }
+            cache_.clear();
           } else if (chunk_size == 0 && r.data_len > 0) {
             corrupt(pos, "compressed chunk declares an uncompressed size of 0");
           }
@@ -190,8 +204,8 @@ class BagWalker {
           fieldUint(r, "conn", 4);
           const uint64_t count = fieldUint(r, "count", 4);
           if (count * 12 != r.data_len)
-            corrupt(pos, "index data of " + std::to_string(r.data_len) + " bytes for " + std::to_string(count) +
-                             " entries");
+            corrupt(pos, "index data of " + std::to_string(r.data_len) + " bytes for " +
+                             std::to_string(count) + " entries");
           std::vector<uint8_t> entries(r.data_len);
           readAt(r.data_pos, entries.data(), entries.size(), "index data");
           for (uint64_t i = 0; i < count; ++i) {
@@ -200,8 +214,9 @@ class BagWalker {
             const bool inside = chunk_walked ? std::binary_search(chunk_message_offsets.begin(),
                                                                   chunk_message_offsets.end(), offset)
                                              : offset < chunk_size;
-            if (!inside) corrupt(pos, "index entry points to offset " + std::to_string(offset) +
-                                          ", which is not a message in its chunk");
+            if (!inside)
+              corrupt(pos, "index entry points to offset " + std::to_string(offset) +
+                               ", which is not a message in its chunk");
           }
           break;
         }
@@ -224,7 +239,8 @@ class BagWalker {
           if (count * 8 != r.data_len) corrupt(pos, "chunk info data size does not match its count");
           break;
         }
-        default: corrupt(pos, "unknown record op " + std::to_string(r.op) + " at the top level");
+        default:
+          corrupt(pos, "unknown record op " + std::to_string(r.op) + " at the top level");
       }
       if (!seen_header) corrupt(pos, "the first record is not the bag header");
       pos = r.end();
@@ -239,6 +255,8 @@ class BagWalker {
   std::string path_;
   std::FILE* file_;
   uint64_t size_;
+  std::vector<uint8_t> cache_;  // the chunk being walked
+  uint64_t cache_pos_ = 0;
 };
 
 }  // namespace
@@ -264,7 +282,8 @@ BagFileCheck checkBagFile(const std::string& path) {
     if (m.rfind("#ROSBAG", 0) == 0)
       throw Error("bag file '" + path + "' has an unsupported bag version '" + m.substr(0, m.find('\n')) +
                   "', expected #ROSBAG V2.0");
-    throw Error("file '" + path + "' is not a ROS1 bag (it does not start with '#ROSBAG V2.0'; ROS2 bags are "
+    throw Error("file '" + path +
+                "' is not a ROS1 bag (it does not start with '#ROSBAG V2.0'; ROS2 bags are "
                 "not supported)");
   }
   BagWalker walker(path, file.get(), size);

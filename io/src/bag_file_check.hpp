@@ -10,9 +10,9 @@ namespace legslam::io::detail {
 
 struct BagFileCheck {
   uint64_t file_size = 0;
-  int version = 0;                      ///< 200 for format 2.0, 102 for the legacy format (not walked)
+  int version = 0;  ///< 200 for format 2.0, 102 for the legacy format (not walked)
   size_t chunks = 0;
-  std::set<std::string> compressions;   ///< chunk compression names seen: "none", "lz4", "bz2"
+  std::set<std::string> compressions;  ///< chunk compression names seen: "none", "lz4", "bz2"
 };
 
 /// Throws legslam::Error naming `path` for a missing/unreadable file, a file that is not a bag, a truncated

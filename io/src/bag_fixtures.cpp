@@ -113,7 +113,8 @@ void TestBagWriter::writeOdometry(const std::string& topic, double bag_time, con
   msg.twist.twist.angular.z = odom.angular_velocity.z();
   if (odom.covariance)
     for (int r = 0; r < 6; ++r)
-      for (int c = 0; c < 6; ++c) msg.pose.covariance[static_cast<size_t>(r * 6 + c)] = (*odom.covariance)(r, c);
+      for (int c = 0; c < 6; ++c)
+        msg.pose.covariance[static_cast<size_t>(r * 6 + c)] = (*odom.covariance)(r, c);
   impl_->write(topic, bag_time, msg);
 }
 

@@ -35,24 +35,35 @@ enum class Role { kLidar, kImu, kLegOdometry, kJointStates, kFootContacts, kGrou
 
 const char* roleName(Role r) {
   switch (r) {
-    case Role::kLidar: return "lidar";
-    case Role::kImu: return "imu";
-    case Role::kLegOdometry: return "leg_odometry";
-    case Role::kJointStates: return "joint_states";
-    case Role::kFootContacts: return "foot_contacts";
-    case Role::kGroundTruth: return "ground_truth";
+    case Role::kLidar:
+      return "lidar";
+    case Role::kImu:
+      return "imu";
+    case Role::kLegOdometry:
+      return "leg_odometry";
+    case Role::kJointStates:
+      return "joint_states";
+    case Role::kFootContacts:
+      return "foot_contacts";
+    case Role::kGroundTruth:
+      return "ground_truth";
   }
   return "?";
 }
 
 std::vector<std::string> acceptedTypes(Role r) {
   switch (r) {
-    case Role::kLidar: return {kPointCloud2};
-    case Role::kImu: return {kImu};
-    case Role::kLegOdometry: return {kOdometry};
+    case Role::kLidar:
+      return {kPointCloud2};
+    case Role::kImu:
+      return {kImu};
+    case Role::kLegOdometry:
+      return {kOdometry};
     case Role::kJointStates:
-    case Role::kFootContacts: return {kJointState};
-    case Role::kGroundTruth: return {kOdometry, kPoseStamped, kPoseWithCovStamped};
+    case Role::kFootContacts:
+      return {kJointState};
+    case Role::kGroundTruth:
+      return {kOdometry, kPoseStamped, kPoseWithCovStamped};
   }
   return {};
 }
@@ -107,7 +118,9 @@ void openBag(OpenedBag& ob, const std::string& path) {
   }
 }
 
-bool finite3(double a, double b, double c) { return std::isfinite(a) && std::isfinite(b) && std::isfinite(c); }
+bool finite3(double a, double b, double c) {
+  return std::isfinite(a) && std::isfinite(b) && std::isfinite(c);
+}
 
 template <typename Vec>
 bool finiteVec3(const Vec& v) {
@@ -120,7 +133,8 @@ bool toPose(const geometry_msgs::Pose& p, Pose3* out) {
   if (!finiteVec3(p.position) || !finite3(q.x, q.y, q.z) || !std::isfinite(q.w)) return false;
   const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
   if (std::abs(n - 1.0) > 0.1) return false;
-  *out = Pose3(Eigen::Quaterniond(q.w, q.x, q.y, q.z), Eigen::Vector3d(p.position.x, p.position.y, p.position.z));
+  *out = Pose3(Eigen::Quaterniond(q.w, q.x, q.y, q.z),
+               Eigen::Vector3d(p.position.x, p.position.y, p.position.z));
   return true;
 }
 
@@ -172,7 +186,8 @@ struct ReadContext {
           << " message(s) with NaN/inf or invalid values (first at bag time " << is.first_time << ")";
       if (is.bad_sizes)
         w << (w.tellp() > 0 ? "; " : "") << "topic " << topic << ": dropped " << is.bad_sizes
-          << " JointState message(s) whose vector sizes disagree with 'name' or whose positions are not finite";
+          << " JointState message(s) whose vector sizes disagree with 'name' or whose positions are not "
+             "finite";
       if (is.cleared_vectors)
         w << (w.tellp() > 0 ? "; " : "") << "topic " << topic << ": cleared non-finite velocity/effort in "
           << is.cleared_vectors << " JointState message(s)";
@@ -280,9 +295,10 @@ Scan convertCloud(ReadContext& ctx, const rosbag::MessageInstance& m) {
   const auto msg = instantiateChecked<sensor_msgs::PointCloud2>(ctx.ob, m);
   size_t dropped = 0;
   const double stamp = ctx.stamp(msg->header.stamp, m);
-  Scan scan = decodePointCloud2(detail::toFieldDescs(msg->fields), msg->data.data(), msg->data.size(),
-                                msg->width, msg->height, msg->point_step, msg->row_step, msg->is_bigendian != 0,
-                                stamp, "bag file '" + ctx.ob.path + "' topic '" + m.getTopic() + "'", &dropped);
+  Scan scan =
+      decodePointCloud2(detail::toFieldDescs(msg->fields), msg->data.data(), msg->data.size(), msg->width,
+                        msg->height, msg->point_step, msg->row_step, msg->is_bigendian != 0, stamp,
+                        "bag file '" + ctx.ob.path + "' topic '" + m.getTopic() + "'", &dropped);
   ctx.stats.dropped_points += dropped;
   return scan;
 }
@@ -305,13 +321,12 @@ BagReadStats readBag(const std::string& path, const BagTopics& topics, const Mea
   OpenedBag ob;
   openBag(ob, path);
 
-  const std::pair<Role, const std::string*> configured[] = {
-      {Role::kLidar, &topics.lidar},
-      {Role::kImu, &topics.imu},
-      {Role::kLegOdometry, &topics.leg_odometry},
-      {Role::kJointStates, &topics.joint_states},
-      {Role::kFootContacts, &topics.foot_contacts},
-      {Role::kGroundTruth, &topics.ground_truth}};
+  const std::pair<Role, const std::string*> configured[] = {{Role::kLidar, &topics.lidar},
+                                                            {Role::kImu, &topics.imu},
+                                                            {Role::kLegOdometry, &topics.leg_odometry},
+                                                            {Role::kJointStates, &topics.joint_states},
+                                                            {Role::kFootContacts, &topics.foot_contacts},
+                                                            {Role::kGroundTruth, &topics.ground_truth}};
   std::map<std::string, std::vector<Role>> roles_of_topic;  // one topic may serve several roles
   for (const auto& [role, name] : configured) {
     if (name->empty()) continue;
@@ -335,7 +350,9 @@ BagReadStats readBag(const std::string& path, const BagTopics& topics, const Mea
     size_t n = 0;
     for (const rosbag::MessageInstance& m : view) {
       current_topic = &m.getTopic();
-      if (sink.on_progress && (++n % 256) == 0) {
+      const std::vector<Role>& roles = roles_of_topic.at(m.getTopic());
+      // Progress now and then: every 256 messages and at every scan (scans are the slow part).
+      if (sink.on_progress && ((++n % 256) == 0 || roles.front() == Role::kLidar)) {
         in_callback = true;
         const bool go_on = sink.on_progress(std::clamp((m.getTime().toSec() - t0) / span, 0.0, 1.0));
         in_callback = false;
@@ -344,7 +361,7 @@ BagReadStats readBag(const std::string& path, const BagTopics& topics, const Mea
           break;
         }
       }
-      for (Role role : roles_of_topic.at(m.getTopic())) {
+      for (Role role : roles) {
         switch (role) {
           case Role::kLidar: {
             Scan scan = convertCloud(ctx, m);
@@ -404,7 +421,8 @@ BagReadStats readBag(const std::string& path, const BagTopics& topics, const Mea
     throw;
   } catch (const std::exception& e) {
     if (in_callback) throw;  // the caller's exception, not a bag problem
-    throw Error("bag file '" + path + "'" + (current_topic ? " topic '" + *current_topic + "'" : std::string()) +
+    throw Error("bag file '" + path + "'" +
+                (current_topic ? " topic '" + *current_topic + "'" : std::string()) +
                 ": cannot read message: " + e.what());
   }
   if (!stats.stopped_early && sink.on_progress) sink.on_progress(1.0);
@@ -418,8 +436,8 @@ Trajectory readPoseTopic(const std::string& bag_path, const std::string& topic) 
   const std::string resolved = ob.resolve(topic, "pose");
   const std::string& type = ob.topic_types.at(resolved);
   if (type != kPoseStamped && type != kOdometry && type != kPoseWithCovStamped)
-    throw Error("bag file '" + bag_path + "': pose topic '" + resolved + "' has type " + type + ", expected " +
-                joinTypes({kPoseStamped, kPoseWithCovStamped, kOdometry}));
+    throw Error("bag file '" + bag_path + "': pose topic '" + resolved + "' has type " + type +
+                ", expected " + joinTypes({kPoseStamped, kPoseWithCovStamped, kOdometry}));
   BagReadStats stats;
   ReadContext ctx{ob, stats, {}, false};
   Trajectory traj;

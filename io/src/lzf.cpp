@@ -18,7 +18,8 @@ std::vector<uint8_t> lzfDecompress(const uint8_t* data, size_t size, size_t expe
     if (ctrl < 32) {
       const size_t len = ctrl + 1;
       if (size - ip < len) fail("literal run past the end of the input");
-      if (expected_size - op < len) fail("output larger than the declared " + std::to_string(expected_size) + " bytes");
+      if (expected_size - op < len)
+        fail("output larger than the declared " + std::to_string(expected_size) + " bytes");
       std::copy(data + ip, data + ip + len, out.begin() + static_cast<std::ptrdiff_t>(op));
       ip += len;
       op += len;
@@ -32,7 +33,8 @@ std::vector<uint8_t> lzfDecompress(const uint8_t* data, size_t size, size_t expe
       if (ip >= size) fail("back reference distance cut off");
       const size_t dist = ((ctrl & 31u) << 8 | data[ip++]) + 1;
       if (dist > op) fail("back reference before the start of the output");
-      if (expected_size - op < len) fail("output larger than the declared " + std::to_string(expected_size) + " bytes");
+      if (expected_size - op < len)
+        fail("output larger than the declared " + std::to_string(expected_size) + " bytes");
       for (size_t k = 0; k < len; ++k, ++op) out[op] = out[op - dist];  // may overlap: byte by byte
     }
   }

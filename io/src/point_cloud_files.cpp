@@ -62,15 +62,32 @@ void storeAs(uint8_t* p, double v) {
 void storeValue(uint8_t* p, uint8_t datatype, double v) {
   const auto clampTo = [v](double lo, double hi) { return std::isnan(v) ? 0.0 : std::clamp(v, lo, hi); };
   switch (datatype) {
-    case kPointInt8: storeAs<int8_t>(p, clampTo(-128, 127)); break;
-    case kPointUint8: storeAs<uint8_t>(p, clampTo(0, 255)); break;
-    case kPointInt16: storeAs<int16_t>(p, clampTo(-32768, 32767)); break;
-    case kPointUint16: storeAs<uint16_t>(p, clampTo(0, 65535)); break;
-    case kPointInt32: storeAs<int32_t>(p, clampTo(-2147483648.0, 2147483647.0)); break;
-    case kPointUint32: storeAs<uint32_t>(p, clampTo(0, 4294967295.0)); break;
-    case kPointFloat32: storeAs<float>(p, v); break;
-    case kPointFloat64: storeAs<double>(p, v); break;
-    default: break;
+    case kPointInt8:
+      storeAs<int8_t>(p, clampTo(-128, 127));
+      break;
+    case kPointUint8:
+      storeAs<uint8_t>(p, clampTo(0, 255));
+      break;
+    case kPointInt16:
+      storeAs<int16_t>(p, clampTo(-32768, 32767));
+      break;
+    case kPointUint16:
+      storeAs<uint16_t>(p, clampTo(0, 65535));
+      break;
+    case kPointInt32:
+      storeAs<int32_t>(p, clampTo(-2147483648.0, 2147483647.0));
+      break;
+    case kPointUint32:
+      storeAs<uint32_t>(p, clampTo(0, 4294967295.0));
+      break;
+    case kPointFloat32:
+      storeAs<float>(p, v);
+      break;
+    case kPointFloat64:
+      storeAs<double>(p, v);
+      break;
+    default:
+      break;
   }
 }
 
@@ -128,7 +145,8 @@ PcdHeader parsePcdHeader(const std::vector<uint8_t>& bytes, const std::string& s
   if (h.data.empty()) throw Error(source + ": not a PCD file (no DATA line in the header)");
   if (h.names.empty()) throw Error(source + ": PCD header has no FIELDS");
   if (h.counts.empty()) h.counts.assign(h.names.size(), 1);
-  if (h.sizes.size() != h.names.size() || h.types.size() != h.names.size() || h.counts.size() != h.names.size())
+  if (h.sizes.size() != h.names.size() || h.types.size() != h.names.size() ||
+      h.counts.size() != h.names.size())
     throw Error(source + ": PCD header FIELDS, SIZE, TYPE and COUNT have different lengths");
   if (!have_width) throw Error(source + ": PCD header has no WIDTH");
   if (!h.has_points) h.points = h.width * h.height;
@@ -168,7 +186,8 @@ Scan readPcd(const std::string& path, size_t* dropped_points) {
       fields.push_back({h.names[i], point_step, dt, static_cast<uint32_t>(h.counts[i])});
     } else {
       const PointFieldRoles probe = selectPointFields({{h.names[i], 0, kPointFloat32, 1}});
-      if (probe.x >= 0 || probe.y >= 0 || probe.z >= 0 || probe.ring >= 0 || probe.time >= 0 || probe.intensity >= 0)
+      if (probe.x >= 0 || probe.y >= 0 || probe.z >= 0 || probe.ring >= 0 || probe.time >= 0 ||
+          probe.intensity >= 0)
         throw Error(source + ": field '" + h.names[i] + "' has TYPE " + h.types[i] + " SIZE " +
                     std::to_string(h.sizes[i]) + ", which legslam cannot decode");
       // Other fields of unsupported types (e.g. 8-byte integers) are skipped as padding.
@@ -224,8 +243,8 @@ Scan readPcd(const std::string& path, size_t* dropped_points) {
         const uint8_t dt = pcdDatatype(h.types[f], h.sizes[f]);
         for (size_t c = 0; c < h.counts[f]; ++c, ++w) {
           if (w >= words.size())
-            throw Error(source + ": ascii point " + std::to_string(p) + " has " + std::to_string(words.size()) +
-                        " values, expected one per field element");
+            throw Error(source + ": ascii point " + std::to_string(p) + " has " +
+                        std::to_string(words.size()) + " values, expected one per field element");
           char* end = nullptr;
           const double v = std::strtod(words[w].c_str(), &end);
           if (end == words[w].c_str())
@@ -240,7 +259,8 @@ Scan readPcd(const std::string& path, size_t* dropped_points) {
       throw Error(source + ": ascii data has " + std::to_string(p) + " points, the header declares " +
                   std::to_string(n));
   } else {
-    throw Error(source + ": DATA '" + h.data + "' is not supported (expected ascii, binary or binary_compressed)");
+    throw Error(source + ": DATA '" + h.data +
+                "' is not supported (expected ascii, binary or binary_compressed)");
   }
   return decodePointCloud2(fields, packed.data(), packed.size(), static_cast<uint32_t>(h.width),
                            static_cast<uint32_t>(h.height), point_step,
@@ -334,7 +354,8 @@ class PlyBodyReader {
                            bytes_.begin() + static_cast<std::ptrdiff_t>(pos_));
     char* end = nullptr;
     const double v = std::strtod(word.c_str(), &end);
-    if (end != word.c_str() + word.size()) throw Error(source_ + ": '" + word + "' in the vertex data is not a number");
+    if (end != word.c_str() + word.size())
+      throw Error(source_ + ": '" + word + "' in the vertex data is not a number");
     return v;
   }
 
@@ -351,7 +372,8 @@ std::vector<Eigen::Vector3f> readPly(const std::string& path) {
   const std::vector<uint8_t> bytes = readWholeFile(path, "PLY");
   size_t pos = 0;
   std::string line;
-  if (!nextLine(bytes, pos, &line) || line != "ply") throw Error(source + ": not a PLY file (no 'ply' magic line)");
+  if (!nextLine(bytes, pos, &line) || line != "ply")
+    throw Error(source + ": not a PLY file (no 'ply' magic line)");
   PlyFormat format = PlyFormat::kAscii;
   bool have_format = false, have_end = false;
   std::vector<PlyElement> elements;
@@ -364,10 +386,14 @@ std::vector<Eigen::Vector3f> readPly(const std::string& path) {
     }
     if (w[0] == "format" && w.size() >= 2) {
       have_format = true;
-      if (w[1] == "ascii") format = PlyFormat::kAscii;
-      else if (w[1] == "binary_little_endian") format = PlyFormat::kBinaryLittle;
-      else if (w[1] == "binary_big_endian") format = PlyFormat::kBinaryBig;
-      else throw Error(source + ": unknown PLY format '" + w[1] + "'");
+      if (w[1] == "ascii")
+        format = PlyFormat::kAscii;
+      else if (w[1] == "binary_little_endian")
+        format = PlyFormat::kBinaryLittle;
+      else if (w[1] == "binary_big_endian")
+        format = PlyFormat::kBinaryBig;
+      else
+        throw Error(source + ": unknown PLY format '" + w[1] + "'");
     } else if (w[0] == "element" && w.size() == 3) {
       elements.push_back({w[1], parseCount(w[2], source, "element " + w[1]), {}});
     } else if (w[0] == "property" && !elements.empty()) {
@@ -383,7 +409,8 @@ std::vector<Eigen::Vector3f> readPly(const std::string& path) {
       } else {
         throw Error(source + ": malformed header line '" + line + "'");
       }
-      if (plyTypeSize(p.type) == 0) throw Error(source + ": unknown PLY type '" + p.type + "' of '" + p.name + "'");
+      if (plyTypeSize(p.type) == 0)
+        throw Error(source + ": unknown PLY type '" + p.type + "' of '" + p.name + "'");
       elements.back().properties.push_back(p);
     } else {
       throw Error(source + ": unexpected header line '" + line + "'");
@@ -413,7 +440,8 @@ std::vector<Eigen::Vector3f> readPly(const std::string& path) {
           values[k] = reader.read(p.type);
         } else {
           const double items = reader.read(p.count_type);
-          if (!(items >= 0) || items > 1e6) throw Error(source + ": implausible list length in '" + p.name + "'");
+          if (!(items >= 0) || items > 1e6)
+            throw Error(source + ": implausible list length in '" + p.name + "'");
           for (int j = 0; j < static_cast<int>(items); ++j) reader.read(p.type);
         }
       }

@@ -24,15 +24,24 @@ T loadValue(const uint8_t* p, bool swap) {
 
 double loadAsDouble(const uint8_t* p, uint8_t datatype, bool swap) {
   switch (datatype) {
-    case kPointInt8: return static_cast<double>(static_cast<int8_t>(*p));
-    case kPointUint8: return static_cast<double>(*p);
-    case kPointInt16: return loadValue<int16_t>(p, swap);
-    case kPointUint16: return loadValue<uint16_t>(p, swap);
-    case kPointInt32: return loadValue<int32_t>(p, swap);
-    case kPointUint32: return loadValue<uint32_t>(p, swap);
-    case kPointFloat32: return loadValue<float>(p, swap);
-    case kPointFloat64: return loadValue<double>(p, swap);
-    default: return std::numeric_limits<double>::quiet_NaN();
+    case kPointInt8:
+      return static_cast<double>(static_cast<int8_t>(*p));
+    case kPointUint8:
+      return static_cast<double>(*p);
+    case kPointInt16:
+      return loadValue<int16_t>(p, swap);
+    case kPointUint16:
+      return loadValue<uint16_t>(p, swap);
+    case kPointInt32:
+      return loadValue<int32_t>(p, swap);
+    case kPointUint32:
+      return loadValue<uint32_t>(p, swap);
+    case kPointFloat32:
+      return loadValue<float>(p, swap);
+    case kPointFloat64:
+      return loadValue<double>(p, swap);
+    default:
+      return std::numeric_limits<double>::quiet_NaN();
   }
 }
 
@@ -61,28 +70,42 @@ int findFirstField(const std::vector<PointFieldDesc>& fields, std::initializer_l
 size_t pointFieldTypeSize(uint8_t datatype) {
   switch (datatype) {
     case kPointInt8:
-    case kPointUint8: return 1;
+    case kPointUint8:
+      return 1;
     case kPointInt16:
-    case kPointUint16: return 2;
+    case kPointUint16:
+      return 2;
     case kPointInt32:
     case kPointUint32:
-    case kPointFloat32: return 4;
-    case kPointFloat64: return 8;
-    default: return 0;
+    case kPointFloat32:
+      return 4;
+    case kPointFloat64:
+      return 8;
+    default:
+      return 0;
   }
 }
 
 std::string pointFieldTypeName(uint8_t datatype) {
   switch (datatype) {
-    case kPointInt8: return "int8";
-    case kPointUint8: return "uint8";
-    case kPointInt16: return "int16";
-    case kPointUint16: return "uint16";
-    case kPointInt32: return "int32";
-    case kPointUint32: return "uint32";
-    case kPointFloat32: return "float32";
-    case kPointFloat64: return "float64";
-    default: return "unknown(" + std::to_string(datatype) + ")";
+    case kPointInt8:
+      return "int8";
+    case kPointUint8:
+      return "uint8";
+    case kPointInt16:
+      return "int16";
+    case kPointUint16:
+      return "uint16";
+    case kPointInt32:
+      return "int32";
+    case kPointUint32:
+      return "uint32";
+    case kPointFloat32:
+      return "float32";
+    case kPointFloat64:
+      return "float64";
+    default:
+      return "unknown(" + std::to_string(datatype) + ")";
   }
 }
 
@@ -96,7 +119,8 @@ PointFieldRoles selectPointFields(const std::vector<PointFieldDesc>& fields) {
   const char* time_name = nullptr;
   r.time = findFirstField(fields, {"time", "t", "timestamp", "time_stamp", "offset_time"}, &time_name);
   if (r.time >= 0) {
-    const bool absolute = std::strcmp(time_name, "timestamp") == 0 || std::strcmp(time_name, "time_stamp") == 0;
+    const bool absolute =
+        std::strcmp(time_name, "timestamp") == 0 || std::strcmp(time_name, "time_stamp") == 0;
     const bool seconds = isFloatType(fields[r.time].datatype);
     if (absolute)
       r.time_kind = seconds ? PointTimeKind::kAbsoluteSeconds : PointTimeKind::kAbsoluteNanoseconds;
@@ -108,24 +132,30 @@ PointFieldRoles selectPointFields(const std::vector<PointFieldDesc>& fields) {
 
 std::string describePointTimeKind(PointTimeKind kind) {
   switch (kind) {
-    case PointTimeKind::kNone: return "no per-point time";
-    case PointTimeKind::kRelativeSeconds: return "seconds relative to the header stamp";
-    case PointTimeKind::kRelativeNanoseconds: return "nanoseconds relative to the header stamp";
-    case PointTimeKind::kAbsoluteSeconds: return "absolute seconds";
-    case PointTimeKind::kAbsoluteNanoseconds: return "absolute nanoseconds";
+    case PointTimeKind::kNone:
+      return "no per-point time";
+    case PointTimeKind::kRelativeSeconds:
+      return "seconds relative to the header stamp";
+    case PointTimeKind::kRelativeNanoseconds:
+      return "nanoseconds relative to the header stamp";
+    case PointTimeKind::kAbsoluteSeconds:
+      return "absolute seconds";
+    case PointTimeKind::kAbsoluteNanoseconds:
+      return "absolute nanoseconds";
   }
   return "?";
 }
 
 Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t* data, size_t data_size,
-                       uint32_t width, uint32_t height, uint32_t point_step, uint32_t row_step, bool is_bigendian,
-                       double header_stamp, const std::string& source, size_t* dropped_points) {
+                       uint32_t width, uint32_t height, uint32_t point_step, uint32_t row_step,
+                       bool is_bigendian, double header_stamp, const std::string& source,
+                       size_t* dropped_points) {
   // Validate the layout before touching any byte.
   for (const PointFieldDesc& f : fields) {
     const size_t elem = pointFieldTypeSize(f.datatype);
     if (elem == 0)
-      throw Error(source + ": point field '" + f.name + "' has unknown datatype " + std::to_string(f.datatype) +
-                  " (expected a sensor_msgs/PointField code 1..8)");
+      throw Error(source + ": point field '" + f.name + "' has unknown datatype " +
+                  std::to_string(f.datatype) + " (expected a sensor_msgs/PointField code 1..8)");
     const uint64_t end = uint64_t{f.offset} + uint64_t{elem} * std::max<uint32_t>(f.count, 1);
     if (end > point_step)
       throw Error(source + ": point field '" + f.name + "' (offset " + std::to_string(f.offset) + ", " +
@@ -133,8 +163,10 @@ Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t*
                   ") extends past point_step " + std::to_string(point_step));
   }
   const PointFieldRoles roles = selectPointFields(fields);
-  for (const auto& [index, name] : {std::pair{roles.x, "x"}, std::pair{roles.y, "y"}, std::pair{roles.z, "z"}}) {
-    if (index < 0) throw Error(source + ": point cloud has no field '" + name + "' (x, y and z are required)");
+  for (const auto& [index, name] :
+       {std::pair{roles.x, "x"}, std::pair{roles.y, "y"}, std::pair{roles.z, "z"}}) {
+    if (index < 0)
+      throw Error(source + ": point cloud has no field '" + name + "' (x, y and z are required)");
     if (!isFloatType(fields[index].datatype))
       throw Error(source + ": point field '" + name + "' has datatype " +
                   pointFieldTypeName(fields[index].datatype) + ", expected float32 or float64");
@@ -183,7 +215,8 @@ Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t*
       pt.x = static_cast<float>(x);
       pt.y = static_cast<float>(y);
       pt.z = static_cast<float>(z);
-      if (!std::isfinite(pt.x) || !std::isfinite(pt.y) || !std::isfinite(pt.z)) {  // float64 beyond float range
+      if (!std::isfinite(pt.x) || !std::isfinite(pt.y) ||
+          !std::isfinite(pt.z)) {  // float64 beyond float range
         ++dropped;
         continue;
       }

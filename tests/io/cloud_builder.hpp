@@ -47,15 +47,32 @@ class CloudBuilder {
   }
   void store(uint8_t* p, uint8_t type, double v) const {
     switch (type) {
-      case kPointInt8: put(p, static_cast<int8_t>(v)); break;
-      case kPointUint8: put(p, static_cast<uint8_t>(v)); break;
-      case kPointInt16: put(p, static_cast<int16_t>(v)); break;
-      case kPointUint16: put(p, static_cast<uint16_t>(v)); break;
-      case kPointInt32: put(p, static_cast<int32_t>(v)); break;
-      case kPointUint32: put(p, static_cast<uint32_t>(v)); break;
-      case kPointFloat32: put(p, static_cast<float>(v)); break;
-      case kPointFloat64: put(p, v); break;
-      default: throw std::logic_error("CloudBuilder: unknown datatype");
+      case kPointInt8:
+        put(p, static_cast<int8_t>(v));
+        break;
+      case kPointUint8:
+        put(p, static_cast<uint8_t>(v));
+        break;
+      case kPointInt16:
+        put(p, static_cast<int16_t>(v));
+        break;
+      case kPointUint16:
+        put(p, static_cast<uint16_t>(v));
+        break;
+      case kPointInt32:
+        put(p, static_cast<int32_t>(v));
+        break;
+      case kPointUint32:
+        put(p, static_cast<uint32_t>(v));
+        break;
+      case kPointFloat32:
+        put(p, static_cast<float>(v));
+        break;
+      case kPointFloat64:
+        put(p, v);
+        break;
+      default:
+        throw std::logic_error("CloudBuilder: unknown datatype");
     }
   }
 
@@ -68,7 +85,7 @@ class CloudBuilder {
 
 /// The velodyne_pointcloud PointXYZIRT layout (x y z, 4 bytes padding, intensity, ring, 2 bytes, time).
 inline std::vector<PointFieldDesc> velodyneFields() {
-  return {{"x", 0, kPointFloat32, 1},         {"y", 4, kPointFloat32, 1},     {"z", 8, kPointFloat32, 1},
+  return {{"x", 0, kPointFloat32, 1},          {"y", 4, kPointFloat32, 1},    {"z", 8, kPointFloat32, 1},
           {"intensity", 16, kPointFloat32, 1}, {"ring", 20, kPointUint16, 1}, {"time", 24, kPointFloat32, 1}};
 }
 constexpr uint32_t kVelodynePointStep = 32;

@@ -1,9 +1,8 @@
 // Bad input: every case must end in a legslam::Error whose message names the file, topic or field, and
 // never in a crash, a hang or a foreign exception type.
 #include <gtest/gtest.h>
-#include <unistd.h>
-
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -138,7 +137,8 @@ TEST(BadInput, UnindexedBag) {
   const std::string key = "index_pos=";
   const auto it = std::search(bytes.begin(), bytes.begin() + 4096, key.begin(), key.end());
   ASSERT_NE(it, bytes.begin() + 4096);
-  std::fill(it + static_cast<std::ptrdiff_t>(key.size()), it + static_cast<std::ptrdiff_t>(key.size()) + 8, 0);
+  std::fill(it + static_cast<std::ptrdiff_t>(key.size()), it + static_cast<std::ptrdiff_t>(key.size()) + 8,
+            0);
   writeBytes(path, bytes);
   expectAllEntryPointsFail(path, {path, "not indexed", "reindex"});
 }
@@ -176,11 +176,12 @@ TEST(BadInput, TopicWithWrongType) {
 }
 
 TEST(BadInput, PointCloud2WithoutXyz) {
-  test::CloudBuilder b({{"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1}, {"intensity", 8, kPointFloat32, 1}},
-                       12);
+  test::CloudBuilder b(
+      {{"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1}, {"intensity", 8, kPointFloat32, 1}}, 12);
   b.add({{"x", 1}, {"y", 2}, {"intensity", 3}});
   const std::string m = errorOf([&] {
-    decodePointCloud2(b.fields(), b.data().data(), b.data().size(), 1, 1, 12, 12, false, 0.0, "cam.bag topic /p");
+    decodePointCloud2(b.fields(), b.data().data(), b.data().size(), 1, 1, 12, 12, false, 0.0,
+                      "cam.bag topic /p");
   });
   EXPECT_HAS(m, "cam.bag topic /p");
   EXPECT_HAS(m, "'z'");
@@ -227,7 +228,8 @@ TEST(BadInput, PointStepSmallerThanFields) {
 TEST(BadInput, NaNPointsAreDroppedAndCounted) {
   test::CloudBuilder b(test::velodyneFields(), test::kVelodynePointStep);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  for (int i = 0; i < 10; ++i) b.add({{"x", i % 3 == 0 ? nan : 1.0}, {"y", 2.0}, {"z", 3.0}, {"time", 0.01 * i}});
+  for (int i = 0; i < 10; ++i)
+    b.add({{"x", i % 3 == 0 ? nan : 1.0}, {"y", 2.0}, {"z", 3.0}, {"time", 0.01 * i}});
   fixtures::RawCloud cloud;
   cloud.stamp = 20.0;
   cloud.fields = b.fields();
@@ -266,7 +268,8 @@ TEST(BadInput, RandomCorruptionsOfSmallBagsNeverCrash) {
   // succeeds or throws legslam::Error.
   TempDir dir;
   std::mt19937 rng(2024);
-  for (auto comp : {fixtures::BagCompression::kNone, fixtures::BagCompression::kLz4, fixtures::BagCompression::kBz2}) {
+  for (auto comp :
+       {fixtures::BagCompression::kNone, fixtures::BagCompression::kLz4, fixtures::BagCompression::kBz2}) {
     const std::string base = dir.file("base.bag");
     {
       fixtures::TestBagWriter w(base, comp);

@@ -1,18 +1,17 @@
 // Reading real ROS1 bags (evo's example bags) and round trips through bags written with rosbag::Bag.
 #include <gtest/gtest.h>
-
-#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <map>
-#include <sys/wait.h>
-#include <unistd.h>
+#include <nlohmann/json.hpp>
 
-#include "legslam/core/error.hpp"
 #include "io/cloud_builder.hpp"
+#include "legslam/core/error.hpp"
 #include "legslam/io/bag_reader.hpp"
 #include "legslam/io/testing/bag_fixtures.hpp"
 
@@ -151,7 +150,7 @@ struct Event {
 // What the fixture bag contains, in the values the reader must return.
 struct FixtureContent {
   std::vector<std::pair<double, fixtures::RawCloud>> clouds;  // bag time, cloud
-  std::vector<std::vector<float>> cloud_point_times;         // per-point relative times (s), as written
+  std::vector<std::vector<float>> cloud_point_times;          // per-point relative times (s), as written
   std::vector<std::pair<double, ImuSample>> imu;
   std::vector<std::pair<double, LegOdometry>> odom;
   std::vector<std::pair<double, JointState>> joints, contacts;
@@ -167,8 +166,12 @@ FixtureContent makeContent() {
     std::vector<float> times;
     for (int i = 0; i < 6; ++i) {
       const float rel = -0.05f + 0.018f * static_cast<float>(i);  // Velodyne: may be negative
-      b.add({{"x", 1.0 + i + 10 * k}, {"y", -2.0 * i}, {"z", 0.25 * i}, {"intensity", 7.0 * i},
-             {"ring", static_cast<double>(i % 4)}, {"time", rel}});
+      b.add({{"x", 1.0 + i + 10 * k},
+             {"y", -2.0 * i},
+             {"z", 0.25 * i},
+             {"intensity", 7.0 * i},
+             {"ring", static_cast<double>(i % 4)},
+             {"time", rel}});
       times.push_back(rel);
     }
     fixtures::RawCloud cloud;
@@ -279,7 +282,9 @@ TEST_P(BagRoundTrip, ValuesAndTimeOrderSurvive) {
   sink.on_scan = [&](const Scan& s) { scans.push_back(s), events.push_back({"scan", s.stamp, 0}); };
   sink.on_imu = [&](const ImuSample& s) { imu.push_back(s), events.push_back({"imu", s.t, 0}); };
   sink.on_leg_odometry = [&](const LegOdometry& o) { odom.push_back(o), events.push_back({"odom", o.t, 0}); };
-  sink.on_joint_state = [&](const JointState& j) { joints.push_back(j), events.push_back({"joints", j.t, 0}); };
+  sink.on_joint_state = [&](const JointState& j) {
+    joints.push_back(j), events.push_back({"joints", j.t, 0});
+  };
   sink.on_foot_contacts = [&](const JointState& j) {
     contacts.push_back(j), events.push_back({"contacts", j.t, 0});
   };
@@ -305,7 +310,8 @@ TEST_P(BagRoundTrip, ValuesAndTimeOrderSurvive) {
   for (const auto& [bt, m] : c.joints) expected.push_back({"joints", m.t, bt});
   for (const auto& [bt, m] : c.contacts) expected.push_back({"contacts", m.t, bt});
   for (const auto& [bt, m] : c.gt) expected.push_back({"gt", m.t, bt});
-  std::sort(expected.begin(), expected.end(), [](const Event& a, const Event& b) { return a.bag_time < b.bag_time; });
+  std::sort(expected.begin(), expected.end(),
+            [](const Event& a, const Event& b) { return a.bag_time < b.bag_time; });
   ASSERT_EQ(events.size(), expected.size());
   for (size_t i = 0; i < events.size(); ++i) {
     EXPECT_EQ(events[i].kind, expected[i].kind) << "event " << i;
@@ -385,12 +391,13 @@ TEST_P(BagRoundTrip, ValuesAndTimeOrderSurvive) {
   EXPECT_EQ(lidar->type, "sensor_msgs/PointCloud2");
   EXPECT_EQ(lidar->count, 3u);
   EXPECT_NEAR(lidar->rate_hz, 10.0, 1e-6);
-  EXPECT_EQ(lidar->point_fields, (std::vector<std::string>{"x:float32", "y:float32", "z:float32",
-                                                           "intensity:float32", "ring:uint16", "time:float32"}));
+  EXPECT_EQ(lidar->point_fields,
+            (std::vector<std::string>{"x:float32", "y:float32", "z:float32", "intensity:float32",
+                                      "ring:uint16", "time:float32"}));
   EXPECT_EQ(findTopic(s, "/imu/data")->count, 60u);
   const char* want_comp = GetParam() == fixtures::BagCompression::kNone  ? "none"
                           : GetParam() == fixtures::BagCompression::kLz4 ? "lz4"
-                                                                        : "bz2";
+                                                                         : "bz2";
   EXPECT_EQ(s.compression, want_comp);
   EXPECT_EQ(s.compressed, GetParam() != fixtures::BagCompression::kNone);
 }
@@ -401,7 +408,7 @@ INSTANTIATE_TEST_SUITE_P(Compressions, BagRoundTrip,
                          [](const auto& info) {
                            return info.param == fixtures::BagCompression::kNone  ? std::string("none")
                                   : info.param == fixtures::BagCompression::kLz4 ? std::string("lz4")
-                                                                                : std::string("bz2");
+                                                                                 : std::string("bz2");
                          });
 
 TEST(BagReaderFixture, NonFiniteSamplesAreDroppedWithOneWarningPerTopic) {
@@ -546,7 +553,8 @@ TEST(InfoCommand, TextNamesFieldsAndTheirUse) {
   EXPECT_EQ(rc, 0) << out;
   EXPECT_NE(out.find(path), std::string::npos) << out;
   EXPECT_NE(out.find("lz4"), std::string::npos);
-  EXPECT_NE(out.find("x:float32 y:float32 z:float32 intensity:float32 ring:uint16 time:float32"), std::string::npos);
+  EXPECT_NE(out.find("x:float32 y:float32 z:float32 intensity:float32 ring:uint16 time:float32"),
+            std::string::npos);
   EXPECT_NE(out.find("time (float32), seconds relative to the header stamp"), std::string::npos) << out;
   EXPECT_NE(out.find("ring (uint16)"), std::string::npos);
   EXPECT_NE(out.find("time field missing: deskewing off"), std::string::npos);

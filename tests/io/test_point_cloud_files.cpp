@@ -85,7 +85,8 @@ TEST(PcdRealData, BinaryCompressedHesaiFramesDecodeWithRingAndTime) {
     // the last point's time must match the seconds and milliseconds of the name.
     const double name_seconds = path == kPcd468 ? 29.468 : 29.568;
     EXPECT_NEAR(std::fmod(s.stamp + t_max, 60.0), name_seconds, 0.003) << path;
-    for (const auto& p : s.points) ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
+    for (const auto& p : s.points)
+      ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
   }
   // Consecutive frames of a 10 Hz sensor start 100 ms apart.
   EXPECT_NEAR(readPcd(kPcd568).stamp - readPcd(kPcd468).stamp, 0.1, 0.002);
@@ -110,7 +111,8 @@ TEST(PcdRoundTrip, AsciiBinaryAndCompressedAgree) {
     for (const auto& p : ref.points) {
       const double ts = ref.stamp + p.time;
       char buf[200];
-      std::snprintf(buf, sizeof(buf), "%.9g %.9g %.9g %.9g %u %.6f\n", p.x, p.y, p.z, p.intensity, p.ring, ts);
+      std::snprintf(buf, sizeof(buf), "%.9g %.9g %.9g %.9g %u %.6f\n", p.x, p.y, p.z, p.intensity, p.ring,
+                    ts);
       a << buf;
       b.write(reinterpret_cast<const char*>(&p.x), 4);
       b.write(reinterpret_cast<const char*>(&p.y), 4);
@@ -138,8 +140,9 @@ TEST(PcdRoundTrip, AsciiBinaryAndCompressedAgree) {
 TEST(PcdFiles, AsciiWithoutTimeOrRingAndWithNaN) {
   TempDir dir;
   const std::string path = (dir.path / "plain.pcd").string();
-  std::ofstream(path) << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n"
-                         "1 2 3\nnan nan nan\n-4.5 0 1e2\n";
+  std::ofstream(path)
+      << "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n"
+         "1 2 3\nnan nan nan\n-4.5 0 1e2\n";
   size_t dropped = 0;
   const Scan s = readPcd(path, &dropped);
   ASSERT_EQ(s.points.size(), 2u);
@@ -157,7 +160,8 @@ TEST(PcdFiles, HeaderErrorsNameTheFile) {
   std::string e = errorOf([&] { readPcd(path); });
   EXPECT_NE(e.find(path), std::string::npos);
   EXPECT_NE(e.find("'z'"), std::string::npos);
-  std::ofstream(path) << "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 10\nHEIGHT 1\nPOINTS 10\nDATA binary\n0123";
+  std::ofstream(path)
+      << "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 10\nHEIGHT 1\nPOINTS 10\nDATA binary\n0123";
   e = errorOf([&] { readPcd(path); });
   EXPECT_NE(e.find("truncated"), std::string::npos);
   e = errorOf([&] { readPcd((dir.path / "missing.pcd").string()); });
@@ -241,10 +245,11 @@ TEST(PlyRealData, SmallGicpScans) {
 TEST(PlyFiles, AsciiAndBigEndianWithExtraPropertiesAndLists) {
   TempDir dir;
   const std::string a = (dir.path / "a.ply").string();
-  std::ofstream(a) << "ply\nformat ascii 1.0\ncomment test\nelement camera 1\nproperty float fx\n"
-                      "element vertex 2\nproperty uchar red\nproperty double x\nproperty list uchar int idx\n"
-                      "property double y\nproperty double z\nelement face 0\nproperty list uchar int v\nend_header\n"
-                      "500\n7 1.25 2 3 4 -2.5 3.75\n8 -1 0 0.5 1e3\n";
+  std::ofstream(a)
+      << "ply\nformat ascii 1.0\ncomment test\nelement camera 1\nproperty float fx\n"
+         "element vertex 2\nproperty uchar red\nproperty double x\nproperty list uchar int idx\n"
+         "property double y\nproperty double z\nelement face 0\nproperty list uchar int v\nend_header\n"
+         "500\n7 1.25 2 3 4 -2.5 3.75\n8 -1 0 0.5 1e3\n";
   const auto va = readPly(a);
   ASSERT_EQ(va.size(), 2u);
   EXPECT_EQ(va[0], Eigen::Vector3f(1.25f, -2.5f, 3.75f));
@@ -263,9 +268,10 @@ TEST(PlyFiles, AsciiAndBigEndianWithExtraPropertiesAndLists) {
   EXPECT_EQ(vb[0], Eigen::Vector3f(1.0f, -2.0f, 0.5f));
 
   const std::string c = (dir.path / "c.ply").string();
-  std::ofstream(c, std::ios::binary) << "ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\n"
-                                        "property float y\nproperty float z\nend_header\n"
-                                     << std::string(20, '\0');
+  std::ofstream(c, std::ios::binary)
+      << "ply\nformat binary_little_endian 1.0\nelement vertex 5\nproperty float x\n"
+         "property float y\nproperty float z\nend_header\n"
+      << std::string(20, '\0');
   const std::string e = errorOf([&] { readPly(c); });
   EXPECT_NE(e.find(c), std::string::npos);
   EXPECT_NE(e.find("truncated"), std::string::npos);

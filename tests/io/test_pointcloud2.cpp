@@ -38,7 +38,11 @@ TEST(PointCloud2, VelodyneRelativeFloatSecondsMayBeNegative) {
   CloudBuilder b(test::velodyneFields(), test::kVelodynePointStep);
   const std::vector<double> rel = {-0.0999, -0.05, 0.0, -0.07, 0.0001};
   for (size_t i = 0; i < rel.size(); ++i)
-    b.add({{"x", 1.5 * i}, {"y", -0.25 * i}, {"z", 0.125}, {"intensity", 3.0 * i}, {"ring", 15.0 - i},
+    b.add({{"x", 1.5 * i},
+           {"y", -0.25 * i},
+           {"z", 0.125},
+           {"intensity", 3.0 * i},
+           {"ring", 15.0 - i},
            {"time", rel[i]}});
   const double header = 1634000000.5;
   size_t dropped = 99;
@@ -64,14 +68,23 @@ TEST(PointCloud2, OusterRelativeUint32Nanoseconds) {
   // ouster_ros PointOS1 layout: x y z pad, intensity f32 @16, t u32 @20, reflectivity u16 @24, ring u8 @26,
   // ambient u16 @28, range u32 @32, point_step 48.
   const std::vector<PointFieldDesc> fields = {
-      {"x", 0, kPointFloat32, 1},          {"y", 4, kPointFloat32, 1},        {"z", 8, kPointFloat32, 1},
-      {"intensity", 16, kPointFloat32, 1}, {"t", 20, kPointUint32, 1},        {"reflectivity", 24, kPointUint16, 1},
-      {"ring", 26, kPointUint8, 1},        {"ambient", 28, kPointUint16, 1}, {"range", 32, kPointUint32, 1}};
+      {"x", 0, kPointFloat32, 1},    {"y", 4, kPointFloat32, 1},
+      {"z", 8, kPointFloat32, 1},    {"intensity", 16, kPointFloat32, 1},
+      {"t", 20, kPointUint32, 1},    {"reflectivity", 24, kPointUint16, 1},
+      {"ring", 26, kPointUint8, 1},  {"ambient", 28, kPointUint16, 1},
+      {"range", 32, kPointUint32, 1}};
   CloudBuilder b(fields, 48);
   const std::vector<uint32_t> t_ns = {0, 48828, 99951172, 50000000, 1};
   for (size_t i = 0; i < t_ns.size(); ++i)
-    b.add({{"x", -3.0 + i}, {"y", 2.0}, {"z", -1.0}, {"intensity", 100.0 + i}, {"t", double(t_ns[i])},
-           {"reflectivity", 7.0}, {"ring", double(63 - i)}, {"ambient", 12.0}, {"range", 3000.0}});
+    b.add({{"x", -3.0 + i},
+           {"y", 2.0},
+           {"z", -1.0},
+           {"intensity", 100.0 + i},
+           {"t", double(t_ns[i])},
+           {"reflectivity", 7.0},
+           {"ring", double(63 - i)},
+           {"ambient", 12.0},
+           {"range", 3000.0}});
   const double header = 100.25;
   const Scan s = decode(b, header);
   ASSERT_EQ(s.points.size(), t_ns.size());
@@ -87,14 +100,20 @@ TEST(PointCloud2, OusterRelativeUint32Nanoseconds) {
 
 TEST(PointCloud2, HesaiAbsoluteFloat64Seconds) {
   // hesai_lidar layout: x y z intensity f32, timestamp f64 @16, ring u16 @24, point_step 32.
-  const std::vector<PointFieldDesc> fields = {{"x", 0, kPointFloat32, 1},         {"y", 4, kPointFloat32, 1},
-                                              {"z", 8, kPointFloat32, 1},         {"intensity", 12, kPointFloat32, 1},
-                                              {"timestamp", 16, kPointFloat64, 1}, {"ring", 24, kPointUint16, 1}};
+  const std::vector<PointFieldDesc> fields = {
+      {"x", 0, kPointFloat32, 1},          {"y", 4, kPointFloat32, 1},
+      {"z", 8, kPointFloat32, 1},          {"intensity", 12, kPointFloat32, 1},
+      {"timestamp", 16, kPointFloat64, 1}, {"ring", 24, kPointUint16, 1}};
   CloudBuilder b(fields, 32);
   const double first = 1635236489.468123;
   const std::vector<double> ts = {first + 0.02, first, first + 0.0999, first + 0.05};
   for (size_t i = 0; i < ts.size(); ++i)
-    b.add({{"x", 10.0 * i}, {"y", 1.0}, {"z", 2.0}, {"intensity", 5.0}, {"timestamp", ts[i]}, {"ring", double(i)}});
+    b.add({{"x", 10.0 * i},
+           {"y", 1.0},
+           {"z", 2.0},
+           {"intensity", 5.0},
+           {"timestamp", ts[i]},
+           {"ring", double(i)}});
   const double header = first + 0.1;  // drivers often stamp the end of the sweep
   const Scan s = decode(b, header);
   ASSERT_EQ(s.points.size(), ts.size());
@@ -120,8 +139,10 @@ TEST(PointCloud2, LivoxFloat64EpochNanosecondsAreDetected) {
 }
 
 TEST(PointCloud2, EpochSecondsInARelativeFieldAreTakenAsAbsolute) {
-  const std::vector<PointFieldDesc> fields = {
-      {"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1}, {"z", 8, kPointFloat32, 1}, {"time", 16, kPointFloat64, 1}};
+  const std::vector<PointFieldDesc> fields = {{"x", 0, kPointFloat32, 1},
+                                              {"y", 4, kPointFloat32, 1},
+                                              {"z", 8, kPointFloat32, 1},
+                                              {"time", 16, kPointFloat64, 1}};
   CloudBuilder b(fields, 24);
   b.add({{"x", 1}, {"time", 1.7e9 + 0.03}});
   b.add({{"x", 2}, {"time", 1.7e9 + 0.01}});
@@ -132,9 +153,9 @@ TEST(PointCloud2, EpochSecondsInARelativeFieldAreTakenAsAbsolute) {
 
 TEST(PointCloud2, ShuffledFieldsWithPaddingBigEndianFloat64) {
   // Fields in a scrambled order, gaps between them, an unused field, float64 coordinates, big-endian.
-  const std::vector<PointFieldDesc> fields = {{"time", 36, kPointFloat32, 1},      {"z", 0, kPointFloat64, 1},
-                                              {"noise", 44, kPointInt16, 1},       {"x", 20, kPointFloat64, 1},
-                                              {"ring", 41, kPointUint8, 1},        {"y", 8, kPointFloat64, 1},
+  const std::vector<PointFieldDesc> fields = {{"time", 36, kPointFloat32, 1},    {"z", 0, kPointFloat64, 1},
+                                              {"noise", 44, kPointInt16, 1},     {"x", 20, kPointFloat64, 1},
+                                              {"ring", 41, kPointUint8, 1},      {"y", 8, kPointFloat64, 1},
                                               {"intensity", 30, kPointUint16, 1}};
   for (bool big_endian : {false, true}) {
     CloudBuilder b(fields, 52, big_endian);
@@ -143,7 +164,12 @@ TEST(PointCloud2, ShuffledFieldsWithPaddingBigEndianFloat64) {
     std::vector<std::array<double, 6>> want;
     for (int i = 0; i < 200; ++i) {
       const std::array<double, 6> v = {u(rng), u(rng), u(rng), double(i % 1000), double(i % 128), 0.0005 * i};
-      b.add({{"x", v[0]}, {"y", v[1]}, {"z", v[2]}, {"intensity", v[3]}, {"ring", v[4]}, {"time", v[5]},
+      b.add({{"x", v[0]},
+             {"y", v[1]},
+             {"z", v[2]},
+             {"intensity", v[3]},
+             {"ring", v[4]},
+             {"time", v[5]},
              {"noise", -7}});
       want.push_back(v);
     }
@@ -164,8 +190,10 @@ TEST(PointCloud2, ShuffledFieldsWithPaddingBigEndianFloat64) {
 TEST(PointCloud2, BigEndianBytesAreSwapped) {
   // A hand-written big-endian point: x = 1.0f (3F800000), y = -2.0f (C0000000), z = 0.5f (3F000000),
   // ring uint16 = 258 (0102).
-  const std::vector<PointFieldDesc> fields = {
-      {"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1}, {"z", 8, kPointFloat32, 1}, {"ring", 12, kPointUint16, 1}};
+  const std::vector<PointFieldDesc> fields = {{"x", 0, kPointFloat32, 1},
+                                              {"y", 4, kPointFloat32, 1},
+                                              {"z", 8, kPointFloat32, 1},
+                                              {"ring", 12, kPointUint16, 1}};
   const std::vector<uint8_t> data = {0x3F, 0x80, 0, 0, 0xC0, 0, 0, 0, 0x3F, 0, 0, 0, 0x01, 0x02, 0, 0};
   const Scan s = decodePointCloud2(fields, data.data(), data.size(), 1, 1, 16, 16, true, 0.0, "be");
   ASSERT_EQ(s.points.size(), 1u);
@@ -177,8 +205,8 @@ TEST(PointCloud2, BigEndianBytesAreSwapped) {
 }
 
 TEST(PointCloud2, OrganizedCloudWithRowPaddingAndNaNs) {
-  const std::vector<PointFieldDesc> fields = {{"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1},
-                                              {"z", 8, kPointFloat32, 1}};
+  const std::vector<PointFieldDesc> fields = {
+      {"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1}, {"z", 8, kPointFloat32, 1}};
   const uint32_t width = 4, height = 3, point_step = 12, row_step = 56;  // 8 padding bytes per row
   std::vector<uint8_t> data(row_step * height, 0xEE);
   size_t expected_kept = 0;
@@ -191,8 +219,8 @@ TEST(PointCloud2, OrganizedCloudWithRowPaddingAndNaNs) {
       if (!missing && !(r == 2 && c == 1)) ++expected_kept;
     }
   size_t dropped = 0;
-  const Scan s = decodePointCloud2(fields, data.data(), data.size(), width, height, point_step, row_step, false, 7.0,
-                                   "organized", &dropped);
+  const Scan s = decodePointCloud2(fields, data.data(), data.size(), width, height, point_step, row_step,
+                                   false, 7.0, "organized", &dropped);
   EXPECT_EQ(s.points.size(), expected_kept);
   EXPECT_EQ(dropped, width * height - expected_kept);
   EXPECT_FALSE(s.has_time);
@@ -202,8 +230,8 @@ TEST(PointCloud2, OrganizedCloudWithRowPaddingAndNaNs) {
 }
 
 TEST(PointCloud2, LayoutErrorsNameSourceAndField) {
-  const std::vector<PointFieldDesc> good = {{"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1},
-                                            {"z", 8, kPointFloat32, 1}};
+  const std::vector<PointFieldDesc> good = {
+      {"x", 0, kPointFloat32, 1}, {"y", 4, kPointFloat32, 1}, {"z", 8, kPointFloat32, 1}};
   std::vector<uint8_t> data(24, 0);
   // row_step too small for point_step * width
   std::string e = errorOf([&] { decodePointCloud2(good, data.data(), 24, 2, 1, 12, 20, false, 0, "src A"); });
@@ -234,8 +262,8 @@ TEST(PointCloud2, LayoutErrorsNameSourceAndField) {
 }
 
 TEST(PointCloud2, EmptyCloudKeepsHeaderStamp) {
-  const Scan s = decodePointCloud2(test::velodyneFields(), nullptr, 0, 0, 1, test::kVelodynePointStep, 0, false,
-                                   12.5, "empty");
+  const Scan s = decodePointCloud2(test::velodyneFields(), nullptr, 0, 0, 1, test::kVelodynePointStep, 0,
+                                   false, 12.5, "empty");
   EXPECT_TRUE(s.points.empty());
   EXPECT_DOUBLE_EQ(s.stamp, 12.5);
   EXPECT_TRUE(s.has_time);
@@ -266,7 +294,8 @@ TEST(PointCloud2, RandomLayoutsAndBytesNeverCrash) {
     try {
       const Scan s = decodePointCloud2(fields, data.data(), data.size(), width, height, point_step, row_step,
                                        rng() % 2, 100.0, "fuzz");
-      for (const auto& p : s.points) ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
+      for (const auto& p : s.points)
+        ASSERT_TRUE(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z));
       for (const auto& p : s.points) ASSERT_GE(p.time, 0.0f);
       ++decoded;
     } catch (const Error&) {

@@ -15,7 +15,8 @@
 //     with one warning per topic;
 //   - IMU, odometry and pose messages with NaN/inf values are dropped, counted in dropped_messages, and one
 //     warning line per topic is added; JointState messages whose position vector is non-finite or whose
-//     vector sizes disagree with `name` are dropped likewise (non-finite velocity/effort vectors are cleared);
+//     vector sizes disagree with `name` are dropped likewise (non-finite velocity/effort vectors are
+//     cleared);
 //   - NaN/inf LiDAR points are dropped and counted in dropped_points (normal for organized clouds);
 //   - topic names match with or without a leading '/'.
 #include <cstddef>
@@ -38,16 +39,18 @@ struct MeasurementSink {
   std::function<void(const Scan&)> on_scan;
   std::function<void(const ImuSample&)> on_imu;
   std::function<void(const LegOdometry&)> on_leg_odometry;
-  std::function<void(const JointState&)> on_joint_state;    ///< joint_states topic
-  std::function<void(const JointState&)> on_foot_contacts;  ///< foot_contacts topic (also sensor_msgs/JointState)
-  std::function<void(const StampedPose&)> on_ground_truth;  ///< nav_msgs/Odometry or geometry_msgs/PoseStamped
-  std::function<bool(double fraction_done)> on_progress;    ///< called now and then; return false to stop early
+  std::function<void(const JointState&)> on_joint_state;  ///< joint_states topic
+  std::function<void(const JointState&)>
+      on_foot_contacts;  ///< foot_contacts topic (also sensor_msgs/JointState)
+  std::function<void(const StampedPose&)>
+      on_ground_truth;                                    ///< nav_msgs/Odometry or geometry_msgs/PoseStamped
+  std::function<bool(double fraction_done)> on_progress;  ///< called now and then; return false to stop early
 };
 
 struct BagReadStats {
   size_t scans = 0, imu = 0, leg_odometry = 0, joint_states = 0, foot_contacts = 0, ground_truth = 0;
-  size_t dropped_points = 0;    ///< NaN/inf LiDAR points
-  size_t dropped_messages = 0;  ///< messages with NaN/inf values or inconsistent sizes
+  size_t dropped_points = 0;             ///< NaN/inf LiDAR points
+  size_t dropped_messages = 0;           ///< messages with NaN/inf values or inconsistent sizes
   double first_time = 0, last_time = 0;  ///< smallest / largest measurement time delivered (0 if none)
   bool stopped_early = false;            ///< on_progress returned false
   std::vector<std::string> warnings;     ///< one line per kind of problem and topic
@@ -67,7 +70,7 @@ struct TopicSummary {
   std::string name, type;
   size_t count = 0;
   double first_time = 0, last_time = 0, rate_hz = 0;  ///< bag receive times; rate = (count-1)/span
-  std::vector<std::string> point_fields;  ///< for PointCloud2: "x:float32" etc from the first message
+  std::vector<std::string> point_fields;          ///< for PointCloud2: "x:float32" etc from the first message
   std::vector<PointFieldDesc> point_field_descs;  ///< the same fields, for selectPointFields()
 };
 

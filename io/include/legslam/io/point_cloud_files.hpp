@@ -31,6 +31,7 @@ void writePcdBinary(const std::string& path, const std::vector<Eigen::Vector4f>&
 
 /// Decompresses LZF data (the codec of PCD binary_compressed). Throws legslam::Error (naming `source`) when
 /// the data is malformed or does not decompress to exactly `expected_size` bytes.
-std::vector<uint8_t> lzfDecompress(const uint8_t* data, size_t size, size_t expected_size, const std::string& source);
+std::vector<uint8_t> lzfDecompress(const uint8_t* data, size_t size, size_t expected_size,
+                                   const std::string& source);
 
 }  // namespace legslam::io

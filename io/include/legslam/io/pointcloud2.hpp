@@ -53,7 +53,13 @@ size_t pointFieldTypeSize(uint8_t datatype);
 std::string pointFieldTypeName(uint8_t datatype);
 
 /// How per-point time values are interpreted (before the value-based overrides above).
-enum class PointTimeKind { kNone, kRelativeSeconds, kRelativeNanoseconds, kAbsoluteSeconds, kAbsoluteNanoseconds };
+enum class PointTimeKind {
+  kNone,
+  kRelativeSeconds,
+  kRelativeNanoseconds,
+  kAbsoluteSeconds,
+  kAbsoluteNanoseconds
+};
 
 /// The fields decodePointCloud2 uses; indices into the field list, -1 when absent.
 struct PointFieldRoles {
@@ -72,7 +78,8 @@ std::string describePointTimeKind(PointTimeKind kind);
 /// past point_step, an unknown datatype, point_step*width > row_step, data smaller than row_step*height.
 /// `dropped_points` (optional) receives the number of points dropped for non-finite values.
 Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t* data, size_t data_size,
-                       uint32_t width, uint32_t height, uint32_t point_step, uint32_t row_step, bool is_bigendian,
-                       double header_stamp, const std::string& source, size_t* dropped_points = nullptr);
+                       uint32_t width, uint32_t height, uint32_t point_step, uint32_t row_step,
+                       bool is_bigendian, double header_stamp, const std::string& source,
+                       size_t* dropped_points = nullptr);
 
 }  // namespace legslam::io
