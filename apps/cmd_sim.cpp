@@ -20,7 +20,7 @@ int runSim(const SimOptions& o) {
   c.world.length_m = o.length_m;
   c.seed = o.seed;
   c.duration_s = o.duration_s;
-  c.lz4 = !o.uncompressed;
+  c.lz4 = o.lz4;
   c.leg.slip_rate_per_min = o.slip_rate_per_min;
   if (o.no_errors) {
     c.lidar.range_noise_sigma = 0.0;

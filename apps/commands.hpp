@@ -58,7 +58,7 @@ struct SimOptions {
   double duration_s = 0.0;    ///< 0 = the whole loop
   double slip_rate_per_min = 0.0;
   bool no_errors = false;     ///< switch every simulated error source off (ideal sensors)
-  bool uncompressed = false;  ///< bag without LZ4
+  bool lz4 = false;           ///< LZ4-compressed bag chunks
   bool quiet = false;
 };
 int runSim(const SimOptions& options);

@@ -1,10 +1,13 @@
 // The simulated run: motion, sensors and bag writing in receive-time order (see simulator.hpp).
 #include "legslam/sim/simulator.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
+#include <future>
 #include <fstream>
 #include <sstream>
 
@@ -223,6 +226,33 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
   };
   auto last_time = [&](int s) { return s == kLidar ? T - sweep : T; };  // last allowed sample start
   const std::string frame_imu = "imu_link", frame_lidar = "lidar_link";
+  // Sweeps are ray cast ahead on worker threads (the simulator is const and deterministic per sweep) while
+  // this thread writes the other streams; they are consumed in order, so the bag does not depend on timing.
+  const long sweeps = static_cast<long>(std::floor((T - sweep) / sweep + 1e-9)) + 1;
+  std::deque<std::future<Scan>> pending;
+  long launched = 0;
+  auto launch_ahead = [&] {
+    constexpr size_t kLookahead = 3;
+    while (pending.size() < kLookahead && launched < sweeps) {
+      const double ts = launched * sweep;
+      pending.push_back(std::async(std::launch::async, [&, ts] {
+        // The sensor pose at 1 ms knots, interpolated in between (columns fire every 56 us): the
+        // interpolation error is below 1e-7 m and 1e-7 rad at trot accelerations, 18x fewer evaluations.
+        constexpr double kKnot = 0.001;
+        const int knots = static_cast<int>(std::ceil(sweep / kKnot)) + 1;
+        std::vector<Pose3> poses(knots);
+        for (int k = 0; k < knots; ++k) poses[k] = traj.pose(ts + k * kKnot) * T_base_lidar_true;
+        const auto pose_at = [&](double tt) {
+          const double x = std::clamp((tt - ts) / kKnot, 0.0, knots - 1.0);
+          const int k = std::min(static_cast<int>(x), knots - 2);
+          return interpolate(poses[k], poses[k + 1], x - k);
+        };
+        return lidar.simulate(*world, pose_at, ts);
+      }));
+      ++launched;
+    }
+  };
+  launch_ahead();
   while (true) {
     int best = -1;
     double best_t = 0.0;
@@ -264,8 +294,9 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
         break;
       }
       case kLidar: {
-        Scan scan = lidar.simulate(
-            *world, [&](double tt) { return traj.pose(tt) * T_base_lidar_true; }, t);
+        Scan scan = pending.front().get();
+        pending.pop_front();
+        launch_ahead();
         scan.stamp = t0 + t + config.lidar_time_offset_s;
         bag.writeScan(config.topics.lidar, scan, frame_lidar, sweep);
         ++result.scans;

@@ -56,7 +56,7 @@ struct SimConfig {
   double lidar_time_offset_s = 0.003;  ///< LiDAR stamps = true time + offset (driver clock lag)
   double ground_truth_rate_hz = 100.0;
   SimTopics topics;
-  bool lz4 = true;                    ///< bag chunk compression
+  bool lz4 = false;                   ///< LZ4 bag chunks: point clouds shrink only ~12 % for ~15 % more CPU
   std::string urdf_path;              ///< written into config.yaml; empty = <source>/config/robots/quadruped.urdf
 };
 
