@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "legslam/core/lidar/feature_extractor.hpp"
 #include "legslam/core/lidar/scan_matcher.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
 
@@ -121,6 +122,54 @@ TEST_F(KittiRegistration, ConsecutiveScansAndComposition) {
   EXPECT_LT(angleDeg(composed.q.conjugate() * r02.pose.q), 0.1);
   std::cout << "kitti 0->1 t = " << r01.pose.t.transpose() << " yaw " << yawOf(r01.pose.q) * 180 / M_PI
             << " deg; 0->2 vs composed: " << (composed.t - r02.pose.t).norm() << " m\n";
+}
+
+// The organized LOAM path on the same scans: rings from elevation (the .bin has none), edge and planar
+// features, a feature map of the earlier scan, edge + plane matching; with and without map surfels.
+TEST_F(KittiRegistration, LoamFeaturesWithRingsFromElevation) {
+  LidarModel hdl64;  // KITTI's Velodyne HDL-64E: 64 beams from about +2 to -24.8 deg, ~2000 firings per turn
+  hdl64.rings = 64;
+  hdl64.columns = 2048;
+  hdl64.vertical_fov_min_deg = -24.8;
+  hdl64.vertical_fov_max_deg = 2.0;
+  hdl64.min_range = 3.0;
+  const FeatureExtractor extractor(hdl64, FeatureConfig{});
+  std::vector<FeatureCloud> f;
+  for (int i = 0; i < 3; ++i) {
+    Scan s;
+    for (const auto& p : readKittiBin(kData + "/kitti00/00000" + std::to_string(i) + ".bin"))
+      s.points.push_back({p.x(), p.y(), p.z(), 0.f, 0.f, 0});
+    f.push_back(extractor.extract(s));
+    EXPECT_GT(f.back().edges.size(), 500u);
+    EXPECT_GT(f.back().planes.size(), 2000u);
+    EXPECT_GT(f.back().masked_points, 1000u);
+  }
+  const MatcherConfig cfg;
+  for (const bool surfels : {false, true}) {
+    SCOPED_TRACE(surfels ? "map surfels" : "plane fit per feature");
+    auto mapOf = [&](const FeatureCloud& c) {
+      LocalMap map;
+      map.build(c.edges, c.planes);
+      if (surfels) map.computePlaneSurfels(cfg.knn, cfg.max_neighbor_dist, cfg.plane_fit);
+      return map;
+    };
+    const LocalMap m0 = mapOf(f[0]), m1 = mapOf(f[1]);
+    const ScanMatcher matcher(cfg);
+    const MatchResult r01 = matcher.match(f[1], m0, Pose3::identity());
+    const MatchResult r12 = matcher.match(f[2], m1, Pose3::identity());
+    const MatchResult r02 = matcher.match(f[2], m0, Pose3::identity());
+    ASSERT_TRUE(r01.ok && r12.ok && r02.ok);
+    EXPECT_TRUE(r01.converged);
+    EXPECT_FALSE(r01.degenerate);
+    EXPECT_GT(r01.edge_matches, 300);
+    EXPECT_NEAR(r01.pose.t.norm(), 0.69, 0.03);
+    EXPECT_LT(std::abs(yawOf(r01.pose.q)) * 180 / M_PI, 0.2);
+    const Pose3 composed = r01.pose * r12.pose;
+    EXPECT_LT((composed.t - r02.pose.t).norm(), 0.02);
+    std::cout << (surfels ? "surfels" : "per-feature") << ": kitti features 0->1 t = " << r01.pose.t.transpose()
+              << " yaw " << yawOf(r01.pose.q) * 180 / M_PI << " deg; 0->2 vs composed "
+              << (composed.t - r02.pose.t).norm() << " m\n";
+  }
 }
 
 }  // namespace
