@@ -61,7 +61,7 @@ class LocalMap {
   /// matcher can use 1-NN lookups instead of a k-NN search and a fit per feature: worth it when the map is
   /// matched against several scans before it is rebuilt (bench_lidar measures both). build() clears them.
   void computePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit);
-  bool hasPlaneSurfels() const { return !surfels_.empty() || planes_.size() == 0; }
+  bool hasPlaneSurfels() const { return !surfels_.empty(); }
   const std::vector<PlaneSurfel>& planeSurfels() const { return surfels_; }
 
  private:

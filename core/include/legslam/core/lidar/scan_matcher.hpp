@@ -1,6 +1,13 @@
 #pragma once
 // Scan-to-map registration of edge and planar features (LOAM / LIO-SAM style) on SE(3), with degeneracy
 // detection: directions the scene does not constrain are not updated and are reported.
+//
+// Typical use per scan: deskewScan -> FeatureExtractor::extract -> ScanMatcher::match against a LocalMap built
+// from the surrounding keyframes' world-frame features (voxelDownsample'd; call computePlaneSurfels once
+// after each rebuild when the map serves several scans) with the IMU-predicted pose as the initial guess.
+// MatchResult::information is J^T W J for residuals in metres with unit sigma: divide it by the variance of
+// a residual (e.g. rmse^2, or a configured sigma^2) to weight a LiDAR odometry factor, and treat the
+// degenerate_directions as unobserved.
 #include "legslam/core/lidar/feature_extractor.hpp"
 #include "legslam/core/lidar/local_map.hpp"
 #include "legslam/core/lidar/plane_fit.hpp"
@@ -46,7 +53,8 @@ struct MatchResult {
   Vector6d eigenvalues = Vector6d::Zero();  ///< of the unweighted J^T J at the first iteration, ascending
   Matrix6d degenerate_directions = Matrix6d::Zero();  ///< columns: unit eigenvectors of the degenerate directions, rest zero
   int degenerate_count = 0;                ///< number of degenerate directions
-  Matrix6d information = Matrix6d::Zero();  ///< J^T W J at the solution, [rot; trans] tangent on the right, residuals in m
+  /// J^T W J at the solution (last linearization), [rot; trans] tangent on the right, residuals in m, unit sigma
+  Matrix6d information = Matrix6d::Zero();
   double rmse = 0;  ///< weighted RMS point-to-feature distance at the solution, m
   bool ok = false;  ///< enough features and matches
 };
