@@ -35,6 +35,7 @@ struct RunOptions {
   std::string mode;            ///< off | serial | parallel; empty: the config's kinematic.mode
   std::string coupling_frame;  ///< body | world; empty: the config's
   std::string ground_truth;    ///< TUM file
+  std::vector<std::string> overrides;  ///< --set section.key=value
   bool quiet = false;
   bool no_map = false;
 };
@@ -44,6 +45,7 @@ int runRun(const RunOptions& options);
 struct CompareOptions {
   std::string bag, config, out, ground_truth, name, coupling_frame;
   std::vector<std::string> modes;  ///< default off, serial, parallel
+  std::vector<std::string> overrides;
   bool quiet = false;
   bool no_map = false;
 };
@@ -62,6 +64,8 @@ struct SimOptions {
   bool quiet = false;
 };
 int runSim(const SimOptions& options);
+/// The simulator's error sources and their defaults (the `legslam sim --help` footer).
+std::string simHelpFooter();
 
 /// `legslam posegraph`: optimise a g2o 3D pose graph (VERTEX_SE3:QUAT / EDGE_SE3:QUAT).
 struct PosegraphOptions {
@@ -79,7 +83,8 @@ struct RunConfig;
 }
 namespace legslam::apps {
 /// Loads the config (defaults when path is empty) and applies --mode / --coupling-frame overrides.
-io::RunConfig loadRunConfig(const std::string& config_path, const std::string& mode, const std::string& coupling);
+io::RunConfig loadRunConfig(const std::string& config_path, const std::string& mode, const std::string& coupling,
+                            const std::vector<std::string>& overrides = {});
 
 /// `legslam config show [FILE]`.
 struct ConfigShowOptions {

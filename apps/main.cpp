@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--mode,-m", opts->mode, "kinematic lane: off (baseline), serial, parallel (the paper's)");
     cmd->add_option("--coupling-frame", opts->coupling_frame, "coupling z in the body frame (paper) or world frame");
     cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file for metrics")->check(CLI::ExistingFile);
+    cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no progress or summary output");
     cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
     cmd->callback([opts, &exit_code] { exit_code = runRun(*opts); });
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--name", opts->name, "dataset name in the table (default: from the bag path)");
     cmd->add_option("--modes", opts->modes, "modes to run (default: off serial parallel)");
     cmd->add_option("--coupling-frame", opts->coupling_frame, "body or world");
+    cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no progress output");
     cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
     cmd->callback([opts, &exit_code] { exit_code = runCompare(*opts); });
@@ -105,6 +107,7 @@ int main(int argc, char** argv) {
     cmd->add_flag("--no-errors", opts->no_errors, "ideal sensors: every simulated error source off");
     cmd->add_flag("--lz4", opts->lz4, "LZ4-compress the bag chunks (~12 % smaller, ~15 % slower)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no summary output");
+    cmd->footer(simHelpFooter());
     cmd->callback([opts, &exit_code] { exit_code = runSim(*opts); });
   }
 

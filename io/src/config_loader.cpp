@@ -300,12 +300,29 @@ std::string poseYaml(const Pose3& p) {
 
 }  // namespace
 
-RunConfig parseConfig(const std::string& yaml_text, const std::string& source) {
+RunConfig parseConfig(const std::string& yaml_text, const std::string& source,
+                      const std::vector<std::string>& overrides) {
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);
   } catch (const YAML::Exception& ex) {
     throw Error(source + ": not valid YAML: " + ex.what());
+  }
+  for (const std::string& o : overrides) {
+    const auto eq = o.find('=');
+    const auto dot = o.find('.');
+    if (eq == std::string::npos || dot == std::string::npos || dot > eq) {
+      throw Error("--set '" + o + "': expected section.key=value");
+    }
+    const std::string section = o.substr(0, dot), key = o.substr(dot + 1, eq - dot - 1);
+    YAML::Node value;
+    try {
+      value = YAML::Load(o.substr(eq + 1));
+    } catch (const YAML::Exception& ex) {
+      throw Error("--set '" + o + "': value is not valid YAML");
+    }
+    if (!root || root.IsNull()) root = YAML::Node(YAML::NodeType::Map);
+    root[section][key] = value;
   }
   RunConfig c;
   c.source = source;
@@ -316,12 +333,12 @@ RunConfig parseConfig(const std::string& yaml_text, const std::string& source) {
   return c;
 }
 
-RunConfig loadConfig(const std::string& path) {
+RunConfig loadConfig(const std::string& path, const std::vector<std::string>& overrides) {
   std::ifstream in(path);
   if (!in) throw Error(path + ": cannot open config file");
   std::stringstream ss;
   ss << in.rdbuf();
-  return parseConfig(ss.str(), path);
+  return parseConfig(ss.str(), path, overrides);
 }
 
 std::string dumpConfig(const RunConfig& c) {

@@ -78,3 +78,24 @@ TEST(ConfigLoader, MissingFileNamesIt) {
 
 }  // namespace
 }  // namespace legslam::io
+
+namespace legslam::io {
+namespace {
+
+TEST(ConfigLoader, OverridesReplaceKeysAndAreValidated) {
+  const RunConfig c = parseConfig("kinematic: {mode: off}\n", "o.yaml",
+                                  {"kinematic.mode=parallel", "mapping.radius=25", "kinematic.coupling_sigmas=[1,1,1,5,5,0.1]"});
+  EXPECT_EQ(c.estimator.kinematic.mode, FusionMode::kParallel);
+  EXPECT_DOUBLE_EQ(c.estimator.map.radius, 25.0);
+  EXPECT_DOUBLE_EQ(c.estimator.kinematic.coupling_sigmas[5], 0.1);
+  EXPECT_THROW(parseConfig("", "o.yaml", {"mapping.radius"}), Error);
+  try {
+    parseConfig("", "o.yaml", {"mapping.radius=-3"});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("mapping.radius"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace legslam::io

@@ -23,9 +23,12 @@ struct RunConfig {
 };
 
 /// Reads a YAML config file over the defaults; throws legslam::Error naming the file and key on any problem.
-RunConfig loadConfig(const std::string& path);
+/// Each override is "section.key=value" (value in YAML, e.g. kinematic.coupling_sigmas=[1,1,1,10,10,0.05])
+/// and replaces that key of the file.
+RunConfig loadConfig(const std::string& path, const std::vector<std::string>& overrides = {});
 /// Parses YAML text (source names it in errors).
-RunConfig parseConfig(const std::string& yaml_text, const std::string& source);
+RunConfig parseConfig(const std::string& yaml_text, const std::string& source,
+                      const std::vector<std::string>& overrides = {});
 /// The effective configuration as YAML (every key, defaults included), loadable by loadConfig.
 std::string dumpConfig(const RunConfig& config);
 
