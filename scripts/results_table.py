@@ -1,0 +1,61 @@
+#!/usr/bin/env python3
+"""Formats the runs under a results directory (scripts/results) as docs/results.md. Standard library only."""
+import json
+import os
+import sys
+
+out = sys.argv[1]
+
+
+def load(path):
+    p = os.path.join(out, path, "summary.json")
+    if not os.path.exists(p):
+        return None
+    with open(p) as f:
+        return json.load(f)
+
+
+def num(s, key):
+    if s is None:
+        return "missing"
+    if s.get("diverged"):
+        return "diverged"
+    v = s.get("metrics", {}).get(key)
+    return "-" if v is None else "%.3f" % v
+
+
+def row(label, s, extra=""):
+    return "| %s | %s | %s | %s | %s | %s | %s |%s" % (
+        label, num(s, "dz"), num(s, "dxy"), num(s, "ate_rmse"), num(s, "max_abs_dz"),
+        "yes" if (s or {}).get("diverged") else "no",
+        "%.1f" % s["metrics"]["path_length_m"] if s and s.get("metrics") else "-", extra)
+
+
+head = "| run | dz (m) | dxy (m) | ATE (m) | max abs dz (m) | diverged | path (m) |\n|---|---|---|---|---|---|---|"
+lines = ["# legslam results", "",
+         "Regenerate with `scripts/results` (simulates the loops, runs every configuration, rewrites this file).",
+         "Simulated with `legslam sim --seed 1` and the simulator's default error sources (LiDAR ring elevation",
+         "bias, LiDAR-IMU misalignment and clock offset, IMU biases, leg-odometry scale/yaw/contact-chain errors).",
+         "dz/dxy: loop-closure discrepancy after the translation+yaw start alignment; max abs dz: largest",
+         "elevation error along the whole run; ATE after SE3 Umeyama alignment.", ""]
+for world in ("factory", "cocopark"):
+    lines += ["## %s" % world, "", head]
+    for mode, label in (("off", "baseline (off)"), ("serial", "serial"), ("parallel", "parallel (body z)")):
+        lines.append(row(label, load(os.path.join(world, "compare", mode))))
+    lines.append(row("parallel (world z)", load(os.path.join(world, "parallel_world"))))
+    lines.append("")
+lines += ["## Sweeps on factory (parallel, body-frame coupling)", "", "Coupling z sigma (other sigmas as default):", "",
+          head]
+for zs in ("0.005", "0.02 (default)", "0.05", "0.2", "1.0"):
+    key = zs.split()[0]
+    s = load(os.path.join("factory", "compare", "parallel")) if "default" in zs else load(
+        os.path.join("factory", "sweep_coupling_" + key))
+    lines.append(row("z sigma " + zs, s))
+lines += ["", "Elevation prior sigma:", "", head]
+for es in ("0.01", "0.05 (default)", "0.2", "1.0", "none"):
+    key = es.split()[0]
+    s = load(os.path.join("factory", "compare", "parallel")) if "default" in es else load(
+        os.path.join("factory", "sweep_prior_" + key))
+    lines.append(row("prior sigma " + es, s))
+lines.append("")
+print("\n".join(lines))
