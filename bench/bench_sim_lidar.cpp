@@ -56,25 +56,29 @@ void BM_LidarScan(benchmark::State& state, const std::string& name) {
 BENCHMARK_CAPTURE(BM_LidarScan, factory, std::string("factory"))->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_LidarScan, cocopark, std::string("cocopark"))->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// Raw ray casting on one thread, one LiDAR column (16 rays) per call.
-void BM_CastColumn(benchmark::State& state) {
+// Raw ray casting on one thread, range(0) LiDAR columns (16 rays each) per call.
+void BM_CastColumns(benchmark::State& state) {
   const World& world = benchWorld("factory");
   const Pose3 T = walkPose(world, 100.0);
-  std::vector<Eigen::Vector3f> o(16, T.t.cast<float>()), d(16);
-  std::vector<legslam::sim::RayHit> hits(16);
+  const int per_call = static_cast<int>(state.range(0)), n = 16 * per_call;
+  std::vector<Eigen::Vector3f> o(n, T.t.cast<float>()), d(n);
+  std::vector<legslam::sim::RayHit> hits(n);
   int col = 0;
   for (auto _ : state) {
-    const double az = 2 * M_PI * (col++ % 1800) / 1800.0;
-    for (int r = 0; r < 16; ++r) {
-      const double e = (-15.0 + 2.0 * r) * M_PI / 180.0;
-      d[r] = (T.R() * Eigen::Vector3d(std::cos(e) * std::cos(az), std::cos(e) * std::sin(az), std::sin(e))).cast<float>();
+    for (int c = 0; c < per_call; ++c) {
+      const double az = 2 * M_PI * (col++ % 1800) / 1800.0;
+      for (int r = 0; r < 16; ++r) {
+        const double e = (-15.0 + 2.0 * r) * M_PI / 180.0;
+        d[16 * c + r] =
+            (T.R() * Eigen::Vector3d(std::cos(e) * std::cos(az), std::cos(e) * std::sin(az), std::sin(e))).cast<float>();
+      }
     }
-    world.castRays(o.data(), d.data(), 16, 101.f, 0.0, hits.data());
+    world.castRays(o.data(), d.data(), n, 101.f, 0.0, hits.data());
     benchmark::DoNotOptimize(hits.data());
   }
-  state.counters["rays_per_s"] = benchmark::Counter(16.0 * state.iterations(), benchmark::Counter::kIsRate);
+  state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(n) * state.iterations(), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_CastColumn);
+BENCHMARK(BM_CastColumns)->Arg(1)->Arg(4)->Arg(16);
 
 void BM_BuildWorld(benchmark::State& state, const std::string& name) {
   for (auto _ : state) benchmark::DoNotOptimize(World::create({name, 1, 0}));

@@ -228,41 +228,44 @@ size_t World::pedestrianCount() const { return impl_->desc.pedestrians.size(); }
 
 void World::castRays(const Eigen::Vector3f* origins, const Eigen::Vector3f* dirs, size_t n, float max_range,
                      double t, RayHit* hits) const {
-  constexpr size_t kBatch = 64;
+  // Packets of 8 rays (a LiDAR column is two packets): Embree traverses them together, which suits the coherent
+  // fans of a spinning sensor.
+  constexpr size_t kPacket = 8;
   TimedContext ctx;
   rtcInitIntersectContext(&ctx.embree);
   ctx.embree.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   ctx.t = t;
-  RTCRayHit rh[kBatch];
-  for (size_t start = 0; start < n; start += kBatch) {
-    const size_t m = std::min(kBatch, n - start);
-    for (size_t i = 0; i < m; ++i) {
-      const Eigen::Vector3f& o = origins[start + i];
-      const Eigen::Vector3f& d = dirs[start + i];
-      RTCRay& r = rh[i].ray;
-      r.org_x = o.x(), r.org_y = o.y(), r.org_z = o.z();
-      r.dir_x = d.x(), r.dir_y = d.y(), r.dir_z = d.z();
-      r.tnear = 0.f;
-      r.tfar = max_range;
-      r.time = 0.f;
-      r.mask = 0xFFFFFFFFu;
-      r.id = static_cast<unsigned>(i);
-      r.flags = 0;
-      rh[i].hit.geomID = RTC_INVALID_GEOMETRY_ID;
-      rh[i].hit.primID = RTC_INVALID_GEOMETRY_ID;
-      rh[i].hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  for (size_t start = 0; start < n; start += kPacket) {
+    const size_t m = std::min(kPacket, n - start);
+    alignas(32) RTCRayHit8 rh;
+    alignas(32) int valid[kPacket];
+    for (size_t i = 0; i < kPacket; ++i) {
+      const bool active = i < m;
+      valid[i] = active ? -1 : 0;
+      const Eigen::Vector3f& o = origins[start + (active ? i : 0)];
+      const Eigen::Vector3f& d = dirs[start + (active ? i : 0)];
+      rh.ray.org_x[i] = o.x(), rh.ray.org_y[i] = o.y(), rh.ray.org_z[i] = o.z();
+      rh.ray.dir_x[i] = d.x(), rh.ray.dir_y[i] = d.y(), rh.ray.dir_z[i] = d.z();
+      rh.ray.tnear[i] = 0.f;
+      rh.ray.tfar[i] = max_range;
+      rh.ray.time[i] = 0.f;
+      rh.ray.mask[i] = 0xFFFFFFFFu;
+      rh.ray.id[i] = static_cast<unsigned>(i);
+      rh.ray.flags[i] = 0;
+      rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.primID[i] = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
-    rtcIntersect1M(impl_->scene, &ctx.embree, rh, static_cast<unsigned>(m), sizeof(RTCRayHit));
+    rtcIntersect8(valid, impl_->scene, &ctx.embree, &rh);
     for (size_t i = 0; i < m; ++i) {
       RayHit& out = hits[start + i];
-      const RTCHit& h = rh[i].hit;
-      if (h.geomID == RTC_INVALID_GEOMETRY_ID) {
+      if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) {
         out = RayHit{};
         continue;
       }
-      out.range = rh[i].ray.tfar;
-      out.material = impl_->geom_material[h.geomID];
-      Eigen::Vector3f nrm(h.Ng_x, h.Ng_y, h.Ng_z);
+      out.range = rh.ray.tfar[i];
+      out.material = impl_->geom_material[rh.hit.geomID[i]];
+      Eigen::Vector3f nrm(rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i]);
       const float len = nrm.norm();
       nrm = len > 0 ? Eigen::Vector3f(nrm / len) : Eigen::Vector3f(-dirs[start + i]);
       if (nrm.dot(dirs[start + i]) > 0) nrm = -nrm;
