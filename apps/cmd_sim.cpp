@@ -8,6 +8,8 @@
 
 namespace legslam::apps {
 
+std::string simHelpFooter() { return sim::describeDefaults(); }
+
 int runSim(const SimOptions& o) {
   if (!std::isfinite(o.length_m) || o.length_m < 0.0)
     throw Error("--length-m: expected >= 0 (0 = the world's full loop)");
@@ -22,23 +24,7 @@ int runSim(const SimOptions& o) {
   c.duration_s = o.duration_s;
   c.lz4 = o.lz4;
   c.leg.slip_rate_per_min = o.slip_rate_per_min;
-  if (o.no_errors) {
-    c.lidar.range_noise_sigma = 0.0;
-    c.lidar.ring_elevation_bias_deg = 0.0;
-    c.lidar.ring_elevation_noise_deg = 0.0;
-    c.lidar.dropout_probability = 0.0;
-    c.lidar.foliage_noise_sigma = 0.0;
-    c.lidar.foliage_dropout_probability = 0.0;
-    c.lidar.intensity_noise_sigma = 0.0;
-    c.extrinsics.lidar_rpy_error_deg.setZero();
-    c.extrinsics.imu_rpy_error_deg.setZero();
-    c.lidar_time_offset_s = 0.0;
-    c.imu.acc_noise = c.imu.gyro_noise = c.imu.acc_bias_walk = c.imu.gyro_bias_walk = 0.0;
-    c.imu.acc_bias_sigma = c.imu.gyro_bias_sigma = 0.0;
-    c.imu.ahrs_roll_pitch_noise_deg = c.imu.ahrs_yaw_drift_deg_per_min = c.imu.ahrs_yaw_walk_deg = 0.0;
-    c.leg.scale_error = c.leg.yaw_rate_bias_deg_s = c.leg.step_height_sigma = c.leg.step_xy_sigma = 0.0;
-    c.leg.attitude_noise_deg = 0.0;
-  }
+  if (o.no_errors) c = sim::withoutErrors(c);
   const sim::SimResult r = sim::simulate(c, o.out);
   if (!o.quiet) {
     std::printf("legslam sim: world %s seed %llu -> %s\n", o.world.c_str(), o.seed, o.out.c_str());

@@ -138,6 +138,26 @@ std::string nominalConfigYaml(const SimConfig& c, const std::string& urdf) {
   return o.str();
 }
 
+SimConfig withoutErrors(SimConfig c) {
+  c.lidar.range_noise_sigma = 0.0;
+  c.lidar.ring_elevation_bias_deg = 0.0;
+  c.lidar.ring_elevation_noise_deg = 0.0;
+  c.lidar.dropout_probability = 0.0;
+  c.lidar.foliage_noise_sigma = 0.0;
+  c.lidar.foliage_dropout_probability = 0.0;
+  c.lidar.intensity_noise_sigma = 0.0;
+  c.extrinsics.lidar_rpy_error_deg.setZero();
+  c.extrinsics.imu_rpy_error_deg.setZero();
+  c.lidar_time_offset_s = 0.0;
+  c.imu.acc_noise = c.imu.gyro_noise = c.imu.acc_bias_walk = c.imu.gyro_bias_walk = 0.0;
+  c.imu.acc_bias_sigma = c.imu.gyro_bias_sigma = 0.0;
+  c.imu.ahrs_roll_pitch_noise_deg = c.imu.ahrs_yaw_drift_deg_per_min = c.imu.ahrs_yaw_walk_deg = 0.0;
+  c.leg.scale_error = c.leg.yaw_rate_bias_deg_s = c.leg.step_height_sigma = c.leg.step_xy_sigma = 0.0;
+  c.leg.attitude_noise_deg = 0.0;
+  c.leg.slip_rate_per_min = 0.0;
+  return c;
+}
+
 std::string describeDefaults() {
   const SimConfig c;
   std::ostringstream o;

@@ -11,6 +11,7 @@
 #include "legslam/core/error.hpp"
 #include "legslam/io/bag_reader.hpp"
 #include "legslam/io/config_loader.hpp"
+#include "legslam/sim/imu_sim.hpp"
 #include "legslam/sim/simulator.hpp"
 
 namespace legslam::sim {
@@ -144,6 +145,64 @@ TEST(Simulator, BagHoldsEveryStreamAtItsRate) {
     EXPECT_LT((tum[i].pose.t - gt[i].pose.t).norm(), 2e-6);
   }
   EXPECT_GT((tum.back().pose.t - tum.front().pose.t).norm(), 1.0);  // walked off after the 2 s start hold
+  fs::remove_all(dir);
+}
+
+TEST(Simulator, WithoutErrorsTheSensorsMeasureTheTruth) {
+  const fs::path dir = tempDir("ideal");
+  const SimConfig cfg = withoutErrors(shortRun(4.0));
+  const SimResult r = simulate(cfg, dir.string());
+  std::vector<ImuSample> imu;
+  std::vector<LegOdometry> odo;
+  std::vector<Scan> scans;
+  std::vector<StampedPose> gt;
+  io::MeasurementSink sink;
+  sink.on_imu = [&](const ImuSample& s) { imu.push_back(s); };
+  sink.on_leg_odometry = [&](const LegOdometry& s) { odo.push_back(s); };
+  sink.on_scan = [&](const Scan& s) { scans.push_back(s); };
+  sink.on_ground_truth = [&](const StampedPose& s) { gt.push_back(s); };
+  io::readBag(r.bag_path, {"/points_raw", "/imu/data", "/leg_odom", "", "", "/ground_truth"}, sink);
+  // The same trajectory as the simulator's (built from the same world), for the IMU oracle.
+  const auto world = World::create(cfg.world);
+  const GaitTrajectory traj(*world, cfg.motion, cfg.duration_s);
+  const Pose3 mount(Eigen::Quaterniond::Identity(), cfg.extrinsics.imu_translation);
+  for (size_t i = 0; i < imu.size(); i += 97) {
+    const ImuSample ideal = idealImu(traj.state(imu[i].t - cfg.start_time), mount, cfg.imu.gravity);
+    EXPECT_LT((imu[i].acc - ideal.acc).norm(), 1e-9);
+    EXPECT_LT((imu[i].gyro - ideal.gyro).norm(), 1e-9);
+  }
+  // Leg odometry == truth (odom frame = world frame at t = 0): the two topics agree at common stamps.
+  size_t j = 0, compared = 0;
+  for (const StampedPose& p : gt) {
+    while (j < odo.size() && odo[j].t < p.t - 1e-6) ++j;
+    if (j == odo.size()) break;
+    if (std::abs(odo[j].t - p.t) > 1e-6) continue;
+    EXPECT_LT((odo[j].pose.t - p.pose.t).norm(), 1e-6);
+    EXPECT_LT(so3::log(odo[j].pose.q.conjugate() * p.pose.q).norm(), 1e-6);
+    ++compared;
+  }
+  EXPECT_GT(compared, 300u);
+  // Ideal LiDAR at its nominal mount: during the standing start the lowest ring sees the ground around the
+  // robot at -(body height + mount height) in the sensor frame, and each return's range matches a ray cast.
+  ASSERT_FALSE(scans.empty());
+  EXPECT_NEAR(scans[0].stamp, cfg.start_time, 1e-9);
+  const Pose3 T_wl = traj.pose(0.0) * Pose3(Eigen::Quaterniond::Identity(), cfg.extrinsics.lidar_translation);
+  size_t checked = 0;
+  for (size_t i = 0; i < scans[0].points.size(); i += 53) {
+    const LidarPoint& p = scans[0].points[i];
+    const Eigen::Vector3d local(p.x, p.y, p.z);
+    const Eigen::Vector3f origin = T_wl.t.cast<float>(), dir = (T_wl.q * local.normalized()).cast<float>();
+    RayHit hit;
+    world->castRays(&origin, &dir, 1, 200.f, p.time, &hit);
+    if (hit.material == Material::kPedestrian) continue;
+    EXPECT_NEAR(hit.range, local.norm(), 2e-3) << "point " << i;
+    ++checked;
+    if (p.ring == 0 && std::hypot(p.x, p.y) < 4.0 && hit.material == Material::kGround) {
+      const Eigen::Vector3d w = T_wl * local;
+      EXPECT_NEAR(w.z(), world->groundHeight(w.x(), w.y()), 0.02);
+    }
+  }
+  EXPECT_GT(checked, 100u);
   fs::remove_all(dir);
 }
 

@@ -67,6 +67,10 @@ std::string quadrupedUrdf(const LegGeometry& geometry, double mass);
 /// DIR/config.yaml: the NOMINAL calibration for `legslam run` (no hidden mounting, clock or bias errors).
 std::string nominalConfigYaml(const SimConfig& config, const std::string& urdf_path);
 
+/// The same configuration with every sensor error source switched off (noise, biases, mounting and clock
+/// errors, ring elevation errors, leg-odometry errors); gait vibration and the world stay. For debugging.
+SimConfig withoutErrors(SimConfig config);
+
 /// Human-readable list of every configurable value and its default (for --help and docs).
 std::string describeDefaults();
 
