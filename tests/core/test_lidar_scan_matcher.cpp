@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <iostream>
 
 #include "core/test_lidar_scene.hpp"
+#include "legslam/core/lidar/deskew.hpp"
 #include "legslam/core/lidar/feature_extractor.hpp"
 #include "legslam/core/lidar/scan_matcher.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
@@ -95,6 +97,42 @@ TEST_P(RoomMatch, RecoversOffsetInRoomWithBoxes) {
 
 INSTANTIATE_TEST_SUITE_P(PlaneModes, RoomMatch, ::testing::Values(false, true),
                          [](const auto& info) { return info.param ? "MapSurfels" : "PerFeatureFit"; });
+
+// The whole front end on a scan taken while moving (1 m/s, turning and rocking like a walking robot):
+// deskewing, features, matching against a keyframe map from varied heights and attitudes.
+TEST(ScanMatcher, DeskewedScanFromAMovingSensorMatchesToMillimetres) {
+  LidarModel model;
+  const test::Scene scene = roomWithBoxes();
+  FeatureExtractor extractor(model, FeatureConfig{});
+  std::vector<Pose3> keyframes;
+  for (int k = 0; k < 5; ++k)
+    keyframes.push_back(poseXYZYaw(0.4 * k, 0.1 * k, 0.04 * ((k % 3) - 1), 2.0 * k, (k % 2) ? 0.6 : -0.6, 0.5 * ((k % 3) - 1)));
+  LocalMap map = buildMap(scene, model, keyframes, extractor);
+  const MatcherConfig cfg;
+  map.computePlaneSurfels(cfg.knn, cfg.max_neighbor_dist, cfg.plane_fit);
+
+  const Pose3 start = poseXYZYaw(0.9, 0.25, 0.02, 4, 0.3, -0.4);
+  const auto motion = constantVelocityMotion(Eigen::Vector3d(0.15, -0.2, 0.6), Eigen::Vector3d(1.0, 0.1, 0.05));
+  const Scan raw = test::scanScene(scene, model, [&](double dt) { return start * motion(dt); });
+  Vector6d offset;  // an IMU-predicted guess: 5 cm, 0.6 deg off
+  offset << 0.006, -0.005, 0.008, 0.03, -0.03, 0.02;
+  const Pose3 initial = start.retract(offset);
+
+  Scan deskewed = raw;
+  deskewScan(deskewed, motion);
+  const MatchResult good = ScanMatcher(cfg).match(extractor.extract(deskewed), map, initial);
+  ASSERT_TRUE(good.ok);
+  EXPECT_TRUE(good.converged);
+  EXPECT_LT((good.pose.t - start.t).norm(), 0.005);
+  EXPECT_LT(rotationErrorDeg(good.pose, start), 0.05);
+
+  // Without deskewing the same scan is off by centimetres: the test above means something.
+  const MatchResult skewed = ScanMatcher(cfg).match(extractor.extract(raw), map, initial);
+  EXPECT_GT((skewed.pose.t - start.t).norm() + rotationErrorDeg(skewed.pose, start) * M_PI / 180 * 10, 0.03);
+  std::cout << "moving sensor: deskewed error " << (good.pose.t - start.t).norm() << " m, "
+            << rotationErrorDeg(good.pose, start) << " deg; not deskewed " << (skewed.pose.t - start.t).norm() << " m, "
+            << rotationErrorDeg(skewed.pose, start) << " deg\n";
+}
 
 TEST(ScanMatcher, ParallelSearchGivesIdenticalResults) {
   LidarModel model;
