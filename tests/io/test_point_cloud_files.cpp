@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include "legslam/core/error.hpp"
@@ -323,4 +324,40 @@ TEST(PcdWriter, FailedWriteLeavesNoFile) {
     EXPECT_THROW(writePcdBinary(target, many), Error);
     EXPECT_FALSE(fs::exists(target));
   }
+}
+
+TEST(PcdFiles, RandomCorruptionsNeverCrash) {
+  // Byte flips in the header and in the LZF stream of the real binary_compressed frame, and truncations:
+  // reading either succeeds or throws legslam::Error naming the file.
+  std::ifstream in(kPcd468, std::ios::binary);
+  const std::vector<char> original((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  TempDir dir;
+  const std::string path = (dir.path / "fuzzed.pcd").string();
+  std::mt19937 rng(99);
+  size_t errors = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    std::vector<char> bytes = original;
+    const int mode = trial % 3;
+    if (mode == 0) {
+      for (int i = 0; i < 4; ++i) bytes[rng() % 400] = static_cast<char>(rng());  // header region
+    } else if (mode == 1) {
+      for (int i = 0; i < 8; ++i) bytes[300 + rng() % (bytes.size() - 300)] = static_cast<char>(rng());
+    } else {
+      bytes.resize(rng() % bytes.size());
+    }
+    std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    bool threw = false;
+    try {
+      const Scan s = readPcd(path);
+      for (const auto& p : s.points) ASSERT_TRUE(std::isfinite(p.x));
+    } catch (const Error& e) {
+      threw = true;
+      ++errors;
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+    }
+    if (mode == 2) {
+      EXPECT_TRUE(threw) << "a truncated PCD must be rejected";
+    }
+  }
+  EXPECT_GE(errors, 8u);
 }
