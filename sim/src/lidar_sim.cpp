@@ -27,16 +27,20 @@ uint64_t mix(uint64_t z) {
 }
 uint64_t combine(uint64_t a, uint64_t b) { return mix(a ^ mix(b + 0x51ED270B27A3F1C5ull)); }
 double uniform01(uint64_t h) { return (h >> 11) * 0x1.0p-53; }
-/// Uniform [0, 1) draw number `stream` of the ray (or ring) identified by key.
-double uniform(uint64_t key, uint64_t stream) { return uniform01(combine(combine(key, stream), 0)); }
-/// Standard normal draw number `stream` (Box-Muller on two draws of its own).
-double gaussian(uint64_t key, uint64_t stream) {
-  const uint64_t k = combine(key, stream);
-  const double u1 = 1.0 - uniform01(combine(k, 1)), u2 = uniform01(combine(k, 2));
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2);
-}
 
-enum Stream : uint64_t { kRangeNoise = 1, kFoliageNoise, kDropout, kFoliageDropout, kIntensityNoise };
+/// The random draws of one ray (or ring): draw k is a single hash of the ray's key and k.
+struct Draws {
+  uint64_t key;
+  double uniform(uint64_t k) const { return uniform01(mix(key + (k + 1) * 0xD1B54A32D192ED03ull)); }
+  /// Two independent standard normals from draws k and k + 1 (Box-Muller: both outputs are used).
+  std::pair<double, double> normals(uint64_t k) const {
+    const double radius = std::sqrt(-2.0 * std::log(1.0 - uniform(k)));
+    const double angle = 2.0 * M_PI * uniform(k + 1);
+    return {radius * std::cos(angle), radius * std::sin(angle)};
+  }
+};
+
+enum Stream : uint64_t { kDropout = 0, kFoliageDropout = 1, kRangeAndIntensityNoise = 2, kFoliageNoise = 4 };
 
 void require(bool ok, const std::string& field, const std::string& expected) {
   if (!ok) throw Error("lidar config '" + field + "': expected " + expected);
@@ -89,7 +93,8 @@ LidarSimulator::LidarSimulator(const LidarSimConfig& c, uint64_t seed) : config_
         !table.empty() ? table[r]
         : c.rings == 1 ? c.vertical_fov_min_deg
                        : c.vertical_fov_min_deg + (c.vertical_fov_max_deg - c.vertical_fov_min_deg) * r / (c.rings - 1);
-    const double error = c.ring_elevation_bias_deg + c.ring_elevation_noise_deg * gaussian(sensor_key, r);
+    const double error =
+        c.ring_elevation_bias_deg + c.ring_elevation_noise_deg * Draws{combine(sensor_key, r)}.normals(0).first;
     nominal_elevation_.push_back(nominal * kDeg);
     true_elevation_.push_back((nominal + error) * kDeg);
   }
@@ -142,19 +147,19 @@ Scan LidarSimulator::simulate(const World& world, const std::function<Pose3(doub
       for (int r = 0; r < rings; ++r) {
         const RayHit& hit = hits[r];
         if (hit.range < 0) continue;
-        const uint64_t key = combine(scan_key, static_cast<uint64_t>(col) * rings + r);
-        if (uniform(key, kDropout) < c.dropout_probability) continue;
-        double range = hit.range;
-        if (c.range_noise_sigma > 0) range += c.range_noise_sigma * gaussian(key, kRangeNoise);
+        const Draws draws{combine(scan_key, static_cast<uint64_t>(col) * rings + r)};
+        if (c.dropout_probability > 0 && draws.uniform(kDropout) < c.dropout_probability) continue;
+        const auto [range_noise, intensity_noise] = draws.normals(kRangeAndIntensityNoise);
+        double range = hit.range + c.range_noise_sigma * range_noise;
         if (hit.material == Material::kFoliage) {
-          if (uniform(key, kFoliageDropout) < c.foliage_dropout_probability) continue;
+          if (draws.uniform(kFoliageDropout) < c.foliage_dropout_probability) continue;
           // Returns come from inside the crown: the extra noise only adds range.
-          range += c.foliage_noise_sigma * std::abs(gaussian(key, kFoliageNoise));
+          range += c.foliage_noise_sigma * std::abs(draws.normals(kFoliageNoise).first);
         }
         if (range < c.min_range || range > c.max_range) continue;
         const double cos_incidence = std::abs(hit.normal.dot(dirs[r]));
-        double intensity = 255.0 * materialReflectivity(hit.material) * std::max(cos_incidence, c.intensity_min_cos);
-        if (c.intensity_noise_sigma > 0) intensity += c.intensity_noise_sigma * gaussian(key, kIntensityNoise);
+        const double intensity = 255.0 * materialReflectivity(hit.material) * std::max(cos_incidence, c.intensity_min_cos) +
+                                 c.intensity_noise_sigma * intensity_noise;
         LidarPoint& p = slots[static_cast<size_t>(col) * rings + r];
         // The sensor reports the point along the beam direction it believes in (nominal elevation).
         const Eigen::Vector3f xyz = static_cast<float>(range) * nominal_dirs[r];
