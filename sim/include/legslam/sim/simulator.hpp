@@ -57,7 +57,7 @@ struct SimConfig {
   double ground_truth_rate_hz = 100.0;
   SimTopics topics;
   bool lz4 = false;                   ///< LZ4 bag chunks: point clouds shrink only ~12 % for ~15 % more CPU
-  std::string urdf_path;              ///< written into config.yaml; empty = <source>/config/robots/quadruped.urdf
+  std::string urdf_path;              ///< robot.urdf path written into config.yaml; empty = "robot.urdf" (DIR/robot.urdf)
 };
 
 /// URDF text of the simulated robot for a leg geometry; config/robots/quadruped.urdf is this text for the
