@@ -66,7 +66,8 @@ Terrain parkTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop, dou
     const double z = terrain.height(p.x(), p.y());
     zmin = std::min(zmin, z), zmax = std::max(zmax, z);
   }
-  terrain.scaleRelief(kFullRelief * scale / (zmax - zmin));
+  // Shorter loops get proportionally less relief (same slopes); longer ones keep the park's 15 m.
+  terrain.scaleRelief(kFullRelief * std::min(scale, 1.0) / (zmax - zmin));
   // Slopes stay walkable: measured over the loop's surroundings.
   for (const auto& p : loop) {
     for (double dx : {-10.0, 0.0, 10.0}) {

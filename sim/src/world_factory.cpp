@@ -106,11 +106,11 @@ WorldDescription buildFactory(const WorldConfig& config) {
 
   // Open yards: stretches without buildings, where vertical structure is sparse.
   std::vector<Interval> yards;
-  const double yard_len = std::max(20.0, 0.07 * L);
+  const double yard_len = std::max(15.0, 0.07 * L);
   const double first = rng.uniform(0.15, 0.35) * L;
   yards.push_back({first, first + yard_len});
   const double second = first + rng.uniform(0.35, 0.5) * L;
-  yards.push_back({second, second + yard_len});
+  if (L >= 300.0) yards.push_back({second, second + yard_len});  // short loops have room for one yard only
   auto inYard = [&](double s) {
     for (const auto& y : yards) {
       if (y.contains(s) || y.contains(s + L) || y.contains(s - L)) return true;
@@ -118,7 +118,7 @@ WorldDescription buildFactory(const WorldConfig& config) {
     return false;
   };
   // Buildings keep well away from the yards (also those lining the neighbouring streets).
-  constexpr double kYardClearance = 25.0;
+  const double yard_clearance = std::clamp(0.04 * L, 8.0, 25.0);
   std::vector<Eigen::Vector2d> yard_points;
   for (size_t i = 0; i < w.loop.size(); ++i) {
     if (inYard(0.5 * i)) yard_points.push_back(w.loop[i]);
@@ -145,7 +145,7 @@ WorldDescription buildFactory(const WorldConfig& config) {
         // Streets run along x and y: buildings are aligned with the grid, also those beside a corner.
         const double yaw = std::round(std::atan2(f.tangent.y(), f.tangent.x()) / (M_PI / 2)) * (M_PI / 2);
         const Footprint fp{f.p + side * f.left * (setback + jitter + depth / 2), {len / 2, depth / 2}, yaw};
-        if (fp.distanceTo(yard_points) < kYardClearance || fp.distanceTo(w.loop) < setback - 0.5 || !isFree(fp, 1.0)) {
+        if (fp.distanceTo(yard_points) < yard_clearance || fp.distanceTo(w.loop) < setback - 0.5 || !isFree(fp, 1.0)) {
           continue;
         }
         const auto [zlo, zhi] = fp.heightRange(w.terrain);
