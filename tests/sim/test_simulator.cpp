@@ -10,6 +10,7 @@
 
 #include "legslam/core/error.hpp"
 #include "legslam/io/bag_reader.hpp"
+#include "legslam/io/bag_writer.hpp"
 #include "legslam/io/config_loader.hpp"
 #include "legslam/sim/imu_sim.hpp"
 #include "legslam/sim/simulator.hpp"
@@ -258,6 +259,51 @@ TEST(Simulator, BadParametersNameTheField) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("scale_error"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST(BagWriter, RejectsOutOfOrderRecordsAndBadPathsNamingThem) {
+  const fs::path dir = tempDir("writer");
+  fs::create_directories(dir);
+  const std::string path = (dir / "w.bag").string();
+  {
+    io::BagWriter bag(path, false);
+    ImuSample s;
+    s.t = 10.0;
+    bag.writeImu("/imu", s, "imu");
+    Scan scan;
+    scan.stamp = 9.95;  // recorded at 10.05, after the IMU sample
+    scan.points.push_back(LidarPoint{1.f, 2.f, 3.f, 40.f, 0.05f, 7});
+    bag.writeScan("/points", scan, "lidar", 0.1);
+    s.t = 10.01;  // earlier than the scan's record time
+    try {
+      bag.writeImu("/imu", s, "imu");
+      FAIL();
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("/imu"), std::string::npos) << e.what();
+    }
+    bag.close();
+    EXPECT_EQ(bag.messageCount(), 2u);
+  }
+  std::vector<Scan> scans;
+  io::MeasurementSink sink;
+  sink.on_scan = [&](const Scan& sc) { scans.push_back(sc); };
+  io::readBag(path, {"/points", "", "", "", "", ""}, sink);
+  ASSERT_EQ(scans.size(), 1u);
+  ASSERT_EQ(scans[0].points.size(), 1u);
+  const LidarPoint& p = scans[0].points[0];
+  EXPECT_EQ(p.x, 1.f);
+  EXPECT_EQ(p.z, 3.f);
+  EXPECT_EQ(p.intensity, 40.f);
+  EXPECT_EQ(p.ring, 7);
+  EXPECT_NEAR(scans[0].stamp + p.time, 9.95 + 0.05, 1e-6);
+  try {
+    io::BagWriter bad((dir / "missing" / "x.bag").string());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing"), std::string::npos) << e.what();
   }
   fs::remove_all(dir);
 }
