@@ -1,6 +1,15 @@
 #pragma once
 // Procedurally generated simulation worlds (terrain mesh, buildings, trees, moving pedestrians), ray cast with
 // Embree. A world is a pure function of its WorldConfig: the same config always builds the same world.
+//  - factory: ~700 m loop of grid-aligned streets (16-20 m wide) on nearly flat ground (3.5 m relief over the
+//    meshed area, slopes < 5 %), lined with warehouses 10-20 m tall whose street facades repeat (pillars every
+//    4-7 m, window ledges, parapets); alleys and wider gaps; two open yards (~50 m of loop each, no building
+//    within 25 m) with a few containers and lamp posts, where pitch and z are weakly constrained.
+//  - cocopark: ~600 m wobbly loop over parkland with ~15 m of relief along the path and slopes up to ~11 %;
+//    trees lining the path and scattered (trunk cylinders, dented foliage blobs), benches, bike racks of thin
+//    bars, lamp posts, and ~36 pedestrians pacing back and forth beside the path (analytic cylinders at time t).
+//  - flat: the oracle world for sensor tests (see WorldConfig::name).
+// The ground is a 1 m heightfield mesh of the analytic terrain (2 m in the flat world).
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
