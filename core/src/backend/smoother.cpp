@@ -128,10 +128,11 @@ double Smoother::solve(int first_keyframe, int iterations) {
   }
   if (problem.NumResidualBlocks() == 0) return 0.0;
   ceres::Solver::Options options;
-  // The window is small and dense-ish: dense Cholesky beats sparse there; the whole graph needs sparse.
-  options.linear_solver_type = first_keyframe > 0 || numKeyframes() <= config_.window_keyframes
-                                   ? ceres::DENSE_NORMAL_CHOLESKY
-                                   : ceres::SPARSE_NORMAL_CHOLESKY;
+  // The graph is a band (each keyframe links to its neighbours only): sparse Cholesky. Eigen's sparse
+  // Cholesky has less per-solve overhead than SuiteSparse on the small fixed-lag window.
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  options.sparse_linear_algebra_library_type =
+      first_keyframe > 0 ? ceres::EIGEN_SPARSE : ceres::SUITE_SPARSE;
   options.max_num_iterations = iterations;
   options.num_threads = config_.threads;
   options.logging_type = ceres::SILENT;

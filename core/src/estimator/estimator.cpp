@@ -200,6 +200,10 @@ struct Estimator::Impl {
       for (const auto& p : keyframes[i].features.planes) planes.push_back(R * p + t);
     }
     local_map.build(voxelDownsample(edges, config.map.edge_leaf), voxelDownsample(planes, config.map.surf_leaf));
+    // A submap serves every scan until the next keyframe: fitting its planes once beats a fit per feature.
+    if (config.matcher.use_map_surfels) {
+      local_map.computePlaneSurfels(config.matcher.knn, config.matcher.max_neighbor_dist, config.matcher.plane_fit);
+    }
     map_dirty = false;
   }
 
