@@ -15,6 +15,7 @@
 #include "legslam/core/estimator/estimator.hpp"
 #include "legslam/eval/metrics.hpp"
 #include "legslam/io/bag_reader.hpp"
+#include "legslam/io/imu_checks.hpp"
 #include "legslam/io/metrics_json.hpp"
 #include "legslam/io/point_cloud_files.hpp"
 #include "legslam/io/trajectory_io.hpp"
@@ -109,7 +110,12 @@ nlohmann::json runPipeline(const RunRequest& req) {
   Trajectory gt_from_bag;
   Progress progress(req.quiet, req.label.empty() ? "run" : req.label);
   io::MeasurementSink sink;
-  sink.on_imu = [&](const ImuSample& s) { estimator.addImu(s); };
+  // Units of the IMU (g instead of m/s^2 is an error, deg/s a warning), judged before the estimator sees them.
+  io::ImuUnitCheck imu_units(topics.imu);
+  sink.on_imu = [&](const ImuSample& s) {
+    imu_units.add(s);
+    estimator.addImu(s);
+  };
   sink.on_leg_odometry = [&](const LegOdometry& o) { estimator.addLegOdometry(o); };
   sink.on_scan = [&](const Scan& s) { estimator.addScan(s); };
   sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
@@ -130,6 +136,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   std::optional<Error> read_error;
   try {
     stats = io::readBag(req.bag, topics, sink);
+    imu_units.finish();
   } catch (const Error& e) {
     read_error = e;
   }
@@ -194,6 +201,15 @@ nlohmann::json runPipeline(const RunRequest& req) {
                    {"local_map", d.local_map_ms},
                    {"matching", d.matching_ms},
                    {"backend", d.total_backend_ms}}}};
+  {
+    // Back-end update time against graph size: the median of each block of 250 keyframes.
+    nlohmann::json growth = nlohmann::json::array();
+    for (size_t b = 0; b < d.backend_ms.size(); b += 250) {
+      const size_t e = std::min(d.backend_ms.size(), b + 250);
+      growth.push_back({{"keyframes", e}, {"median_ms", percentile({d.backend_ms.begin() + b, d.backend_ms.begin() + e}, 0.5)}});
+    }
+    j["timing"]["backend_by_graph_size"] = growth;
+  }
   j["memory"] = {{"peak_rss_mb", peakRssMb()}};
   j["diagnostics"] = {{"degenerate_scans", d.degenerate_scans},
                       {"failed_matches", d.failed_matches},
@@ -213,6 +229,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
                       {"warnings", d.warnings}};
   std::vector<std::string> warnings = pre_warnings;
   warnings.insert(warnings.end(), stats.warnings.begin(), stats.warnings.end());
+  warnings.insert(warnings.end(), imu_units.warnings().begin(), imu_units.warnings().end());
   if (ec_cfg.kinematic.mode != FusionMode::kOff && !d.kinematic_lane_active) {
     warnings.push_back("no usable leg odometry on '" + req.config.topics.leg_odometry +
                        "': the kinematic lane was inactive and the run is the baseline");
