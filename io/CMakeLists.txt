@@ -6,10 +6,18 @@ if(NOT LEGSLAM_IO_SOURCES)  # a layer still without sources builds as an empty l
 endif()
 add_library(legslam_io ${LEGSLAM_IO_SOURCES})
 add_library(legslam::io ALIAS legslam_io)
+set_target_properties(legslam_io PROPERTIES EXPORT_NAME io)
 set_target_properties(legslam_io PROPERTIES CXX_STANDARD 17)
 target_include_directories(legslam_io PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Robot models (io/src/robot_model.cpp): urdfdom parses, orocos KDL does FK. kdl_parser is not used: its CMake
+# config is catkin's and the library pulls roscpp/rosconsole; the URDF -> KDL tree step is a few lines.
+find_package(orocos_kdl REQUIRED)
+find_library(LEGSLAM_URDFDOM_MODEL urdfdom_model REQUIRED)
+find_path(LEGSLAM_URDFDOM_INCLUDE urdf_parser/urdf_parser.h REQUIRED)
 target_link_libraries(legslam_io PUBLIC legslam_core legslam_eval nlohmann_json::nlohmann_json
-  PRIVATE $<BUILD_INTERFACE:legslam_rosbag> yaml-cpp $<BUILD_INTERFACE:legslam_warnings>)
+  PRIVATE legslam_rosbag yaml-cpp $<BUILD_INTERFACE:legslam_warnings>
+  ${orocos_kdl_LIBRARIES} ${LEGSLAM_URDFDOM_MODEL})
+target_include_directories(legslam_io SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${LEGSLAM_URDFDOM_INCLUDE})
 install(TARGETS legslam_io EXPORT legslamTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,126 @@
+#pragma once
+// legslam's own leg odometry from raw joints (the paper's "FK from raw joint angles" future work): foot
+// positions in the base frame (LegKinematics) + contacts + an IMU attitude filter -> T_odom_base samples
+// that feed the kinematic lane exactly like the gait controller's odometry would.
+//
+//   * attitude: gyro integration with a small accelerometer tilt correction (complementary filter); the
+//     odom frame is gravity-aligned, yaw starts at 0 (or at setInitialPose);
+//   * position by stance-foot anchoring: a stance foot does not move in the world, so between two samples
+//     the base moves by R_prev * p_foot_prev - R * p_foot (world frame); stance feet are averaged with
+//     contact-quality weights; with no usable stance foot the base coasts on the IMU-predicted velocity;
+//   * slip detection: the body velocity a stance foot implies, -R (v_foot + w x p_foot), is compared with
+//     the IMU-propagated body velocity (previous estimate + acceleration * dt); a foot disagreeing by more
+//     than slip_velocity is flagged, excluded from the average, and counted once per slip;
+//   * contact-quality covariance: each foot's weight grows with its force margin above the break threshold
+//     and shrinks with its velocity disagreement; the published covariance grows per step by a variance
+//     divided by the summed weight (fewer, lighter or less consistent stance feet -> larger noise).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "legslam/core/kinematic/contact_detector.hpp"
+#include "legslam/core/kinematic/leg_kinematics.hpp"
+#include "legslam/core/measurements.hpp"
+
+namespace legslam {
+
+struct KinematicOdometryConfig {
+  ContactDetectorConfig contact;  ///< hysteresis on foot force (or contact flags)
+  Pose3 base_imu;                 ///< T_base_imu (rotation used; the IMU lever arm is neglected)
+  Eigen::Vector3d gravity{0.0, 0.0, -9.80665};  ///< world frame, m/s^2
+  double tilt_gain = 0.5;         ///< 1/s, accelerometer correction of roll/pitch (0 = gyro only)
+  double tilt_accept = 0.15;      ///< the correction is used while | |a| / g - 1 | stays below this
+  double settle_time = 0.02;      ///< s after touchdown before a foot anchors the base
+  double slip_velocity = 0.35;    ///< m/s, stance-foot velocity disagreement flagged as a slip
+  double full_weight_force = 80;  ///< N, force at which a stance foot gets full weight (margin above break)
+  double min_weight = 0.05;       ///< weight floor of a stance foot (keeps weak contacts usable)
+  // Covariance growth of the published odometry (ROS order x y z rx ry rz), per unit weight.
+  double sigma_xy_per_m = 0.03;   ///< m of horizontal error per m travelled
+  double sigma_z_per_m = 0.01;    ///< m of vertical error per m travelled
+  double sigma_pos_per_sqrt_s = 0.002;  ///< m / sqrt(s) random walk, standing or moving
+  double sigma_rot_per_sqrt_s = 0.002;  ///< rad / sqrt(s) attitude random walk
+  double coast_sigma_per_s = 0.2; ///< m/s of extra position noise while coasting without stance feet
+};
+
+/// The contact measurement of one foot at a sample: a force, a flag, or both.
+struct FootContact {
+  double force = std::numeric_limits<double>::quiet_NaN();  ///< normal force, N (NaN: unknown)
+  std::optional<bool> flag;                                  ///< contact decided elsewhere (wins over force)
+};
+
+struct FootStatus {
+  bool contact = false;  ///< after hysteresis
+  bool anchoring = false;  ///< used for the position update at this sample
+  bool slip = false;     ///< flagged: velocity disagrees with the body motion
+  double weight = 0.0;   ///< contact-quality weight (0 in swing)
+  double force = 0.0;    ///< N, as measured (NaN when unknown)
+  Eigen::Vector3d p_world{Eigen::Vector3d::Zero()};  ///< foot in the odom frame
+  Eigen::Vector3d velocity_error{Eigen::Vector3d::Zero()};  ///< implied minus predicted body velocity, m/s
+};
+
+/// The outcome of one joint sample.
+struct KinematicStep {
+  LegOdometry odometry;  ///< T_odom_base, body twist, covariance (ROS order)
+  std::vector<FootStatus> feet;
+  int stance_feet = 0;   ///< feet in contact
+  int anchoring_feet = 0;
+  bool coasting = false;  ///< no usable stance foot: the position followed the IMU prediction
+  /// Ground heights (odom z) under the anchoring stance feet at this sample.
+  std::vector<double> ground_heights;
+};
+
+struct KinematicOdometryStats {
+  size_t samples = 0, imu = 0;
+  size_t slips = 0;          ///< slip events (a foot's flag rising)
+  size_t slip_samples = 0;   ///< foot-samples flagged
+  size_t coasting_samples = 0;
+  size_t contact_switches = 0;
+};
+
+class KinematicOdometry {
+ public:
+  /// feet: how many feet every sample carries. Throws legslam::Error on an invalid config.
+  KinematicOdometry(const KinematicOdometryConfig& config, size_t feet);
+
+  /// Starts the odom frame at this base pose instead of (level from the first accelerometer sample, yaw 0).
+  void setInitialPose(const Pose3& T_odom_base);
+  /// IMU sample in the IMU frame; call in time order, interleaved with addFeet.
+  void addImu(const ImuSample& sample);
+  /// One joint sample's foot kinematics and contacts (same size as `feet`). Throws legslam::Error on a
+  /// size mismatch.
+  KinematicStep addFeet(double t, const std::vector<FootKinematics>& feet, const std::vector<FootContact>& contacts);
+
+  const KinematicOdometryStats& stats() const { return stats_; }
+  const KinematicOdometryConfig& config() const { return config_; }
+
+ private:
+  struct FootMemory {
+    ContactDetector detector;
+    bool was_contact = false;
+    bool slip = false;
+    double touchdown = -std::numeric_limits<double>::infinity();
+    Eigen::Vector3d p_base_prev{Eigen::Vector3d::Zero()};
+  };
+  void initializeAttitude(const Eigen::Vector3d& acc_base);
+
+  KinematicOdometryConfig config_;
+  std::vector<FootMemory> memory_;
+  KinematicOdometryStats stats_;
+  bool attitude_ready_ = false;
+  bool pose_given_ = false;
+  Eigen::Quaterniond q_world_base_{Eigen::Quaterniond::Identity()};
+  Eigen::Quaterniond q_prev_{Eigen::Quaterniond::Identity()};  ///< attitude at the previous joint sample
+  Eigen::Vector3d p_world_base_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d v_world_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d omega_base_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d acc_base_{Eigen::Vector3d::Zero()};  ///< latest specific force, base frame
+  bool have_acc_ = false;
+  double last_imu_t_ = std::numeric_limits<double>::quiet_NaN();
+  double last_t_ = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Matrix<double, 6, 1> variance_{Eigen::Matrix<double, 6, 1>::Zero()};  ///< ROS order
+};
+
+}  // namespace legslam
