@@ -11,3 +11,5 @@ add_library(legslam_rosbag INTERFACE)
 target_include_directories(legslam_rosbag SYSTEM INTERFACE ${ROSBAG_INCLUDE_DIR}
   /usr/include/pluginlib /usr/include/class_loader /usr/include/rcutils /usr/include/rcpputils /usr/include/ament_index_cpp)
 target_link_libraries(legslam_rosbag INTERFACE ${ROSBAG_LIBRARIES} Boost::filesystem)
+# Exported with the libraries: the static legslam_io needs these libraries at a consumer's link time.
+install(TARGETS legslam_rosbag EXPORT legslamTargets)

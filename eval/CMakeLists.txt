@@ -6,6 +6,7 @@ if(NOT LEGSLAM_EVAL_SOURCES)  # a layer still without sources builds as an empty
 endif()
 add_library(legslam_eval ${LEGSLAM_EVAL_SOURCES})
 add_library(legslam::eval ALIAS legslam_eval)
+set_target_properties(legslam_eval PROPERTIES EXPORT_NAME eval)
 target_include_directories(legslam_eval PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(legslam_eval PUBLIC legslam_core PRIVATE $<BUILD_INTERFACE:legslam_warnings>)

@@ -6,6 +6,7 @@ if(NOT LEGSLAM_SIM_SOURCES)  # a layer still without sources builds as an empty 
 endif()
 add_library(legslam_sim ${LEGSLAM_SIM_SOURCES})
 add_library(legslam::sim ALIAS legslam_sim)
+set_target_properties(legslam_sim PROPERTIES EXPORT_NAME sim)
 target_include_directories(legslam_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(legslam_sim PUBLIC legslam_core legslam_io PRIVATE embree $<BUILD_INTERFACE:legslam_warnings>)

@@ -18,3 +18,7 @@ foreach(_src ${_test_srcs})
   add_dependencies(${_target} legslam)
   gtest_discover_tests(${_target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
+
+# The installed package works for another project (find_package(legslam)).
+add_test(NAME package_find_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/check_find_package.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(package_find_package PROPERTIES TIMEOUT 600)
