@@ -44,10 +44,15 @@ void KinematicOdometry::addImu(const ImuSample& s) {
     Eigen::Vector3d w = omega_base_;
     // Tilt correction: turn the estimated "up" (base frame) toward the measured specific force direction.
     const double g = config_.gravity.norm();
-    if (config_.tilt_gain > 0 && have_acc_ && std::abs(acc_base_.norm() / g - 1.0) < config_.tilt_accept) {
+    // The body's own acceleration (from the leg odometry's velocity) is removed first, so that walking
+    // accelerations do not tilt the estimate.
+    const Eigen::Vector3d up_meas = acc_base_ - q_world_base_.conjugate() * a_kin_world_;
+    if (config_.tilt_gain > 0 && have_acc_ && std::abs(up_meas.norm() / g - 1.0) < config_.tilt_accept) {
       const Eigen::Vector3d up_est = q_world_base_.conjugate() * Eigen::Vector3d::UnitZ();
-      w += config_.tilt_gain * acc_base_.normalized().cross(up_est);
+      w += config_.tilt_gain * up_meas.normalized().cross(up_est);
     }
+    // IMU-propagated body velocity: the reference that slip detection compares stance feet with.
+    if (have_acc_) v_ref_ += (q_world_base_ * acc_base_ + config_.gravity) * dt;
     q_world_base_ = (q_world_base_ * so3::expQ(w * dt)).normalized();
     variance_.tail<3>().array() += config_.sigma_rot_per_sqrt_s * config_.sigma_rot_per_sqrt_s * dt;
   }
@@ -67,9 +72,8 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
   const bool first = !std::isfinite(last_t_);
   const double dt = first ? 0.0 : std::max(0.0, t - last_t_);
   const Eigen::Matrix3d R = q_world_base_.toRotationMatrix(), R_prev = q_prev_.toRotationMatrix();
-  // Body velocity predicted by the IMU from the previous estimate.
-  Eigen::Vector3d v_pred = v_world_;
-  if (have_acc_ && !first) v_pred += (R * acc_base_ + config_.gravity) * dt;
+  // Body velocity predicted by the IMU (pulled slowly toward the legs' velocity, see below).
+  const Eigen::Vector3d v_pred = v_ref_;
 
   KinematicStep step;
   step.feet.resize(feet.size());
@@ -89,7 +93,11 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
     if (!st.contact) m.slip = false;
     st.p_world = p_world_base_ + R * feet[i].p_base;  // refined below once the base has moved
     if (st.contact) ++step.stance_feet;
-    const bool settled = st.contact && m.was_contact && !first && t - m.touchdown >= config_.settle_time - 1e-9;
+    // A foot whose force already fell below the break threshold is lifting off: the hysteresis keeps it in
+    // contact for break_time, but it no longer anchors the base.
+    const bool unloading = std::isfinite(c.force) && c.force <= config_.contact.break_force;
+    const bool settled = st.contact && m.was_contact && !first && !unloading &&
+                         t - m.touchdown >= config_.settle_time - 1e-9;
     if (settled && dt > 0) {
       // Body velocity this foot implies if it is fixed in the world.
       const Eigen::Vector3d v_foot_base =
@@ -124,6 +132,7 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
   }
 
   Eigen::Vector3d disp;
+  const Eigen::Vector3d v_before = v_world_;
   if (w_sum > 0) {
     disp = disp_sum / w_sum;
     v_world_ = vel_sum / w_sum;
@@ -134,6 +143,13 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
       step.coasting = true;
       ++stats_.coasting_samples;
     }
+  }
+  if (dt > 0) {
+    // The IMU reference follows the anchoring feet with a time constant, so that accelerometer bias cannot
+    // build up, while a foot that starts sliding still stands out against it.
+    if (w_sum > 0) v_ref_ += std::min(1.0, dt / config_.velocity_blend_time) * (v_world_ - v_ref_);
+    const double a = dt / (dt + config_.accel_filter_time);
+    a_kin_world_ += a * ((v_world_ - v_before) / dt - a_kin_world_);
   }
   p_world_base_ += disp;
   // Covariance growth: distance- and time-proportional variance, divided by the contact quality.

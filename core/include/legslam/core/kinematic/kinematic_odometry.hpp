@@ -9,8 +9,9 @@
 //     the base moves by R_prev * p_foot_prev - R * p_foot (world frame); stance feet are averaged with
 //     contact-quality weights; with no usable stance foot the base coasts on the IMU-predicted velocity;
 //   * slip detection: the body velocity a stance foot implies, -R (v_foot + w x p_foot), is compared with
-//     the IMU-propagated body velocity (previous estimate + acceleration * dt); a foot disagreeing by more
-//     than slip_velocity is flagged, excluded from the average, and counted once per slip;
+//     the IMU-propagated body velocity (integrated specific force, pulled toward the legs' velocity with a
+//     time constant); a foot disagreeing by more than slip_velocity is flagged, excluded from the average,
+//     and counted once per slip;
 //   * contact-quality covariance: each foot's weight grows with its force margin above the break threshold
 //     and shrinks with its velocity disagreement; the published covariance grows per step by a variance
 //     divided by the summed weight (fewer, lighter or less consistent stance feet -> larger noise).
@@ -33,8 +34,10 @@ struct KinematicOdometryConfig {
   Eigen::Vector3d gravity{0.0, 0.0, -9.80665};  ///< world frame, m/s^2
   double tilt_gain = 0.5;         ///< 1/s, accelerometer correction of roll/pitch (0 = gyro only)
   double tilt_accept = 0.15;      ///< the correction is used while | |a| / g - 1 | stays below this
+  double accel_filter_time = 0.1; ///< s, low-pass of the body acceleration removed from the accelerometer
   double settle_time = 0.02;      ///< s after touchdown before a foot anchors the base
   double slip_velocity = 0.35;    ///< m/s, stance-foot velocity disagreement flagged as a slip
+  double velocity_blend_time = 0.2;  ///< s, the IMU-propagated reference velocity follows the legs this slowly
   double full_weight_force = 80;  ///< N, force at which a stance foot gets full weight (margin above break)
   double min_weight = 0.05;       ///< weight floor of a stance foot (keeps weak contacts usable)
   // Covariance growth of the published odometry (ROS order x y z rx ry rz), per unit weight.
@@ -115,6 +118,8 @@ class KinematicOdometry {
   Eigen::Quaterniond q_prev_{Eigen::Quaterniond::Identity()};  ///< attitude at the previous joint sample
   Eigen::Vector3d p_world_base_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d v_world_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d v_ref_{Eigen::Vector3d::Zero()};        ///< IMU-propagated body velocity, world
+  Eigen::Vector3d a_kin_world_{Eigen::Vector3d::Zero()};  ///< filtered body acceleration, world
   Eigen::Vector3d omega_base_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d acc_base_{Eigen::Vector3d::Zero()};  ///< latest specific force, base frame
   bool have_acc_ = false;
