@@ -18,6 +18,7 @@
 #include "legslam/io/imu_checks.hpp"
 #include "legslam/io/metrics_json.hpp"
 #include "legslam/io/point_cloud_files.hpp"
+#include "legslam/io/stamp_guard.hpp"
 #include "legslam/io/trajectory_io.hpp"
 
 namespace legslam::apps {
@@ -110,22 +111,29 @@ nlohmann::json runPipeline(const RunRequest& req) {
   Trajectory gt_from_bag;
   Progress progress(req.quiet, req.label.empty() ? "run" : req.label);
   io::MeasurementSink sink;
-  // Units of the IMU (g instead of m/s^2 is an error, deg/s a warning), judged before the estimator sees them.
-  io::ImuUnitCheck imu_units(topics.imu);
-  sink.on_imu = [&](const ImuSample& s) {
+  // Checks at the boundary, before the estimator sees a message: IMU units (g instead of m/s^2 is an error,
+  // deg/s a warning) and gaps (io/imu_checks.hpp); single stamps leaping ahead (io/stamp_guard.hpp).
+  io::ImuUnitCheckConfig imu_check_config;
+  imu_check_config.max_gap_s = ec_cfg.imu.max_gap;
+  io::ImuUnitCheck imu_units(topics.imu, imu_check_config);
+  io::StampJumpGuard<ImuSample> imu_jumps(topics.imu);
+  io::StampJumpGuard<LegOdometry> leg_jumps(topics.leg_odometry);
+  io::StampJumpGuard<Scan> scan_jumps(topics.lidar);
+  double first_scan = -1, last_scan = -1;
+  const auto add_imu = [&](const ImuSample& s) {
     imu_units.add(s);
     estimator.addImu(s);
   };
-  sink.on_leg_odometry = [&](const LegOdometry& o) { estimator.addLegOdometry(o); };
-  sink.on_scan = [&](const Scan& s) { estimator.addScan(s); };
-  sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
-  double first_scan = -1, last_scan = -1;
-  auto on_scan = sink.on_scan;
-  sink.on_scan = [&, on_scan](const Scan& s) {
+  const auto add_leg_odometry = [&](const LegOdometry& o) { estimator.addLegOdometry(o); };
+  const auto add_scan = [&](const Scan& s) {
     if (first_scan < 0) first_scan = s.stamp;
     last_scan = s.stamp;
-    on_scan(s);
+    estimator.addScan(s);
   };
+  sink.on_imu = [&](const ImuSample& s) { imu_jumps.push(s, s.t, add_imu); };
+  sink.on_leg_odometry = [&](const LegOdometry& o) { leg_jumps.push(o, o.t, add_leg_odometry); };
+  sink.on_scan = [&](const Scan& s) { scan_jumps.push(s, s.stamp, add_scan); };
+  sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
   sink.on_progress = [&](double fraction) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     progress.update(fraction, last_scan > first_scan ? last_scan - first_scan : 0.0, wall);
@@ -136,6 +144,9 @@ nlohmann::json runPipeline(const RunRequest& req) {
   std::optional<Error> read_error;
   try {
     stats = io::readBag(req.bag, topics, sink);
+    imu_jumps.flush(add_imu);
+    leg_jumps.flush(add_leg_odometry);
+    scan_jumps.flush(add_scan);
     imu_units.finish();
   } catch (const Error& e) {
     read_error = e;
@@ -230,6 +241,9 @@ nlohmann::json runPipeline(const RunRequest& req) {
   std::vector<std::string> warnings = pre_warnings;
   warnings.insert(warnings.end(), stats.warnings.begin(), stats.warnings.end());
   warnings.insert(warnings.end(), imu_units.warnings().begin(), imu_units.warnings().end());
+  for (const std::string& w : {imu_jumps.warning(), leg_jumps.warning(), scan_jumps.warning()}) {
+    if (!w.empty()) warnings.push_back(w);
+  }
   if (ec_cfg.kinematic.mode != FusionMode::kOff && !d.kinematic_lane_active) {
     warnings.push_back("no usable leg odometry on '" + req.config.topics.leg_odometry +
                        "': the kinematic lane was inactive and the run is the baseline");

@@ -21,6 +21,15 @@ ImuUnitCheck::ImuUnitCheck(std::string topic, const ImuUnitCheckConfig& config)
 
 void ImuUnitCheck::add(const ImuSample& s) {
   if (!s.acc.allFinite() || !s.gyro.allFinite()) return;  // the reader drops these; never judge on them
+  if (has_prev_ && s.t - prev_t_ > config_.max_gap_s) {
+    ++gaps_;
+    if (s.t - prev_t_ > largest_gap_) {
+      largest_gap_ = s.t - prev_t_;
+      largest_gap_t_ = prev_t_;
+    }
+  }
+  if (!has_prev_ || s.t > prev_t_) prev_t_ = s.t;
+  has_prev_ = true;
   const double w = s.gyro.norm();
   if (w > max_gyro_) max_gyro_ = w;
   if (!gyro_reported_ && w > config_.max_gyro_rad_s) {
@@ -41,6 +50,11 @@ void ImuUnitCheck::add(const ImuSample& s) {
 
 void ImuUnitCheck::finish() {
   if (!acc_judged_ && acc_count_ > 0) judgeAccelerometer();
+  if (gaps_ > 0) {
+    warnings_.push_back("topic " + topic_ + ": " + std::to_string(gaps_) + " IMU gap(s) longer than " +
+                        fixed(config_.max_gap_s, 3) + " s, the largest " + fixed(largest_gap_, 3) + " s after t=" +
+                        fixed(largest_gap_t_, 3) + " (motion across a gap is extrapolated from the last sample)");
+  }
 }
 
 void ImuUnitCheck::judgeAccelerometer() {
