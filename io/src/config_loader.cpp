@@ -256,6 +256,9 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositiveInt("window_iterations", e.smoother.window_iterations);
     s.getPositiveInt("final_iterations", e.smoother.final_iterations);
     s.get("final_batch", e.smoother.final_batch);
+    s.get("full_every_keyframes", e.smoother.full_every_keyframes);
+    if (e.smoother.full_every_keyframes < 0) s.fail("full_every_keyframes", "expected an integer >= 0 (0 = never)");
+    s.getPositiveInt("full_iterations", e.smoother.full_iterations);
     s.getPositiveInt("threads", e.smoother.threads);
     s.done();
   }
@@ -385,7 +388,9 @@ std::string dumpConfig(const RunConfig& c) {
   o << "smoother:\n  window_keyframes: " << e.smoother.window_keyframes
     << "\n  window_iterations: " << e.smoother.window_iterations
     << "\n  final_iterations: " << e.smoother.final_iterations
-    << "\n  final_batch: " << (e.smoother.final_batch ? "true" : "false") << "\n  threads: " << e.smoother.threads
+    << "\n  final_batch: " << (e.smoother.final_batch ? "true" : "false")
+    << "\n  full_every_keyframes: " << e.smoother.full_every_keyframes
+    << "\n  full_iterations: " << e.smoother.full_iterations << "\n  threads: " << e.smoother.threads
     << "\n";
   o << "kinematic:\n  mode: " << toString(e.kinematic.mode) << "\n  coupling_frame: "
     << (e.kinematic.coupling_frame == CouplingFrame::kBody ? "body" : "world")

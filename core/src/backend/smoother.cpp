@@ -147,7 +147,16 @@ double Smoother::optimizeWindow() {
   return solve(first, config_.window_iterations);
 }
 
-double Smoother::optimizeAll() { return solve(0, config_.final_iterations); }
+double Smoother::optimizeAll(int iterations) {
+  last_full_solve_ = numKeyframes();
+  return solve(0, iterations > 0 ? iterations : config_.final_iterations);
+}
+
+bool Smoother::fullSolveDue() const {
+  if (config_.full_every_keyframes <= 0) return false;
+  const int period = std::max(config_.full_every_keyframes, numKeyframes() / 10);
+  return numKeyframes() - last_full_solve_ >= period;
+}
 
 Pose3 Smoother::pose(int k) const { return poseFromParams(nodes_[k]->x); }
 Pose3 Smoother::kinematicPose(int k) const { return poseFromParams(nodes_[k]->y); }

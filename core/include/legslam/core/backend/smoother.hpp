@@ -23,6 +23,12 @@ struct SmootherConfig {
   int window_iterations = 8;      ///< Gauss-Newton/LM iterations per update
   int final_iterations = 60;      ///< iterations of the final whole-graph solve
   bool final_batch = true;        ///< solve the whole graph at the end of the run
+  /// Solve the whole graph every max(this, keyframes / 10) keyframes (0 = never), for slowly observable
+  /// states (IMU biases) that the fixed-lag window only sees a few seconds of; the growing period keeps the
+  /// amortized cost flat. Off by default: on the simulated factory loop (200 m, seed 2) it raised max |dz|
+  /// from 0.15 to 0.41 m, because earlier scan matches are already baked into the submap.
+  int full_every_keyframes = 0;
+  int full_iterations = 10;       ///< iterations of those periodic whole-graph solves
   int threads = 1;                ///< Ceres threads (results are deterministic for a given count)
 };
 
@@ -55,8 +61,10 @@ class Smoother {
 
   /// Fixed-lag update over the newest keyframes; returns Ceres' final cost.
   double optimizeWindow();
-  /// Whole-graph solve (the final smoothed optimum).
-  double optimizeAll();
+  /// Whole-graph solve (the final smoothed optimum); iterations <= 0 uses final_iterations.
+  double optimizeAll(int iterations = 0);
+  /// True when the periodic whole-graph solve is due after the newest keyframe.
+  bool fullSolveDue() const;
 
   int numKeyframes() const { return static_cast<int>(nodes_.size()); }
   size_t numFactors() const { return factors_.size(); }
@@ -93,6 +101,7 @@ class Smoother {
   std::vector<Factor> factors_;
   std::vector<size_t> first_factor_of_keyframe_;  ///< factors_ index of the first factor added with keyframe k
   std::unique_ptr<ceres::Manifold> pose_manifold_;
+  int last_full_solve_ = 0;  ///< keyframe count at the last whole-graph solve
 };
 
 }  // namespace legslam
