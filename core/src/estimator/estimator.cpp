@@ -439,6 +439,7 @@ struct Estimator::Impl {
       keyframes.push_back(std::move(kf));
       addKinematic(k);
       smoother.optimizeWindow();
+      if (smoother.fullSolveDue()) smoother.optimizeAll(config.smoother.full_iterations);
       pose = smoother.pose(k);
       map_dirty = true;
       imu.dropBefore(tK - 1.0);
