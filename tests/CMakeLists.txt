@@ -22,3 +22,6 @@ endforeach()
 # The installed package works for another project (find_package(legslam)).
 add_test(NAME package_find_package COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/check_find_package.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(package_find_package PROPERTIES TIMEOUT 600)
+
+# Fuzz targets and their corpus replays (tests/fuzz/CMakeLists.txt).
+add_subdirectory(fuzz)
