@@ -40,11 +40,12 @@ lines = ["# legslam results", "",
          "elevation error along the whole run; ATE after SE3 Umeyama alignment.", ""]
 for world in ("factory", "cocopark"):
     lines += ["## %s" % world, "", head]
-    for mode, label in (("off", "baseline (off)"), ("serial", "serial"), ("parallel", "parallel (body z)")):
+    for mode, label in (("off", "baseline (off)"), ("serial", "serial"), ("parallel", "parallel (world z, default)")):
         lines.append(row(label, load(os.path.join(world, "compare", mode))))
-    lines.append(row("parallel (world z)", load(os.path.join(world, "parallel_world"))))
+    lines.append(row("parallel (body z, paper's sigmas)", load(os.path.join(world, "parallel_body"))))
+    lines.append(row("parallel (body z, rotation sigma 0.02)", load(os.path.join(world, "parallel_body_tight"))))
     lines.append("")
-lines += ["## Sweeps on factory (parallel, body-frame coupling)", "", "Coupling z sigma (other sigmas as default):", "",
+lines += ["## Sweeps on factory (parallel, world-frame coupling)", "", "Coupling z sigma (other sigmas as default):", "",
           head]
 for zs in ("0.005", "0.02 (default)", "0.05", "0.2", "1.0"):
     key = zs.split()[0]

@@ -276,7 +276,14 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     if (frame == "body") e.kinematic.coupling_frame = CouplingFrame::kBody;
     else if (frame == "world") e.kinematic.coupling_frame = CouplingFrame::kWorld;
     else s.fail("coupling_frame", "expected body or world, got '" + frame + "'");
-    s.getVector<6>("coupling_sigmas", e.kinematic.coupling_sigmas, true);
+    if (s.has("coupling_sigmas")) {  // one set for both frames
+      s.getVector<6>("coupling_sigmas", e.kinematic.body_coupling_sigmas, true);
+      e.kinematic.world_coupling_sigmas = e.kinematic.body_coupling_sigmas;
+    } else {
+      s.getVector<6>("coupling_sigmas", e.kinematic.body_coupling_sigmas, true);  // marks the key as known
+    }
+    s.getVector<6>("body_coupling_sigmas", e.kinematic.body_coupling_sigmas, true);
+    s.getVector<6>("world_coupling_sigmas", e.kinematic.world_coupling_sigmas, true);
     s.getVector<6>("odometry_sigmas", e.kinematic.odometry_sigmas, true);
     s.get("elevation_priors", e.kinematic.elevation_priors);
     s.getPositive("elevation_prior_sigma", e.kinematic.elevation_prior_sigma);
@@ -394,7 +401,8 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n";
   o << "kinematic:\n  mode: " << toString(e.kinematic.mode) << "\n  coupling_frame: "
     << (e.kinematic.coupling_frame == CouplingFrame::kBody ? "body" : "world")
-    << "\n  coupling_sigmas: " << listOf(e.kinematic.coupling_sigmas)
+    << "\n  body_coupling_sigmas: " << listOf(e.kinematic.body_coupling_sigmas)
+    << "\n  world_coupling_sigmas: " << listOf(e.kinematic.world_coupling_sigmas)
     << "\n  odometry_sigmas: " << listOf(e.kinematic.odometry_sigmas)
     << "\n  elevation_priors: " << (e.kinematic.elevation_priors ? "true" : "false")
     << "\n  elevation_prior_sigma: " << e.kinematic.elevation_prior_sigma

@@ -39,7 +39,8 @@ keyframes: {distance: 0.5}
   EXPECT_EQ(c.estimator.lidar.vertical_fov_min_deg, -30.0);
   EXPECT_EQ(c.estimator.kinematic.mode, FusionMode::kSerial);
   EXPECT_EQ(c.estimator.kinematic.coupling_frame, CouplingFrame::kWorld);
-  EXPECT_DOUBLE_EQ(c.estimator.kinematic.coupling_sigmas[5], 0.01);
+  EXPECT_DOUBLE_EQ(c.estimator.kinematic.couplingSigmas()[5], 0.01);
+  EXPECT_DOUBLE_EQ(c.estimator.kinematic.body_coupling_sigmas[5], 0.01);
   EXPECT_DOUBLE_EQ(c.estimator.keyframes.distance, 0.5);
   const Pose3& T = c.estimator.extrinsics.base_lidar;
   EXPECT_NEAR((T * Eigen::Vector3d(1, 0, 0) - Eigen::Vector3d(0.1, 1.0, 0.3)).norm(), 0.0, 1e-12);
@@ -87,7 +88,7 @@ TEST(ConfigLoader, OverridesReplaceKeysAndAreValidated) {
                                   {"kinematic.mode=parallel", "mapping.radius=25", "kinematic.coupling_sigmas=[1,1,1,5,5,0.1]"});
   EXPECT_EQ(c.estimator.kinematic.mode, FusionMode::kParallel);
   EXPECT_DOUBLE_EQ(c.estimator.map.radius, 25.0);
-  EXPECT_DOUBLE_EQ(c.estimator.kinematic.coupling_sigmas[5], 0.1);
+  EXPECT_DOUBLE_EQ(c.estimator.kinematic.world_coupling_sigmas[5], 0.1);
   EXPECT_THROW(parseConfig("", "o.yaml", {"mapping.radius"}), Error);
   try {
     parseConfig("", "o.yaml", {"mapping.radius=-3"});

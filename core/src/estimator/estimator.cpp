@@ -318,7 +318,7 @@ struct Estimator::Impl {
     const Pose3 x = smoother.pose(k);
     const Pose3 y_guess = (has_prev && smoother.hasKinematicNode(k - 1)) ? smoother.kinematicPose(k - 1) * Z : x;
     smoother.addKinematicNode(k, y_guess);
-    smoother.addCoupling(k, kc.coupling_frame, kc.coupling_sigmas);
+    smoother.addCoupling(k, kc.coupling_frame, kc.couplingSigmas());
     if (has_prev && smoother.hasKinematicNode(k - 1)) {
       smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/false);
     }

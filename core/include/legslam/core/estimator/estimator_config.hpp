@@ -52,9 +52,19 @@ enum class FusionMode { kOff, kSerial, kParallel };
 
 struct KinematicConfig {
   FusionMode mode = FusionMode::kParallel;
-  CouplingFrame coupling_frame = CouplingFrame::kBody;
-  /// coupling sigmas [rot x3 rad; trans x3 m]: tight on z, loose elsewhere (the paper's selective noise)
-  Vector6d coupling_sigmas = (Vector6d() << 1.0, 1.0, 1.0, 10.0, 10.0, 0.02).finished();
+  /// World-frame z by default: on the simulated 706 m factory loop the body-frame coupling with the paper's
+  /// loose sigmas let the kinematic lane drift tens of metres sideways, and its body-frame z then mixed that
+  /// offset with the tilt (max |dz| 3.8 m); the world-frame coupling held it to 0.15 m (docs/results.md).
+  CouplingFrame coupling_frame = CouplingFrame::kWorld;
+  /// Coupling sigmas [rot x3 rad; trans x3 m] of the body-frame variant: tight on z, loose elsewhere (the
+  /// paper's selective noise).
+  Vector6d body_coupling_sigmas = (Vector6d() << 1.0, 1.0, 1.0, 10.0, 10.0, 0.02).finished();
+  /// ... and of the world-frame variant: only world z is meant to couple; the other five are nearly free (they
+  /// only fix the kinematic lane's gauge), so the lane's own horizontal drift never pulls the LiDAR lane.
+  Vector6d world_coupling_sigmas = (Vector6d() << 10.0, 10.0, 10.0, 1000.0, 1000.0, 0.02).finished();
+  const Vector6d& couplingSigmas() const {
+    return coupling_frame == CouplingFrame::kBody ? body_coupling_sigmas : world_coupling_sigmas;
+  }
   /// leg-odometry between-factor sigmas per keyframe step [rot; trans]
   Vector6d odometry_sigmas = (Vector6d() << 0.01, 0.01, 0.02, 0.05, 0.05, 0.01).finished();
   bool elevation_priors = true;
