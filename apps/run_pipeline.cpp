@@ -14,6 +14,7 @@
 #include "legslam/core/error.hpp"
 #include "legslam/core/estimator/estimator.hpp"
 #include "legslam/eval/metrics.hpp"
+#include "legslam/io/atomic_file.hpp"
 #include "legslam/io/bag_reader.hpp"
 #include "legslam/io/imu_checks.hpp"
 #include "legslam/io/metrics_json.hpp"
@@ -165,16 +166,14 @@ nlohmann::json runPipeline(const RunRequest& req) {
   if (!kinematic.empty()) io::writeTum((out / "kinematic_lane.tum").string(), kinematic);
   {
     // Per-scan diagnostics for plotting and for finding where a run went wrong.
-    const std::string tmp = (out / "scans.csv.tmp").string();
-    std::ofstream f(tmp);
-    f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms\n";
-    f.precision(15);
-    for (const ScanResult& r : estimator.scanResults()) {
-      f << r.t << "," << r.keyframe << "," << r.matched << "," << r.degenerate_directions << "," << r.edge_matches
-        << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
-    }
-    f.close();
-    fs::rename(tmp, out / "scans.csv");
+    io::writeFileAtomically((out / "scans.csv").string(), [&](std::ostream& f) {
+      f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms\n";
+      f.precision(15);
+      for (const ScanResult& r : estimator.scanResults()) {
+        f << r.t << "," << r.keyframe << "," << r.matched << "," << r.degenerate_directions << "," << r.edge_matches
+          << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
+      }
+    });
   }
   size_t map_points = 0;
   if (req.write_map) {
@@ -276,13 +275,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
     }
   }
   j["diverged"] = diverged;
-  const std::string tmp = (out / "summary.json.tmp").string();
-  {
-    std::ofstream f(tmp);
-    f << j.dump(2) << "\n";
-    if (!f) throw Error(tmp + ": cannot write");
-  }
-  fs::rename(tmp, out / "summary.json");
+  io::writeFileAtomically((out / "summary.json").string(), [&](std::ostream& f) { f << j.dump(2) << "\n"; });
   if (read_error) throw *read_error;
   return j;
 }

@@ -1,5 +1,7 @@
 #include "legslam/io/g2o.hpp"
 
+#include "legslam/io/atomic_file.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -95,10 +97,7 @@ PoseGraph readG2o(const std::string& path) {
 }
 
 void writeG2o(const std::string& path, const PoseGraph& graph) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::trunc);
-    if (!out) throw Error("cannot open '" + tmp + "' for writing");
+  writeFileAtomically(path, [&](std::ostream& out) {
     out.precision(17);
     auto writePose = [&out](const Pose3& T) {
       const Eigen::Quaterniond q = T.q.normalized();
@@ -117,19 +116,7 @@ void writeG2o(const std::string& path, const PoseGraph& graph) {
         for (int c = r; c < 6; ++c) out << ' ' << e.g2o_information(r, c);
       out << '\n';
     }
-    out.flush();
-    if (!out) {
-      out.close();
-      std::remove(tmp.c_str());
-      throw Error("error while writing '" + tmp + "'");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw Error("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
-  }
+  });
 }
 
 }  // namespace legslam::io

@@ -1,5 +1,7 @@
 #include "legslam/io/trajectory_io.hpp"
 
+#include "legslam/io/atomic_file.hpp"
+
 #include <Eigen/SVD>
 #include <charconv>
 #include <cmath>
@@ -106,27 +108,6 @@ void expectIncreasing(const std::string& path, size_t line, double stamp, const 
   }
 }
 
-// Writes through path.tmp and renames, so that the final name only ever holds a complete file.
-void writeAtomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error("cannot open '" + tmp + "' for writing");
-    write(out);
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw Error("error while writing '" + tmp + "'");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw Error("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
-  }
-}
-
 void expectFinite(const std::string& path, const Trajectory& trajectory) {
   for (size_t i = 0; i < trajectory.size(); ++i) {
     const StampedPose& p = trajectory[i];
@@ -161,7 +142,7 @@ Trajectory readTum(const std::string& path) {
 
 void writeTum(const std::string& path, const Trajectory& trajectory) {
   expectFinite(path, trajectory);
-  writeAtomically(path, [&](std::ostream& out) {
+  writeFileAtomically(path, [&](std::ostream& out) {
     out << "# t tx ty tz qx qy qz qw\n";
     for (const StampedPose& p : trajectory) {
       const double values[8] = {p.t,          p.pose.t.x(), p.pose.t.y(), p.pose.t.z(),
@@ -204,7 +185,7 @@ Trajectory readKitti(const std::string& path, const std::vector<double>& stamps)
 
 void writeKitti(const std::string& path, const Trajectory& trajectory) {
   expectFinite(path, trajectory);
-  writeAtomically(path, [&](std::ostream& out) {
+  writeFileAtomically(path, [&](std::ostream& out) {
     for (const StampedPose& p : trajectory) {
       const Eigen::Matrix<double, 3, 4> m = p.pose.matrix().topRows<3>();
       for (int r = 0; r < 3; ++r)
@@ -227,7 +208,7 @@ std::vector<double> readTimes(const std::string& path) {
 void writeTimes(const std::string& path, const std::vector<double>& stamps) {
   for (double s : stamps)
     if (!std::isfinite(s)) throw Error("not writing '" + path + "': a stamp is not finite");
-  writeAtomically(path, [&](std::ostream& out) {
+  writeFileAtomically(path, [&](std::ostream& out) {
     for (double s : stamps) out << formatDouble(s) << '\n';
   });
 }

@@ -39,47 +39,6 @@ double msSince(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
-/// Mixes a packed voxel key so that tsl::robin_map's power-of-two buckets see all of its bits.
-struct VoxelKeyMix {
-  size_t operator()(int64_t k) const {
-    uint64_t x = static_cast<uint64_t>(k);
-    x ^= x >> 33;
-    x *= 0xff51afd7ed558ccdULL;
-    x ^= x >> 33;
-    return static_cast<size_t>(x);
-  }
-};
-
-/// Packs integer voxel coordinates (21 bits each) into one key.
-int64_t packVoxel(double x, double y, double z, double leaf) {
-  const int64_t ix = static_cast<int64_t>(std::floor(x / leaf)) & 0x1FFFFF;
-  const int64_t iy = static_cast<int64_t>(std::floor(y / leaf)) & 0x1FFFFF;
-  const int64_t iz = static_cast<int64_t>(std::floor(z / leaf)) & 0x1FFFFF;
-  return (ix << 42) | (iy << 21) | iz;
-}
-
-/// Voxel average of x y z intensity points, in first-seen voxel order (deterministic).
-std::vector<Eigen::Vector4f> voxelDownsample4(const std::vector<Eigen::Vector4f>& points, double leaf) {
-  struct Acc {
-    Eigen::Vector4d sum{Eigen::Vector4d::Zero()};
-    int n = 0;
-  };
-  tsl::robin_map<int64_t, size_t, VoxelKeyMix> index;
-  index.reserve(points.size() / 4);
-  std::vector<Acc> acc;
-  for (const Eigen::Vector4f& p : points) {
-    auto [it, inserted] = index.try_emplace(packVoxel(p.x(), p.y(), p.z(), leaf), acc.size());
-    if (inserted) acc.emplace_back();
-    Acc& a = acc[it->second];
-    a.sum += p.cast<double>();
-    ++a.n;
-  }
-  std::vector<Eigen::Vector4f> out;
-  out.reserve(acc.size());
-  for (const Acc& a : acc) out.push_back((a.sum / a.n).cast<float>());
-  return out;
-}
-
 /// Rotation taking the measured specific-force direction to world +z (gravity along -z).
 Eigen::Quaterniond gravityAlignment(const Eigen::Vector3d& acc_mean) {
   return Eigen::Quaterniond::FromTwoVectors(acc_mean.normalized(), Eigen::Vector3d::UnitZ());
@@ -172,14 +131,14 @@ struct Estimator::Impl {
       if (r < rmin || r > rmax) continue;
       pts.emplace_back(p.x, p.y, p.z, p.intensity);
     }
-    return voxelDownsample4(pts, config.map.map_leaf);
+    return voxelDownsample(pts, config.map.map_leaf);
   }
 
   void rebuildLocalMap() {
     const Eigen::Vector3d here = last_pose.t;
     const double newest = keyframes.empty() ? 0.0 : keyframes.back().t;
     const double cell = std::max(1e-3, config.map.keyframe_density);
-    tsl::robin_map<int64_t, int, VoxelKeyMix> by_cell;  // newest keyframe per density cell
+    tsl::robin_map<uint64_t, int, VoxelKeyHash> by_cell;  // newest keyframe per density cell
     std::vector<int> chosen;
     for (int i = static_cast<int>(keyframes.size()) - 1; i >= 0; --i) {
       const Pose3 x = smoother.pose(i);
@@ -188,7 +147,9 @@ struct Estimator::Impl {
         continue;
       }
       if ((x.t - here).norm() > config.map.radius) continue;
-      if (by_cell.try_emplace(packVoxel(x.t.x(), x.t.y(), x.t.z(), cell), i).second) chosen.push_back(i);
+      if (by_cell.try_emplace(voxelKey(x.t.cast<float>(), static_cast<float>(1.0 / cell)), i).second) {
+        chosen.push_back(i);
+      }
     }
     std::sort(chosen.begin(), chosen.end());
     std::vector<Eigen::Vector3f> edges, planes;
@@ -525,7 +486,7 @@ std::vector<Eigen::Vector4f> Estimator::globalMap() const {
       all.emplace_back(w.x(), w.y(), w.z(), p.w());
     }
   }
-  return voxelDownsample4(all, impl_->config.map.map_leaf);
+  return voxelDownsample(all, impl_->config.map.map_leaf);
 }
 
 const EstimatorDiagnostics& Estimator::diagnostics() const {

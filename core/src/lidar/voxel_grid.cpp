@@ -7,9 +7,7 @@
 
 namespace legslam {
 
-namespace {
-// 21 bits per axis: +-1M voxels, i.e. +-200 km at 0.2 m.
-inline uint64_t voxelKey(const Eigen::Vector3f& p, float inv_leaf) {
+uint64_t voxelKey(const Eigen::Vector3f& p, float inv_leaf) {
   constexpr int64_t kOffset = 1 << 20;
   constexpr uint64_t kMask = (1u << 21) - 1;
   const auto ix = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.x() * inv_leaf)) + kOffset) & kMask;
@@ -18,40 +16,42 @@ inline uint64_t voxelKey(const Eigen::Vector3f& p, float inv_leaf) {
   return (ix << 42) | (iy << 21) | iz;
 }
 
-// std::hash of an integer is the identity; robin_map keeps the low bits, which would hold only z. Mix first.
-struct VoxelKeyHash {
-  size_t operator()(uint64_t k) const {
-    k ^= k >> 33;
-    k *= 0xff51afd7ed558ccdULL;
-    k ^= k >> 33;
-    return static_cast<size_t>(k);
-  }
-};
-}  // namespace
-
-std::vector<Eigen::Vector3f> voxelDownsample(const std::vector<Eigen::Vector3f>& pts, double leaf) {
+namespace {
+/// Centroid of each voxel (over all N coordinates of the point; the first three pick the voxel).
+template <int N>
+std::vector<Eigen::Matrix<float, N, 1>> voxelAverage(const std::vector<Eigen::Matrix<float, N, 1>>& pts, double leaf) {
   if (leaf <= 0.0) return pts;
   const float inv_leaf = static_cast<float>(1.0 / leaf);
   tsl::robin_map<uint64_t, uint32_t, VoxelKeyHash> slot_of;
   slot_of.reserve(pts.size() / 2 + 16);
-  std::vector<Eigen::Vector3d> sum;  // double sums: centroids stay exact for far-away points
+  std::vector<Eigen::Matrix<double, N, 1>> sum;  // double sums: centroids stay exact for far-away points
   std::vector<uint32_t> count;
   sum.reserve(pts.size() / 2 + 16);
   count.reserve(pts.size() / 2 + 16);
   for (const auto& p : pts) {
     if (!p.allFinite()) continue;
-    auto [it, inserted] = slot_of.try_emplace(voxelKey(p, inv_leaf), static_cast<uint32_t>(sum.size()));
+    const Eigen::Vector3f xyz = p.template head<3>();
+    auto [it, inserted] = slot_of.try_emplace(voxelKey(xyz, inv_leaf), static_cast<uint32_t>(sum.size()));
     if (inserted) {
-      sum.push_back(p.cast<double>());
+      sum.push_back(p.template cast<double>());
       count.push_back(1);
     } else {
-      sum[it->second] += p.cast<double>();
+      sum[it->second] += p.template cast<double>();
       ++count[it->second];
     }
   }
-  std::vector<Eigen::Vector3f> out(sum.size());
-  for (size_t i = 0; i < sum.size(); ++i) out[i] = (sum[i] / count[i]).cast<float>();
+  std::vector<Eigen::Matrix<float, N, 1>> out(sum.size());
+  for (size_t i = 0; i < sum.size(); ++i) out[i] = (sum[i] / count[i]).template cast<float>();
   return out;
+}
+}  // namespace
+
+std::vector<Eigen::Vector3f> voxelDownsample(const std::vector<Eigen::Vector3f>& pts, double leaf) {
+  return voxelAverage<3>(pts, leaf);
+}
+
+std::vector<Eigen::Vector4f> voxelDownsample(const std::vector<Eigen::Vector4f>& xyzi, double leaf) {
+  return voxelAverage<4>(xyzi, leaf);
 }
 
 std::vector<Eigen::Vector3f> cropRange(const std::vector<Eigen::Vector3f>& pts, double min_range, double max_range) {
