@@ -33,21 +33,14 @@ class EndToEnd : public ::testing::Test {
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
-  /// Runs once per (mode, tag); later calls reuse the summary unless fresh is asked for.
-  static nlohmann::json run(const std::string& mode, const std::string& extra_config = "", bool fresh = false) {
-    const fs::path out = dir_ / ("run_" + mode + (extra_config.empty() ? "" : "_x"));
+  /// Runs once per (mode, extra arguments); later calls reuse the summary unless fresh is asked for.
+  static nlohmann::json run(const std::string& mode, const std::string& extra_args = "", bool fresh = false) {
+    const fs::path out = dir_ / ("run_" + mode + (extra_args.empty() ? "" : "_x"));
     if (!fresh && fs::exists(out / "summary.json")) return readJson(out / "summary.json");
-    std::string config = (dir_ / "sim" / "config.yaml").string();
-    if (!extra_config.empty()) {
-      const fs::path patched = dir_ / "patched.yaml";
-      std::ifstream in(config);
-      std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-      std::ofstream(patched) << text << extra_config;
-      config = patched.string();
-    }
     const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() +
-                            " --config " + config + " --out " + out.string() + " --mode " + mode + " --gt " +
-                            (dir_ / "sim" / "ground_truth.tum").string() + " --quiet";
+                            " --config " + (dir_ / "sim" / "config.yaml").string() + " --out " + out.string() +
+                            " --mode " + mode + " --gt " + (dir_ / "sim" / "ground_truth.tum").string() +
+                            " --quiet " + extra_args;
     EXPECT_EQ(sh(cmd), 0) << cmd;
     return readJson(out / "summary.json");
   }
@@ -109,6 +102,15 @@ TEST_F(EndToEnd, MissingLegOdometryDegradesToTheBaseline) {
   const auto b = legslam::io::readTum((out / "trajectory.tum").string());
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_LT((a[i].pose.t - b[i].pose.t).norm(), 1e-9) << i;
+}
+
+TEST_F(EndToEnd, NineAxisImuOrientationInitializesAsWell) {
+  // The simulator publishes an AHRS-like orientation; initializing roll/pitch from it must work as well as
+  // gravity alignment from the accelerometer (6-axis).
+  const auto s = run("off", "--set imu.use_orientation=true");
+  EXPECT_TRUE(s["completed"].get<bool>());
+  const double path = s["metrics"]["path_length_m"].get<double>();
+  EXPECT_LT(s["metrics"]["ate_rmse"].get<double>(), 0.01 * path);
 }
 
 TEST_F(EndToEnd, SameInputSameAnswer) {
