@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -113,6 +114,7 @@ class Section {
   void done() const {
     if (!node_ || !node_.IsMap()) return;
     for (const auto& kv : node_) {
+      if (!kv.first.IsScalar()) fail("", "expected key names, found a key that is a list or mapping");
       const std::string key = kv.first.as<std::string>();
       if (!seen_.count(key)) fail(key, "unknown key (see docs/config.md for the schema)");
     }
@@ -338,7 +340,11 @@ RunConfig parseConfig(const std::string& yaml_text, const std::string& source,
   c.source = source;
   if (root && !root.IsNull()) {
     if (!root.IsMap()) throw Error(source + ": expected a YAML mapping of sections (topics, lidar, imu, ...)");
-    readConfig(root, source, c);
+    try {
+      readConfig(root, source, c);
+    } catch (const YAML::Exception& ex) {  // anything the key-by-key checks did not name
+      throw Error(source + ": " + ex.what());
+    }
   }
   return c;
 }
@@ -351,13 +357,35 @@ RunConfig loadConfig(const std::string& path, const std::vector<std::string>& ov
   return parseConfig(ss.str(), path, overrides);
 }
 
+namespace {
+/// A YAML double-quoted scalar that reads back as `s` (quotes, backslashes and control characters escaped).
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof(buf), "\\x%02x", u);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+}  // namespace
+
 std::string dumpConfig(const RunConfig& c) {
   const EstimatorConfig& e = c.estimator;
   std::ostringstream o;
   o.precision(10);
-  o << "topics:\n  lidar: \"" << c.topics.lidar << "\"\n  imu: \"" << c.topics.imu << "\"\n  leg_odometry: \""
-    << c.topics.leg_odometry << "\"\n  joint_states: \"" << c.topics.joint_states << "\"\n  foot_contacts: \""
-    << c.topics.foot_contacts << "\"\n  ground_truth: \"" << c.topics.ground_truth << "\"\n";
+  o << "topics:\n  lidar: " << quoted(c.topics.lidar) << "\n  imu: " << quoted(c.topics.imu)
+    << "\n  leg_odometry: " << quoted(c.topics.leg_odometry) << "\n  joint_states: " << quoted(c.topics.joint_states)
+    << "\n  foot_contacts: " << quoted(c.topics.foot_contacts) << "\n  ground_truth: " << quoted(c.topics.ground_truth)
+    << "\n";
   o << "extrinsics:\n  lidar: " << poseYaml(e.extrinsics.base_lidar) << "\n  imu: " << poseYaml(e.extrinsics.base_imu)
     << "\n";
   o << "lidar:\n  rings: " << e.lidar.rings << "\n  columns: " << e.lidar.columns << "\n  vertical_fov_deg: ["
@@ -369,8 +397,8 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  use_orientation: " << (e.imu.use_orientation ? "true" : "false") << "\n  init_window: " << e.imu.init_window
     << "\n  max_gap: " << e.imu.max_gap << "\n  bias_prior_acc_sigma: " << e.imu.bias_prior_acc_sigma
     << "\n  bias_prior_gyro_sigma: " << e.imu.bias_prior_gyro_sigma << "\n";
-  o << "robot:\n  urdf: \"" << c.robot.urdf << "\"\n  foot_links: [";
-  for (size_t i = 0; i < c.robot.foot_links.size(); ++i) o << (i ? ", " : "") << c.robot.foot_links[i];
+  o << "robot:\n  urdf: " << quoted(c.robot.urdf) << "\n  foot_links: [";
+  for (size_t i = 0; i < c.robot.foot_links.size(); ++i) o << (i ? ", " : "") << quoted(c.robot.foot_links[i]);
   o << "]\n";
   o << "features:\n  curvature_half_window: " << e.features.curvature_half_window
     << "\n  edge_threshold: " << e.features.edge_threshold << "\n  surf_threshold: " << e.features.surf_threshold

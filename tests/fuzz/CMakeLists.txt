@@ -28,3 +28,11 @@ $<TARGET_FILE:fuzz_${_t}> -max_total_time=${LEGSLAM_FUZZ_SECONDS} -timeout=10 -r
     set_tests_properties(fuzz_run.${_t} PROPERTIES TIMEOUT 120)
   endif()
 endforeach()
+
+# The short libFuzzer runs in the ordinary (GCC) suite: scripts/fuzz builds build-fuzz/ with Clang the first
+# time (minutes, through the build lock; seconds afterwards) and fuzzes each target 3 s. Skipped when Clang
+# or libFuzzer is missing. Not added to the sanitized or fuzz builds themselves.
+if(NOT LEGSLAM_FUZZ AND NOT LEGSLAM_SANITIZE)
+  add_test(NAME fuzz_libfuzzer COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz --ctest --seconds 3)
+  set_tests_properties(fuzz_libfuzzer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 3600)
+endif()

@@ -1,6 +1,7 @@
 // Runs a fuzz target without libFuzzer (any compiler, also under ASan+UBSan): every corpus file given on
 // the command line (files or directories), then `--mutations N` deterministic mutations of each (byte
 // flips, inserted and erased blocks, truncations; fixed seed). Exit 0 when no input crashed.
+// --save-last FILE writes each input to FILE before running it (after a crash, FILE is the culprit).
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -21,7 +22,13 @@ std::vector<uint8_t> readFile(const std::filesystem::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-void run(const std::vector<uint8_t>& bytes) { LLVMFuzzerTestOneInput(bytes.data(), bytes.size()); }
+const char* g_save_path = nullptr;  // --save-last: each input is written here first, to find a crashing one
+
+void run(const std::vector<uint8_t>& bytes) {
+  if (g_save_path) std::ofstream(g_save_path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()),
+                                                                      static_cast<std::streamsize>(bytes.size()));
+  LLVMFuzzerTestOneInput(bytes.data(), bytes.size());
+}
 
 std::vector<uint8_t> mutate(std::vector<uint8_t> b, std::mt19937& rng) {
   const int kind = static_cast<int>(rng() % 5);
@@ -57,6 +64,8 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--mutations" && i + 1 < argc) {
       mutations = std::strtoul(argv[++i], nullptr, 10);
+    } else if (a == "--save-last" && i + 1 < argc) {
+      g_save_path = argv[++i];
     } else if (std::filesystem::is_directory(a)) {
       for (const auto& e : std::filesystem::directory_iterator(a))
         if (e.is_regular_file()) files.push_back(e.path());
