@@ -37,7 +37,11 @@ std::string fmt(double v) {
   return buf;
 }
 
-std::string vec3(const Eigen::Vector3d& v) { return "[" + fmt(v.x()) + ", " + fmt(v.y()) + ", " + fmt(v.z()) + "]"; }
+std::string vec3(const Eigen::Vector3d& v) {
+  char buf[96];  // one snprintf: GCC 12's -Wrestrict misfires on chained std::string operator+ here
+  std::snprintf(buf, sizeof(buf), "[%.9g, %.9g, %.9g]", v.x(), v.y(), v.z());
+  return buf;
+}
 
 void writeTumLine(std::FILE* f, double t, const Pose3& T) {
   const Eigen::Quaterniond q = T.q.normalized();
