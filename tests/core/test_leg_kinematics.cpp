@@ -91,7 +91,7 @@ struct WalkResult {
   KinematicOdometryStats stats;
   size_t true_slips = 0;
   int coasting = 0;
-  double max_verr = 0, t_verr = 0;
+  double max_verr = 0;  ///< largest velocity disagreement of an anchoring foot, m/s
 };
 
 /// Walks the oval for `duration` s at 200 Hz: ideal IMU from the trajectory, joints and contact forces from
@@ -123,7 +123,7 @@ WalkResult walk(const sim::LegSimConfig& leg_cfg, double duration, const Kinemat
     prev = s.pose.t;
     r.coasting += step.coasting;
     for (const FootStatus& f : step.feet) {
-      if (f.contact && f.velocity_error.norm() > r.max_verr) { r.max_verr = f.velocity_error.norm(); r.t_verr = t; }
+      if (f.anchoring) r.max_verr = std::max(r.max_verr, f.velocity_error.norm());
     }
   }
   r.stats = odo.stats();
@@ -134,8 +134,8 @@ WalkResult walk(const sim::LegSimConfig& leg_cfg, double duration, const Kinemat
 TEST(KinematicOdometry, TracksCleanTrotWithoutSlipFlags) {
   const WalkResult r = walk(sim::LegSimConfig{}, 60.0, KinematicOdometryConfig{});
   RecordProperty("max_error_m", std::to_string(r.max_error));
-  std::printf("clean trot: path %.1f m, max error %.4f m, final %.4f m, switches %zu, coasting %d verr %.3f at %.2f\n", r.path,
-              r.max_error, r.final_error, r.stats.contact_switches, r.coasting, r.max_verr, r.t_verr);
+  std::printf("clean trot: path %.1f m, max error %.4f m, final %.4f m, switches %zu, coasting %d, max velocity disagreement %.3f m/s\n",
+              r.path, r.max_error, r.final_error, r.stats.contact_switches, r.coasting, r.max_verr);
   EXPECT_GT(r.path, 30.0);
   // Ideal joints and IMU: stance anchoring is exact; what remains is the IMU coasting through each handover
   // (make_time + settle_time, 30 ms per step) and the attitude filter: measured 2.4 mm over 51 m. 1 cm bound.

@@ -37,7 +37,13 @@ void KinematicOdometry::initializeAttitude(const Eigen::Vector3d& acc_base) {
 void KinematicOdometry::addImu(const ImuSample& s) {
   ++stats_.imu;
   const Eigen::Matrix3d R_bi = config_.base_imu.R();
-  const Eigen::Vector3d acc = R_bi * s.acc, gyro = R_bi * s.gyro;
+  const Eigen::Vector3d acc = R_bi * s.acc, gyro_raw = R_bi * s.gyro;
+  // Standing still on fixed stance feet the body cannot turn: the gyro then reads its bias.
+  if (static_ && config_.gyro_bias_time > 0 && std::isfinite(last_imu_t_) && s.t > last_imu_t_ &&
+      (gyro_raw - gyro_bias_).norm() < config_.static_gyro) {
+    gyro_bias_ += std::min(1.0, (s.t - last_imu_t_) / config_.gyro_bias_time) * (gyro_raw - gyro_bias_);
+  }
+  const Eigen::Vector3d gyro = gyro_raw - gyro_bias_;
   if (!attitude_ready_) initializeAttitude(acc);
   if (std::isfinite(last_imu_t_) && s.t > last_imu_t_) {
     const double dt = s.t - last_imu_t_;
@@ -78,7 +84,8 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
   KinematicStep step;
   step.feet.resize(feet.size());
   Eigen::Vector3d disp_sum = Eigen::Vector3d::Zero(), vel_sum = Eigen::Vector3d::Zero();
-  double w_sum = 0.0;
+  Eigen::Vector3d slip_disp_sum = Eigen::Vector3d::Zero(), slip_vel_sum = Eigen::Vector3d::Zero();
+  double w_sum = 0.0, slip_w_sum = 0.0;
   for (size_t i = 0; i < feet.size(); ++i) {
     FootMemory& m = memory_[i];
     FootStatus& st = step.feet[i];
@@ -119,23 +126,44 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
       }
       const double r = err / config_.slip_velocity;
       st.weight = force_q / (1.0 + r * r);
+      const Eigen::Vector3d d_i = R_prev * m.p_base_prev - R * feet[i].p_base;
       if (!slip_now) {
         st.anchoring = true;
         ++step.anchoring_feet;
-        disp_sum += st.weight * (R_prev * m.p_base_prev - R * feet[i].p_base);
+        disp_sum += st.weight * d_i;
         vel_sum += st.weight * v_implied;
         w_sum += st.weight;
+      } else {
+        slip_disp_sum += st.weight * d_i;
+        slip_vel_sum += st.weight * v_implied;
+        slip_w_sum += st.weight;
       }
     }
     m.was_contact = st.contact;
     m.p_base_prev = feet[i].p_base;
   }
 
+  // Static: every stance foot anchoring and not moving in the base frame.
+  bool still = step.anchoring_feet > 0 && step.anchoring_feet == step.stance_feet;
+  for (size_t i = 0; i < feet.size() && still; ++i) {
+    if (!step.feet[i].contact) continue;
+    const Eigen::Vector3d v = feet[i].has_velocity ? feet[i].v_base : Eigen::Vector3d::Zero();
+    if (v.norm() > config_.static_foot_velocity) still = false;
+  }
+  if (!still) static_since_ = std::numeric_limits<double>::quiet_NaN();
+  else if (std::isnan(static_since_)) static_since_ = t;
+  static_ = still && t - static_since_ >= config_.static_hold_time;
   Eigen::Vector3d disp;
   const Eigen::Vector3d v_before = v_world_;
   if (w_sum > 0) {
     disp = disp_sum / w_sum;
     v_world_ = vel_sum / w_sum;
+  } else if (slip_w_sum > 0) {
+    // Every settled stance foot is flagged: their kinematics, down-weighted in the covariance, still beat
+    // dead-reckoning on the accelerometer.
+    disp = slip_disp_sum / slip_w_sum;
+    v_world_ = slip_vel_sum / slip_w_sum;
+    w_sum = config_.min_weight;
   } else {
     disp = v_pred * dt;  // flight phase, all feet slipping or settling: coast on the IMU
     v_world_ = v_pred;

@@ -4,7 +4,8 @@
 // that feed the kinematic lane exactly like the gait controller's odometry would.
 //
 //   * attitude: gyro integration with a small accelerometer tilt correction (complementary filter); the
-//     odom frame is gravity-aligned, yaw starts at 0 (or at setInitialPose);
+//     odom frame is gravity-aligned, yaw starts at 0 (or at setInitialPose); the gyro bias is learnt while
+//     the robot stands still on its stance feet (the body cannot turn then);
 //   * position by stance-foot anchoring: a stance foot does not move in the world, so between two samples
 //     the base moves by R_prev * p_foot_prev - R * p_foot (world frame); stance feet are averaged with
 //     contact-quality weights; with no usable stance foot the base coasts on the IMU-predicted velocity;
@@ -35,6 +36,11 @@ struct KinematicOdometryConfig {
   double tilt_gain = 0.5;         ///< 1/s, accelerometer correction of roll/pitch (0 = gyro only)
   double tilt_accept = 0.15;      ///< the correction is used while | |a| / g - 1 | stays below this
   double accel_filter_time = 0.1; ///< s, low-pass of the body acceleration removed from the accelerometer
+  double gyro_bias_time = 0.0;    ///< s, gyro bias learnt while standing still with this time constant (0 = off:
+                                  ///< on the simulated trot it mistook slow body turns for bias)
+  double static_foot_velocity = 0.01;  ///< m/s, stance feet slower than this in the base frame mean standing
+  double static_gyro = 0.05;      ///< rad/s, and the bias-corrected gyro must stay below this
+  double static_hold_time = 0.5;  ///< s, standing must last this long before the bias is learnt
   double settle_time = 0.02;      ///< s after touchdown before a foot anchors the base
   double slip_velocity = 0.35;    ///< m/s, stance-foot velocity disagreement flagged as a slip
   double velocity_blend_time = 0.2;  ///< s, the IMU-propagated reference velocity follows the legs this slowly
@@ -118,6 +124,9 @@ class KinematicOdometry {
   Eigen::Quaterniond q_prev_{Eigen::Quaterniond::Identity()};  ///< attitude at the previous joint sample
   Eigen::Vector3d p_world_base_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d v_world_{Eigen::Vector3d::Zero()};
+  Eigen::Vector3d gyro_bias_{Eigen::Vector3d::Zero()};   ///< base frame
+  double static_since_ = std::numeric_limits<double>::quiet_NaN();
+  bool static_ = false;                                     ///< the last joint sample found the robot standing
   Eigen::Vector3d v_ref_{Eigen::Vector3d::Zero()};        ///< IMU-propagated body velocity, world
   Eigen::Vector3d a_kin_world_{Eigen::Vector3d::Zero()};  ///< filtered body acceleration, world
   Eigen::Vector3d omega_base_{Eigen::Vector3d::Zero()};
