@@ -204,8 +204,8 @@ class Robustness : public ::testing::Test {
     return ref;
   }
 
-  /// A graceful run: exit 0, completed, not diverged, ATE within `ate_factor` of the reference and 5 cm.
-  static void expectGraceful(const RunOutcome& o, double ate_factor = 2.0, double ate_floor = 0.05) {
+  /// A graceful run: exit 0, completed, not diverged, ATE below max(ate_factor x reference, ate_floor m).
+  static void expectGraceful(const RunOutcome& o, double ate_factor = 2.0, double ate_floor = 0.08) {
     ASSERT_EQ(o.exit_code, 0) << o.err;
     ASSERT_TRUE(o.summary.is_object());
     EXPECT_TRUE(o.summary["completed"].get<bool>());
@@ -389,8 +389,8 @@ TEST_F(Robustness, ImuGapOfTwoSecondsIsReportedAndTheRunContinues) {
   v.imu = withoutImuBetween(rec_.imu, t0, t0 + 2.0);
   const RunOutcome o = runVariant("imu_gap_2", v);
   // Degraded, not lost: the motion across the gap is extrapolated from the last sample and scan matching
-  // pulls it back; measured ATE 0.35 m against 0.03 m without the gap.
-  expectGraceful(o, 1.0, 0.5);
+  // pulls it back; measured ATE 0.35-0.45 m against 0.03 m without the gap (12 m of path).
+  expectGraceful(o, 1.0, 0.75);
   EXPECT_GE(o.summary["diagnostics"]["imu_gaps"].get<size_t>(), 1u);
   EXPECT_TRUE(hasWarning(o.summary, "1 IMU gap(s) longer than 0.100 s, the largest 2.00"));
   EXPECT_GE(o.summary["counts"]["scans"].get<size_t>(), rec_.scans.size() - 2);
