@@ -194,6 +194,18 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     Section s = top.child("robot");
     s.get("urdf", c.robot.urdf);
     s.get("foot_links", c.robot.foot_links);
+    // FK leg odometry (kinematic.source: joints)
+    s.get("base_link", c.robot.base_link);
+    s.get("joint_names", c.robot.joint_names);
+    s.get("contact_flags", c.robot.contact_flags);
+    KinematicOdometryConfig& fk = c.robot.fk;
+    s.getPositive("contact_make_force", fk.contact.make_force);
+    s.getNonNegative("contact_break_force", fk.contact.break_force);
+    if (fk.contact.break_force > fk.contact.make_force) s.fail("contact_break_force", "expected <= contact_make_force");
+    s.getNonNegative("contact_time", fk.contact.make_time);
+    fk.contact.break_time = fk.contact.make_time;
+    s.getPositive("slip_velocity", fk.slip_velocity);
+    s.getNonNegative("tilt_gain", fk.tilt_gain);
     s.done();
     if (!c.robot.urdf.empty() && !source.empty()) {
       const std::filesystem::path p(c.robot.urdf);
@@ -292,6 +304,10 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.get("time_offset", e.kinematic.buffer.time_offset);
     s.getPositive("max_gap", e.kinematic.buffer.max_gap);
     s.getPositive("reset_jump", e.kinematic.buffer.reset_jump);
+    s.get("source", c.robot.leg_odometry_source);  // FK leg odometry: controller | joints
+    if (c.robot.leg_odometry_source != "controller" && c.robot.leg_odometry_source != "joints") {
+      s.fail("source", "expected controller or joints, got '" + c.robot.leg_odometry_source + "'");
+    }
     s.done();
   }
   top.done();
@@ -400,6 +416,14 @@ std::string dumpConfig(const RunConfig& c) {
   o << "robot:\n  urdf: " << quoted(c.robot.urdf) << "\n  foot_links: [";
   for (size_t i = 0; i < c.robot.foot_links.size(); ++i) o << (i ? ", " : "") << quoted(c.robot.foot_links[i]);
   o << "]\n";
+  // FK leg odometry keys
+  o << "  base_link: " << quoted(c.robot.base_link) << "\n  joint_names: [";
+  for (size_t i = 0; i < c.robot.joint_names.size(); ++i) o << (i ? ", " : "") << quoted(c.robot.joint_names[i]);
+  o << "]\n  contact_flags: " << (c.robot.contact_flags ? "true" : "false")
+    << "\n  contact_make_force: " << c.robot.fk.contact.make_force
+    << "\n  contact_break_force: " << c.robot.fk.contact.break_force
+    << "\n  contact_time: " << c.robot.fk.contact.make_time << "\n  slip_velocity: " << c.robot.fk.slip_velocity
+    << "\n  tilt_gain: " << c.robot.fk.tilt_gain << "\n";
   o << "features:\n  curvature_half_window: " << e.features.curvature_half_window
     << "\n  edge_threshold: " << e.features.edge_threshold << "\n  surf_threshold: " << e.features.surf_threshold
     << "\n  sectors_per_ring: " << e.features.sectors_per_ring << "\n  edges_per_sector: " << e.features.edges_per_sector
@@ -435,7 +459,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  elevation_priors: " << (e.kinematic.elevation_priors ? "true" : "false")
     << "\n  elevation_prior_sigma: " << e.kinematic.elevation_prior_sigma
     << "\n  time_offset: " << e.kinematic.buffer.time_offset << "\n  max_gap: " << e.kinematic.buffer.max_gap
-    << "\n  reset_jump: " << e.kinematic.buffer.reset_jump << "\n";
+    << "\n  reset_jump: " << e.kinematic.buffer.reset_jump << "\n  source: " << c.robot.leg_odometry_source << "\n";
   return o.str();
 }
 

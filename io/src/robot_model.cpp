@@ -195,4 +195,35 @@ Pose3 RobotModel::linkPose(const std::string& link, const JointState& js) const 
   return toPose(f);
 }
 
+
+LegOdometryFromJoints::LegOdometryFromJoints(RobotModel model, const KinematicOdometryConfig& config,
+                                             bool use_contact_flags)
+    : model_(std::move(model)),
+      odometry_(config, model_.footNames().size()),
+      use_flags_(use_contact_flags),
+      contacts_(model_.footNames().size()) {}
+
+void LegOdometryFromJoints::addFootContacts(const JointState& js) {
+  const std::vector<std::string>& feet = model_.footNames();
+  for (size_t i = 0; i < js.names.size(); ++i) {
+    for (size_t f = 0; f < feet.size(); ++f) {
+      if (js.names[i] != feet[f]) continue;
+      FootContact c;
+      if (i < js.effort.size()) c.force = js.effort[i];
+      if ((use_flags_ || !std::isfinite(c.force)) && i < js.position.size()) c.flag = js.position[i] > 0.5;
+      contacts_[f] = c;
+    }
+  }
+}
+
+std::optional<LegOdometry> LegOdometryFromJoints::addJointState(const JointState& js) {
+  std::vector<FootContact> c;
+  c.reserve(contacts_.size());
+  for (const auto& fc : contacts_) {
+    if (!fc) return std::nullopt;
+    c.push_back(*fc);
+  }
+  return odometry_.addFeet(js.t, model_.feet(js), c).odometry;
+}
+
 }  // namespace legslam::io

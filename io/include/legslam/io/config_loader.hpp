@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "legslam/core/estimator/estimator_config.hpp"
+#include "legslam/core/kinematic/kinematic_odometry.hpp"
 #include "legslam/io/bag_reader.hpp"
 
 namespace legslam::io {
@@ -13,6 +14,14 @@ namespace legslam::io {
 struct RobotConfig {
   std::string urdf;                     ///< path (relative paths are resolved against the config file)
   std::vector<std::string> foot_links;  ///< foot link names in the URDF
+  // --- FK leg odometry from raw joints (kinematic.source: joints) ---
+  std::string base_link = "base_link";   ///< URDF link of the base frame
+  std::vector<std::string> joint_names;  ///< URDF joint order of joint-state arrays that carry no names
+  bool contact_flags = false;            ///< use the foot_contacts flag (position) instead of force hysteresis
+  KinematicOdometryConfig fk;            ///< contact thresholds, slip threshold, ...
+  /// "controller": the gait controller's nav_msgs/Odometry (topics.leg_odometry); "joints": legslam's FK
+  /// odometry from topics.joint_states + topics.foot_contacts + IMU through the URDF.
+  std::string leg_odometry_source = "controller";
 };
 
 struct RunConfig {

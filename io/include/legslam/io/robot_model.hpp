@@ -9,9 +9,11 @@
 // Joint values are matched by name: JointState::names are URDF joint names. A JointState without names is
 // read in the order of `joint_names` given at load time (the order of the robot's joint-state arrays).
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "legslam/core/kinematic/kinematic_odometry.hpp"
 #include "legslam/core/kinematic/leg_kinematics.hpp"
 #include "legslam/core/math/pose3.hpp"
 
@@ -45,6 +47,30 @@ class RobotModel final : public LegKinematics {
   struct Impl;
   explicit RobotModel(std::shared_ptr<const Impl> impl);
   std::shared_ptr<const Impl> impl_;
+};
+
+
+/// legslam's own leg odometry from a bag's raw topics: joint states through the robot model, foot contacts
+/// (sensor_msgs/JointState, one entry per foot link name: position = 0/1 flag, effort = normal force), IMU.
+/// Each joint state yields one LegOdometry sample (T_odom_base) for Estimator::addLegOdometry.
+class LegOdometryFromJoints {
+ public:
+  /// use_contact_flags: take the contact message's flag (position) instead of running the force hysteresis
+  /// on its effort.
+  LegOdometryFromJoints(RobotModel model, const KinematicOdometryConfig& config, bool use_contact_flags);
+  void addImu(const ImuSample& sample) { odometry_.addImu(sample); }
+  /// Keeps the newest contact state of each foot named in the message (other names are ignored).
+  void addFootContacts(const JointState& contacts);
+  /// FK + contacts -> one odometry sample; nullopt until every foot has had a contact message. Throws
+  /// legslam::Error naming a missing joint.
+  std::optional<LegOdometry> addJointState(const JointState& joints);
+  const KinematicOdometryStats& stats() const { return odometry_.stats(); }
+
+ private:
+  RobotModel model_;
+  KinematicOdometry odometry_;
+  bool use_flags_;
+  std::vector<std::optional<FootContact>> contacts_;
 };
 
 }  // namespace legslam::io
