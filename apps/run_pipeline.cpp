@@ -19,6 +19,7 @@
 #include "legslam/io/imu_checks.hpp"
 #include "legslam/io/metrics_json.hpp"
 #include "legslam/io/point_cloud_files.hpp"
+#include "legslam/io/robot_model.hpp"
 #include "legslam/io/stamp_guard.hpp"
 #include "legslam/io/trajectory_io.hpp"
 
@@ -92,8 +93,25 @@ nlohmann::json runPipeline(const RunRequest& req) {
   Estimator estimator(ec_cfg);
   io::BagTopics topics = req.config.topics;
   if (ec_cfg.kinematic.mode == FusionMode::kOff) topics.leg_odometry.clear();
-  topics.joint_states.clear();   // read by FK from raw joints only
-  topics.foot_contacts.clear();
+  // --- FK leg odometry from raw joints (kinematic.source: joints; io/robot_model.hpp) ---
+  const io::RobotConfig& robot = req.config.robot;
+  std::optional<io::LegOdometryFromJoints> fk;
+  if (robot.leg_odometry_source == "joints" && ec_cfg.kinematic.mode != FusionMode::kOff) {
+    if (topics.joint_states.empty() || topics.foot_contacts.empty() || robot.urdf.empty()) {
+      throw Error(req.config.source +
+                  ": kinematic.source joints needs topics.joint_states, topics.foot_contacts and robot.urdf");
+    }
+    KinematicOdometryConfig fk_config = robot.fk;
+    fk_config.base_imu = ec_cfg.extrinsics.base_imu;
+    fk_config.gravity = ec_cfg.imu.noise.gravity;
+    fk.emplace(io::RobotModel::load(robot.urdf, robot.base_link, robot.foot_links, robot.joint_names), fk_config,
+               robot.contact_flags);
+    topics.leg_odometry.clear();  // the controller's odometry is not used
+  } else {
+    topics.joint_states.clear();
+    topics.foot_contacts.clear();
+  }
+  // --- end FK leg odometry ---
   if (!req.ground_truth_file.empty()) topics.ground_truth.clear();
 
   // Leg odometry is optional: a configured topic that the bag lacks leaves the baseline running.
@@ -124,6 +142,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   const auto add_imu = [&](const ImuSample& s) {
     imu_units.add(s);
     estimator.addImu(s);
+    if (fk) fk->addImu(s);  // FK leg odometry
   };
   const auto add_leg_odometry = [&](const LegOdometry& o) { estimator.addLegOdometry(o); };
   const auto add_scan = [&](const Scan& s) {
@@ -135,6 +154,12 @@ nlohmann::json runPipeline(const RunRequest& req) {
   sink.on_leg_odometry = [&](const LegOdometry& o) { leg_jumps.push(o, o.t, add_leg_odometry); };
   sink.on_scan = [&](const Scan& s) { scan_jumps.push(s, s.stamp, add_scan); };
   sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
+  if (fk) {  // FK leg odometry: joint states become leg-odometry samples
+    sink.on_foot_contacts = [&](const JointState& c) { fk->addFootContacts(c); };
+    sink.on_joint_state = [&](const JointState& js) {
+      if (auto o = fk->addJointState(js)) add_leg_odometry(*o);
+    };
+  }
   sink.on_progress = [&](double fraction) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     progress.update(fraction, last_scan > first_scan ? last_scan - first_scan : 0.0, wall);
@@ -237,6 +262,15 @@ nlohmann::json runPipeline(const RunRequest& req) {
                       {"leg_odometry_resets", d.leg_odometry_resets},
                       {"kinematic_lane_active", d.kinematic_lane_active},
                       {"warnings", d.warnings}};
+  if (fk) {  // FK leg odometry
+    const KinematicOdometryStats& k = fk->stats();
+    j["kinematic_fk"] = {{"source", "joints"},
+                         {"samples", k.samples},
+                         {"slips", k.slips},
+                         {"slip_samples", k.slip_samples},
+                         {"coasting_samples", k.coasting_samples},
+                         {"contact_switches", k.contact_switches}};
+  }
   std::vector<std::string> warnings = pre_warnings;
   warnings.insert(warnings.end(), stats.warnings.begin(), stats.warnings.end());
   warnings.insert(warnings.end(), imu_units.warnings().begin(), imu_units.warnings().end());
