@@ -37,7 +37,13 @@ lines = ["# legslam results", "",
          "Simulated with `legslam sim --seed 1` and the simulator's default error sources (LiDAR ring elevation",
          "bias, LiDAR-IMU misalignment and clock offset, IMU biases, leg-odometry scale/yaw/contact-chain errors).",
          "dz/dxy: loop-closure discrepancy after the translation+yaw start alignment; max abs dz: largest",
-         "elevation error along the whole run; ATE after SE3 Umeyama alignment.", ""]
+         "elevation error along the whole run; ATE after SE3 Umeyama alignment.", "",
+         "Reading the tables: compare each parallel row's max abs dz with the baseline's (the elevation drift",
+         "the kinematic lane is there to remove). The body-frame coupling with the paper's loose sigmas only holds",
+         "while the kinematic lane stays near the LiDAR lane horizontally: its z residual lives in x_k's body frame,",
+         "so a sideways offset times the tilt leaks into it (compare it with the tight-rotation row). dxy is the",
+         "LiDAR lane's own horizontal (yaw) drift, which the kinematic lane does not address by design; its spread",
+         "across the sweeps shows how sensitive that drift is to small changes.", ""]
 for world in ("factory", "cocopark"):
     lines += ["## %s" % world, "", head]
     for mode, label in (("off", "baseline (off)"), ("serial", "serial"), ("parallel", "parallel (world z, default)")):
