@@ -17,6 +17,9 @@ namespace {
 
 std::string where(const std::string& path, int line) { return path + ":" + std::to_string(line) + ": "; }
 
+/// A vertex id must be a whole number that fits an int (casting any other double to int is undefined).
+bool isIntegerId(double v) { return v >= -2147483648.0 && v <= 2147483647.0 && v == std::floor(v); }
+
 std::vector<double> parseNumbers(std::istringstream& in, const std::string& path, int line) {
   std::vector<double> values;
   std::string token;
@@ -60,8 +63,8 @@ PoseGraph readG2o(const std::string& path) {
       if (v.size() != 8)
         throw Error(where(path, line) + "VERTEX_SE3:QUAT expects 8 numbers (id x y z qx qy qz qw), got " +
                     std::to_string(v.size()));
+      if (!isIntegerId(v[0])) throw Error(where(path, line) + "vertex id must be an integer");
       const int id = static_cast<int>(v[0]);
-      if (v[0] != id) throw Error(where(path, line) + "vertex id must be an integer");
       if (!graph.poses.emplace(id, poseFromValues(v, 1, path, line)).second)
         throw Error(where(path, line) + "duplicate vertex id " + std::to_string(id));
     } else if (tag == "EDGE_SE3:QUAT") {
@@ -71,9 +74,9 @@ PoseGraph readG2o(const std::string& path) {
                     "EDGE_SE3:QUAT expects 30 numbers (i j x y z qx qy qz qw and 21 information entries), got " +
                     std::to_string(v.size()));
       PoseGraphEdge e;
+      if (!isIntegerId(v[0]) || !isIntegerId(v[1])) throw Error(where(path, line) + "vertex ids must be integers");
       e.i = static_cast<int>(v[0]);
       e.j = static_cast<int>(v[1]);
-      if (v[0] != e.i || v[1] != e.j) throw Error(where(path, line) + "vertex ids must be integers");
       e.measurement = poseFromValues(v, 2, path, line);
       size_t k = 9;
       for (int r = 0; r < 6; ++r)
