@@ -181,8 +181,8 @@ TEST(IcubWalking, FkLegOdometryFollowsTheViconBase) {
   EXPECT_GT(r.stats.contact_switches, 10u);  // the robot stepped
   // Bound: purely proprioceptive odometry (no Vicon, no vision) over a ~1 m walk with six steps, measured
   // 8.8 cm max / 7.6 cm final (7.6 % of the 1.0 m net displacement). 12 cm leaves ~35 % margin and still
-  // fails for a wrong joint order, foot link
-  // or IMU rotation (an identity or inverted IMU rotation was tried: errors of 1.1 to 1.2 m).
+  // fails for a wrong IMU rotation (identity or inverted were tried: errors of 1.1 to 1.2 m); the joint order
+  // is checked by the foot-distance test above.
   EXPECT_LT(r.max_error, 0.12);
   EXPECT_LT(r.max_z_error, 0.03);  // measured 1.2 cm: the stance anchoring keeps elevation
   EXPECT_LT(r.max_rot_error, 10.0 * M_PI / 180);  // gyro integration with tilt correction: measured 5.9 deg

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "legslam/core/error.hpp"
+#include "legslam/io/config_loader.hpp"
 #include "legslam/io/robot_model.hpp"
 #include "legslam/sim/leg_sim.hpp"
 
@@ -142,6 +143,32 @@ TEST(RobotModel, SimulatedQuadrupedUrdfAgreesWithTheSimulatorsAnalyticLegs) {
       EXPECT_LT((feet[leg].p_base - sim::legForwardKinematics(g, leg, q)).norm(), 1e-9) << leg << " " << trial;
     }
   }
+}
+
+
+TEST(RobotModel, ConfigKeysForFkOdometryReadAndRoundTrip) {
+  const RunConfig c = parseConfig(
+      "robot: {urdf: /r.urdf, foot_links: [a, b], base_link: trunk, joint_names: [j1, j2], contact_flags: true,\n"
+      "        contact_make_force: 150, contact_break_force: 120, contact_time: 0.02, slip_velocity: 0.5}\n"
+      "kinematic: {source: joints}\n",
+      "test.yaml");
+  EXPECT_EQ(c.robot.leg_odometry_source, "joints");
+  EXPECT_EQ(c.robot.base_link, "trunk");
+  EXPECT_EQ(c.robot.joint_names, (std::vector<std::string>{"j1", "j2"}));
+  EXPECT_TRUE(c.robot.contact_flags);
+  EXPECT_DOUBLE_EQ(c.robot.fk.contact.make_force, 150.0);
+  EXPECT_DOUBLE_EQ(c.robot.fk.contact.break_force, 120.0);
+  EXPECT_DOUBLE_EQ(c.robot.fk.contact.break_time, 0.02);
+  EXPECT_DOUBLE_EQ(c.robot.fk.slip_velocity, 0.5);
+  const RunConfig back = parseConfig(dumpConfig(c), "dump.yaml");
+  EXPECT_EQ(back.robot.leg_odometry_source, "joints");
+  EXPECT_EQ(back.robot.joint_names, c.robot.joint_names);
+  EXPECT_DOUBLE_EQ(back.robot.fk.contact.make_force, 150.0);
+  std::string msg = messageOf([] { parseConfig("kinematic: {source: legs}\n", "test.yaml"); });
+  EXPECT_NE(msg.find("kinematic.source"), std::string::npos) << msg;
+  msg = messageOf([] { parseConfig("robot: {contact_make_force: 10, contact_break_force: 20}\n", "test.yaml"); });
+  EXPECT_NE(msg.find("robot.contact_break_force"), std::string::npos) << msg;
+  EXPECT_EQ(parseConfig("", "empty.yaml").robot.leg_odometry_source, "controller");  // default: unchanged behaviour
 }
 
 }  // namespace
