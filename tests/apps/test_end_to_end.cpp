@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -35,7 +36,8 @@ class EndToEnd : public ::testing::Test {
 
   /// Runs once per (mode, extra arguments); later calls reuse the summary unless fresh is asked for.
   static nlohmann::json run(const std::string& mode, const std::string& extra_args = "", bool fresh = false) {
-    const fs::path out = dir_ / ("run_" + mode + (extra_args.empty() ? "" : "_x"));
+    const fs::path out =
+        dir_ / ("run_" + mode + (extra_args.empty() ? "" : "_" + std::to_string(std::hash<std::string>{}(extra_args))));
     if (!fresh && fs::exists(out / "summary.json")) return readJson(out / "summary.json");
     const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() +
                             " --config " + (dir_ / "sim" / "config.yaml").string() + " --out " + out.string() +
@@ -111,6 +113,19 @@ TEST_F(EndToEnd, NineAxisImuOrientationInitializesAsWell) {
   EXPECT_TRUE(s["completed"].get<bool>());
   const double path = s["metrics"]["path_length_m"].get<double>();
   EXPECT_LT(s["metrics"]["ate_rmse"].get<double>(), 0.01 * path);
+}
+
+TEST_F(EndToEnd, LegOdometryFromRawJointsAlsoHoldsElevation) {
+  // kinematic.source joints: legslam's own FK leg odometry (joint states + foot contacts through the URDF)
+  // replaces the controller's; the kinematic lane must still beat the baseline's elevation error.
+  const auto off = run("off");
+  const auto fk = run("parallel", "--set kinematic.source=joints");
+  EXPECT_TRUE(fk["completed"].get<bool>());
+  EXPECT_TRUE(fk["diagnostics"]["kinematic_lane_active"].get<bool>());
+  EXPECT_GT(fk["kinematic_fk"]["samples"].get<size_t>(), 1000u);
+  EXPECT_LT(fk["metrics"]["max_abs_dz"].get<double>(), off["metrics"]["max_abs_dz"].get<double>());
+  const double path = fk["metrics"]["path_length_m"].get<double>();
+  EXPECT_LT(fk["metrics"]["ate_rmse"].get<double>(), 0.01 * path);
 }
 
 TEST_F(EndToEnd, SameInputSameAnswer) {
