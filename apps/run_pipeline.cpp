@@ -77,6 +77,30 @@ class Progress {
   int last_pct_ = -1;
 };
 
+/// Writes the trajectories, scans.csv and (optionally) map.pcd of a finished run; returns the map's point count.
+size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory, const std::string& out_dir,
+                       bool write_map) {
+  const std::filesystem::path out(out_dir);
+  io::writeTum((out / "trajectory.tum").string(), trajectory);
+  io::writeTum((out / "trajectory_online.tum").string(), estimator.onlineTrajectory());
+  io::writeTum((out / "keyframes.tum").string(), estimator.keyframePoses());
+  const Trajectory kinematic = estimator.kinematicPoses();
+  if (!kinematic.empty()) io::writeTum((out / "kinematic_lane.tum").string(), kinematic);
+  // Per-scan diagnostics for plotting and for finding where a run went wrong.
+  io::writeFileAtomically((out / "scans.csv").string(), [&](std::ostream& f) {
+    f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms\n";
+    f.precision(15);
+    for (const ScanResult& r : estimator.scanResults()) {
+      f << r.t << "," << r.keyframe << "," << r.matched << "," << r.degenerate_directions << "," << r.edge_matches
+        << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
+    }
+  });
+  if (!write_map) return 0;
+  const auto map = estimator.globalMap();
+  io::writePcdBinary((out / "map.pcd").string(), map);
+  return map.size();
+}
+
 }  // namespace
 
 void installInterruptHandler() { std::signal(SIGINT, onSigint); }
@@ -112,7 +136,12 @@ nlohmann::json runPipeline(const RunRequest& req) {
     topics.foot_contacts.clear();
   }
   // --- end FK leg odometry ---
-  if (!req.ground_truth_file.empty()) topics.ground_truth.clear();
+  // A ground-truth file is read before the run, so a bad one fails in a second, not after the whole bag.
+  Trajectory gt_from_file;
+  if (!req.ground_truth_file.empty()) {
+    gt_from_file = io::readTrajectory(req.ground_truth_file);
+    topics.ground_truth.clear();
+  }
 
   // Leg odometry is optional: a configured topic that the bag lacks leaves the baseline running.
   std::vector<std::string> pre_warnings;
@@ -182,30 +211,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   const bool completed = !read_error && !stats.stopped_early && !interrupted();
 
   const Trajectory trajectory = estimator.trajectory();
-  const Trajectory keyframes = estimator.keyframePoses();
-  const fs::path out(req.out_dir);
-  io::writeTum((out / "trajectory.tum").string(), trajectory);
-  io::writeTum((out / "trajectory_online.tum").string(), estimator.onlineTrajectory());
-  io::writeTum((out / "keyframes.tum").string(), keyframes);
-  const Trajectory kinematic = estimator.kinematicPoses();
-  if (!kinematic.empty()) io::writeTum((out / "kinematic_lane.tum").string(), kinematic);
-  {
-    // Per-scan diagnostics for plotting and for finding where a run went wrong.
-    io::writeFileAtomically((out / "scans.csv").string(), [&](std::ostream& f) {
-      f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms\n";
-      f.precision(15);
-      for (const ScanResult& r : estimator.scanResults()) {
-        f << r.t << "," << r.keyframe << "," << r.matched << "," << r.degenerate_directions << "," << r.edge_matches
-          << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
-      }
-    });
-  }
-  size_t map_points = 0;
-  if (req.write_map) {
-    const auto map = estimator.globalMap();
-    map_points = map.size();
-    io::writePcdBinary((out / "map.pcd").string(), map);
-  }
+  const size_t map_points = writeRunOutputs(estimator, trajectory, req.out_dir, req.write_map);
 
   const EstimatorDiagnostics& d = estimator.diagnostics();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -285,8 +291,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   j["warnings"] = warnings;
 
   // Metrics: against ground truth when there is one, else the loop discrepancy of the estimate alone.
-  Trajectory gt = gt_from_bag;
-  if (!req.ground_truth_file.empty()) gt = io::readTum(req.ground_truth_file);
+  const Trajectory& gt = req.ground_truth_file.empty() ? gt_from_bag : gt_from_file;
   bool diverged = !completed && !interrupted();
   eval::Metrics metrics;
   bool have_metrics = false;
@@ -309,7 +314,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
     }
   }
   j["diverged"] = diverged;
-  io::writeFileAtomically((out / "summary.json").string(), [&](std::ostream& f) { f << j.dump(2) << "\n"; });
+  io::writeFileAtomically((fs::path(req.out_dir) / "summary.json").string(),
+                          [&](std::ostream& f) { f << j.dump(2) << "\n"; });
   if (read_error) throw *read_error;
   return j;
 }

@@ -128,6 +128,23 @@ TEST_F(EndToEnd, LegOdometryFromRawJointsAlsoHoldsElevation) {
   EXPECT_LT(fk["metrics"]["ate_rmse"].get<double>(), 0.01 * path);
 }
 
+TEST_F(EndToEnd, BadGroundTruthFileFailsBeforeTheRun) {
+  // A malformed --gt file is an error naming it, found before the bag is processed (not after its outputs).
+  const fs::path gt = dir_ / "bad_gt.tum";
+  std::ofstream(gt) << "0.0 1 2 3\n";
+  const fs::path out = dir_ / "run_bad_gt";
+  const fs::path err = dir_ / "bad_gt.err";
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() + " --config " +
+                          (dir_ / "sim" / "config.yaml").string() + " --out " + out.string() + " --gt " + gt.string() +
+                          " --quiet 2> " + err.string();
+  EXPECT_NE(sh(cmd), 0);
+  std::ifstream in(err);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_NE(line.find(gt.string()), std::string::npos) << line;
+  EXPECT_FALSE(fs::exists(out / "trajectory.tum"));
+}
+
 TEST_F(EndToEnd, SameInputSameAnswer) {
   const auto first = run("parallel");
   const auto a = legslam::io::readTum((dir_ / "run_parallel" / "trajectory.tum").string());
