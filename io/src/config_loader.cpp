@@ -17,16 +17,6 @@ namespace legslam::io {
 
 namespace {
 
-/// Roll, pitch, yaw of R = Rz(yaw) * Ry(pitch) * Rx(roll).
-Eigen::Vector3d rpyOf(const Eigen::Matrix3d& R) {
-  return {std::atan2(R(2, 1), R(2, 2)), std::asin(std::clamp(-R(2, 0), -1.0, 1.0)), std::atan2(R(1, 0), R(0, 0))};
-}
-
-Eigen::Quaterniond fromRpy(const Eigen::Vector3d& rpy) {
-  return Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX());
-}
-
 /// Walks one YAML mapping, reading known keys and rejecting the rest; errors name "file: key.path".
 class Section {
  public:
@@ -101,11 +91,11 @@ class Section {
   void getPose(const std::string& key, Pose3& pose) {
     Section s = child(key);
     Eigen::Vector3d t = pose.t;
-    Eigen::Vector3d rpy = rpyOf(pose.R());
+    Eigen::Vector3d rpy = rpyFromRotation(pose.R());
     s.getVector<3>("translation", t, false);
     s.getVector<3>("rpy", rpy, false);
     s.done();
-    pose = Pose3(fromRpy(rpy), t);
+    pose = Pose3(quaternionFromRpy(rpy), t);
   }
 
   bool has(const std::string& key) const { return node_ && node_[key]; }
@@ -323,7 +313,7 @@ std::string listOf(const Eigen::VectorXd& v) {
 }
 
 std::string poseYaml(const Pose3& p) {
-  return "{translation: " + listOf(p.t) + ", rpy: " + listOf(rpyOf(p.R())) + "}";
+  return "{translation: " + listOf(p.t) + ", rpy: " + listOf(rpyFromRotation(p.R())) + "}";
 }
 
 }  // namespace

@@ -26,11 +26,6 @@ uint64_t splitmix(uint64_t x) {  // independent sub-seeds from one seed
   return x ^ (x >> 31);
 }
 
-Eigen::Quaterniond rpyToQuat(const Eigen::Vector3d& rpy) {
-  return Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX());
-}
-
 std::string fmt(double v) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.9g", v);
@@ -198,9 +193,10 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
   const auto ground = [w = world.get()](double x, double y) { return w->groundHeight(x, y); };
 
   const SimExtrinsics& ex = config.extrinsics;
-  const Pose3 T_base_lidar_true(rpyToQuat(ex.lidar_rpy) * rpyToQuat(ex.lidar_rpy_error_deg * kDeg),
+  const Pose3 T_base_lidar_true(quaternionFromRpy(ex.lidar_rpy) * quaternionFromRpy(ex.lidar_rpy_error_deg * kDeg),
                                 ex.lidar_translation);
-  const Pose3 T_base_imu_true(rpyToQuat(ex.imu_rpy) * rpyToQuat(ex.imu_rpy_error_deg * kDeg), ex.imu_translation);
+  const Pose3 T_base_imu_true(quaternionFromRpy(ex.imu_rpy) * quaternionFromRpy(ex.imu_rpy_error_deg * kDeg),
+                              ex.imu_translation);
 
   ImuSimulator imu(config.imu, T_base_imu_true, splitmix(config.seed ^ 0x1111));
   const LidarSimulator lidar(config.lidar, splitmix(config.seed ^ 0x2222));

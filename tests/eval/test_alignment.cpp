@@ -11,11 +11,7 @@
 namespace legslam::eval {
 namespace {
 
-Eigen::Quaterniond rpy(double roll, double pitch, double yaw) {
-  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-         Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
-}
+Eigen::Quaterniond rpy(double roll, double pitch, double yaw) { return quaternionFromRpy({roll, pitch, yaw}); }
 
 std::vector<Eigen::Vector3d> randomPoints(size_t n, unsigned seed) {
   std::mt19937 rng(seed);

@@ -11,11 +11,7 @@
 namespace legslam::eval {
 namespace {
 
-Eigen::Quaterniond rpy(double roll, double pitch, double yaw) {
-  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-         Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
-}
+Eigen::Quaterniond rpy(double roll, double pitch, double yaw) { return quaternionFromRpy({roll, pitch, yaw}); }
 
 // A 1.3-lap loop of radius 20 m with hills, heading along the path, pitch following the slope and a small
 // roll sway; 10 Hz for 130 s (about 165 m of path).

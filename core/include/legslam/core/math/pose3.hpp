@@ -2,6 +2,8 @@
 // Pose3: a rigid transform T_a_b (maps points from frame b to frame a), with SE(3) Exp/Log.
 // Tangent order is [rotation; translation] and perturbations are on the right: T * Exp(xi).
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <Eigen/Geometry>
 
 #include "legslam/core/math/so3.hpp"
@@ -62,6 +64,17 @@ struct Pose3 {
 /// Interpolates between two poses: linear in translation, slerp in rotation; s in [0, 1].
 inline Pose3 interpolate(const Pose3& a, const Pose3& b, double s) {
   return {a.q.slerp(s, b.q), (1.0 - s) * a.t + s * b.t};
+}
+
+/// Rotation from roll, pitch, yaw (rad): R = Rz(yaw) * Ry(pitch) * Rx(roll), the convention of ROS/URDF rpy.
+inline Eigen::Quaterniond quaternionFromRpy(const Eigen::Vector3d& rpy) {
+  return Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX());
+}
+
+/// Roll, pitch, yaw of R in the same convention (pitch in [-pi/2, pi/2]).
+inline Eigen::Vector3d rpyFromRotation(const Eigen::Matrix3d& R) {
+  return {std::atan2(R(2, 1), R(2, 2)), std::asin(std::clamp(-R(2, 0), -1.0, 1.0)), std::atan2(R(1, 0), R(0, 0))};
 }
 
 /// Yaw of a rotation (z-y-x convention), radians.
