@@ -264,6 +264,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     if (e.smoother.full_every_keyframes < 0) s.fail("full_every_keyframes", "expected an integer >= 0 (0 = never)");
     s.getPositiveInt("full_iterations", e.smoother.full_iterations);
     s.getPositiveInt("threads", e.smoother.threads);
+    s.get("marginalize", e.smoother.marginalize);
     s.done();
   }
   {
@@ -440,6 +441,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  final_batch: " << (e.smoother.final_batch ? "true" : "false")
     << "\n  full_every_keyframes: " << e.smoother.full_every_keyframes
     << "\n  full_iterations: " << e.smoother.full_iterations << "\n  threads: " << e.smoother.threads
+    << "\n  marginalize: " << (e.smoother.marginalize ? "true" : "false")
     << "\n";
   o << "kinematic:\n  mode: " << toString(e.kinematic.mode) << "\n  coupling_frame: "
     << (e.kinematic.coupling_frame == CouplingFrame::kBody ? "body" : "world")

@@ -62,6 +62,8 @@ void Smoother::add(ceres::CostFunction* cost, std::initializer_list<std::pair<in
     f.block_keyframe.push_back(k);
     f.block_is_pose.push_back(which == Block::kX || which == Block::kY);
   }
+  // A factor reaching behind the window (a loop closure, say) changes what the prior summarizes.
+  if (minKeyframe(f) < window_start_) prior_stale_ = true;
   factors_.push_back(std::move(f));
 }
 
@@ -106,6 +108,29 @@ void Smoother::addCoupling(int k, CouplingFrame frame, const Vector6d& sigmas) {
   }
 }
 
+int Smoother::minKeyframe(const Factor& f) const {
+  return *std::min_element(f.block_keyframe.begin(), f.block_keyframe.end());
+}
+
+void Smoother::slideWindowTo(int first) {
+  if (prior_stale_) {  // rebuild the chain of priors from the first keyframe at the current values
+    prior_.reset();
+    window_start_ = 0;
+    prior_stale_ = false;
+  }
+  for (; window_start_ < first; ++window_start_) {
+    const int k = window_start_;
+    std::vector<FactorRef> fold;
+    for (size_t i = first_factor_of_keyframe_[k]; i < factors_.size(); ++i) {
+      const Factor& f = factors_[i];
+      if (minKeyframe(f) == k) fold.push_back({f.cost.get(), f.loss.get(), f.blocks, f.block_is_pose});
+    }
+    std::vector<double*> eliminate{block(k, Block::kX), block(k, Block::kV), block(k, Block::kB)};
+    if (nodes_[k]->has_y) eliminate.push_back(block(k, Block::kY));
+    prior_ = marginalize(fold, prior_.get(), eliminate);
+  }
+}
+
 double Smoother::solve(int first_keyframe, int iterations) {
   if (nodes_.empty()) return 0.0;
   ceres::Problem::Options po;
@@ -114,12 +139,23 @@ double Smoother::solve(int first_keyframe, int iterations) {
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.enable_fast_removal = false;
   ceres::Problem problem(po);
+  const bool with_prior = config_.marginalize && first_keyframe > 0;
+  if (with_prior) {
+    slideWindowTo(first_keyframe);
+    if (prior_) {
+      const std::vector<double*> blocks = prior_->parameterPointers();
+      problem.AddResidualBlock(prior_.get(), nullptr, blocks);
+      for (const auto& b : prior_->blocks())
+        if (b.is_pose) problem.SetManifold(b.values, pose_manifold_.get());
+    }
+  }
   // Every factor touching a keyframe >= first_keyframe was added after that keyframe was created.
   const size_t first_factor = first_factor_of_keyframe_[first_keyframe];
   for (size_t i = first_factor; i < factors_.size(); ++i) {
     Factor& f = factors_[i];
     const int kmax = *std::max_element(f.block_keyframe.begin(), f.block_keyframe.end());
     if (kmax < first_keyframe) continue;
+    if (with_prior && minKeyframe(f) < first_keyframe) continue;  // already in the prior
     problem.AddResidualBlock(f.cost.get(), f.loss.get(), f.blocks);
     for (size_t b = 0; b < f.blocks.size(); ++b) {
       if (f.block_is_pose[b]) problem.SetManifold(f.blocks[b], pose_manifold_.get());
@@ -149,6 +185,7 @@ double Smoother::optimizeWindow() {
 
 double Smoother::optimizeAll(int iterations) {
   last_full_solve_ = numKeyframes();
+  prior_stale_ = true;  // the prior's linearization points moved
   return solve(0, iterations > 0 ? iterations : config_.final_iterations);
 }
 

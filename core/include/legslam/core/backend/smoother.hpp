@@ -2,16 +2,18 @@
 // The factor graph of both lanes on Ceres. Nodes per keyframe k: LiDAR-lane pose x_k (T_world_base), IMU
 // velocity v_k, IMU bias b_k, and, when the kinematic lane is on, the kinematic-lane pose y_k.
 //
-// Solver strategy: every keyframe update re-solves only the last `window_keyframes` keyframes, with the nodes
-// just before the window held fixed (a fixed-lag smoother: its cost does not grow with the graph), and
-// optimizeAll() solves the whole graph at the end, so the final trajectory is the smoothed optimum of
-// every factor ever added.
+// Solver strategy: every keyframe update re-solves only the last `window_keyframes` keyframes (a fixed-lag
+// smoother: its cost does not grow with the graph). Factors that leave the window are folded into a Gaussian
+// prior on the window's first keyframe (marginal_prior.hpp), so the window keeps what older data said about
+// the biases, the velocity and the pose. optimizeAll() solves the whole graph at the end, so the final
+// trajectory is the smoothed optimum of every factor ever added.
 #include <ceres/ceres.h>
 
 #include <deque>
 #include <memory>
 #include <vector>
 
+#include "legslam/core/backend/marginal_prior.hpp"
 #include "legslam/core/imu/imu_types.hpp"
 #include "legslam/core/imu/preintegration.hpp"
 #include "legslam/core/math/pose3.hpp"
@@ -30,6 +32,10 @@ struct SmootherConfig {
   int full_every_keyframes = 0;
   int full_iterations = 10;       ///< iterations of those periodic whole-graph solves
   int threads = 1;                ///< Ceres threads (results are deterministic for a given count)
+  /// Fold the factors leaving the window into a prior on its first keyframe (true), or hold the nodes just
+  /// before the window fixed and forget what came before (false: the gyro bias then stays near its first
+  /// estimate and the yaw drifts, 0.7 deg/min on the simulated factory loop).
+  bool marginalize = true;
 };
 
 /// Which frame the coupling factor's translation residual lives in (see DESIGN.md).
@@ -95,6 +101,9 @@ class Smoother {
   void add(ceres::CostFunction* cost, std::initializer_list<std::pair<int, Block>> blocks,
            ceres::LossFunction* loss = nullptr);
   double solve(int first_keyframe, int iterations);
+  /// Folds every factor older than keyframe `first` into prior_ (a prior on `first`'s nodes).
+  void slideWindowTo(int first);
+  int minKeyframe(const Factor& f) const;
 
   SmootherConfig config_;
   std::deque<std::unique_ptr<Node>> nodes_;
@@ -102,6 +111,9 @@ class Smoother {
   std::vector<size_t> first_factor_of_keyframe_;  ///< factors_ index of the first factor added with keyframe k
   std::unique_ptr<ceres::Manifold> pose_manifold_;
   int last_full_solve_ = 0;  ///< keyframe count at the last whole-graph solve
+  std::unique_ptr<MarginalPriorFactor> prior_;  ///< on keyframe window_start_'s nodes
+  int window_start_ = 0;     ///< every factor touching a keyframe before this one is folded into prior_
+  bool prior_stale_ = false;  ///< a whole-graph solve or an old factor invalidated prior_: rebuild it
 };
 
 }  // namespace legslam
