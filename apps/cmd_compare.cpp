@@ -37,7 +37,7 @@ nlohmann::json compareModes(const CompareOptions& o, std::string* markdown) {
   for (const std::string& mode : modes) {
     RunRequest req;
     req.bag = o.bag;
-    req.config = loadRunConfig(o.config, mode, o.coupling_frame, o.overrides);
+    req.config = loadRunConfig(o.config, mode, o.coupling_frame, o.overrides, o.loop_closure);
     req.out_dir = (fs::path(o.out) / mode).string();
     req.ground_truth_file = o.ground_truth;
     req.quiet = o.quiet;

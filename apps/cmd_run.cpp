@@ -19,13 +19,14 @@ std::string fmt(const nlohmann::json& j, const char* key, const char* unit) {
 }  // namespace
 
 io::RunConfig loadRunConfig(const std::string& config_path, const std::string& mode, const std::string& coupling,
-                            const std::vector<std::string>& overrides) {
+                            const std::vector<std::string>& overrides, bool loop_closure) {
   io::RunConfig config =
       config_path.empty() ? io::parseConfig("", "--set", overrides) : io::loadConfig(config_path, overrides);
   if (!mode.empty()) config.estimator.kinematic.mode = fusionModeFromString(mode);
   if (coupling == "body") config.estimator.kinematic.coupling_frame = CouplingFrame::kBody;
   else if (coupling == "world") config.estimator.kinematic.coupling_frame = CouplingFrame::kWorld;
   else if (!coupling.empty()) throw Error("--coupling-frame '" + coupling + "': expected body or world");
+  if (loop_closure) config.estimator.loop.enabled = true;
   return config;
 }
 
@@ -33,7 +34,7 @@ int runRun(const RunOptions& o) {
   installInterruptHandler();
   RunRequest req;
   req.bag = o.bag;
-  req.config = loadRunConfig(o.config, o.mode, o.coupling_frame, o.overrides);
+  req.config = loadRunConfig(o.config, o.mode, o.coupling_frame, o.overrides, o.loop_closure);
   req.out_dir = o.out;
   req.ground_truth_file = o.ground_truth;
   req.quiet = o.quiet;

@@ -36,6 +36,7 @@ struct RunOptions {
   std::string coupling_frame;  ///< body | world; empty: the config's
   std::string ground_truth;    ///< TUM file
   std::vector<std::string> overrides;  ///< --set section.key=value
+  bool loop_closure = false;   ///< --loop-closure: switch loop closure on
   bool quiet = false;
   bool no_map = false;
 };
@@ -46,6 +47,7 @@ struct CompareOptions {
   std::string bag, config, out, ground_truth, name, coupling_frame;
   std::vector<std::string> modes;  ///< default off, serial, parallel
   std::vector<std::string> overrides;
+  bool loop_closure = false;
   bool quiet = false;
   bool no_map = false;
 };
@@ -82,9 +84,9 @@ namespace legslam::io {
 struct RunConfig;
 }
 namespace legslam::apps {
-/// Loads the config (defaults when path is empty) and applies --mode / --coupling-frame overrides.
+/// Loads the config (defaults when path is empty) and applies --mode / --coupling-frame / --loop-closure.
 io::RunConfig loadRunConfig(const std::string& config_path, const std::string& mode, const std::string& coupling,
-                            const std::vector<std::string>& overrides = {});
+                            const std::vector<std::string>& overrides = {}, bool loop_closure = false);
 
 /// `legslam config show [FILE]`.
 struct ConfigShowOptions {

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--coupling-frame", opts->coupling_frame, "coupling z in the body frame (paper) or world frame");
     cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file for metrics")->check(CLI::ExistingFile);
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
+    cmd->add_flag("--loop-closure", opts->loop_closure, "close loops (loop_closure.enabled: true)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no progress or summary output");
     cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
     cmd->callback([opts, &exit_code] { exit_code = runRun(*opts); });
@@ -60,6 +61,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--modes", opts->modes, "modes to run (default: off serial parallel)");
     cmd->add_option("--coupling-frame", opts->coupling_frame, "body or world");
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
+    cmd->add_flag("--loop-closure", opts->loop_closure, "close loops in every mode (the paper's table has it off)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no progress output");
     cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
     cmd->callback([opts, &exit_code] { exit_code = runCompare(*opts); });

@@ -241,6 +241,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
                    {"features", d.features_ms},
                    {"local_map", d.local_map_ms},
                    {"matching", d.matching_ms},
+                   {"loop_closure", d.loop_ms},
                    {"backend", d.total_backend_ms}}}};
   {
     // Back-end update time against graph size: the median of each block of 250 keyframes.
@@ -268,6 +269,13 @@ nlohmann::json runPipeline(const RunRequest& req) {
                       {"leg_odometry_resets", d.leg_odometry_resets},
                       {"kinematic_lane_active", d.kinematic_lane_active},
                       {"warnings", d.warnings}};
+  j["loop_closure"] = {{"enabled", estimator.config().loop.enabled},
+                       {"candidates", d.loop_candidates},
+                       {"registered", d.loop_registered},
+                       {"accepted", d.loop_closures},
+                       {"rejected_fitness", d.loop_rejected_fitness},
+                       {"rejected_gate", d.loop_rejected_gate},
+                       {"rejected_ambiguous", d.loop_rejected_ambiguous}};
   if (fk) {  // FK leg odometry
     const KinematicOdometryStats& k = fk->stats();
     j["kinematic_fk"] = {{"source", "joints"},

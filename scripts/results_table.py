@@ -42,14 +42,20 @@ lines = ["# legslam results", "",
          "the kinematic lane is there to remove). The body-frame coupling with the paper's loose sigmas only holds",
          "while the kinematic lane stays near the LiDAR lane horizontally: its z residual lives in x_k's body frame,",
          "so a sideways offset times the tilt leaks into it (compare it with the tight-rotation row). dxy is the",
-         "LiDAR lane's own horizontal (yaw) drift, which the kinematic lane does not address by design; its spread",
-         "across the sweeps shows how sensitive that drift is to small changes.", ""]
+         "LiDAR lane's own horizontal drift, which the kinematic lane does not address by design; its spread",
+         "across the sweeps shows how sensitive that drift is to small changes. The fixed-boundary rows hold the",
+         "nodes before the fixed-lag window constant instead of marginalizing them (`smoother.marginalize: false`):",
+         "the gyro bias then stays near its first few seconds' estimate and the yaw drifts steadily.", ""]
 for world in ("factory", "cocopark"):
     lines += ["## %s" % world, "", head]
     for mode, label in (("off", "baseline (off)"), ("serial", "serial"), ("parallel", "parallel (world z, default)")):
         lines.append(row(label, load(os.path.join(world, "compare", mode))))
     lines.append(row("parallel (body z, paper's sigmas)", load(os.path.join(world, "parallel_body"))))
     lines.append(row("parallel (body z, rotation sigma 0.02)", load(os.path.join(world, "parallel_body_tight"))))
+    lines.append(row("baseline, fixed-boundary window", load(os.path.join(world, "off_fixed_boundary"))))
+    lines.append(row("parallel, fixed-boundary window", load(os.path.join(world, "parallel_fixed_boundary"))))
+    lines.append(row("baseline, seed 2", load(os.path.join(world, "seed2_off"))))
+    lines.append(row("parallel, seed 2", load(os.path.join(world, "seed2_parallel"))))
     lines.append("")
 lines += ["## Sweeps on factory (parallel, world-frame coupling)", "", "Coupling z sigma (other sigmas as default):", "",
           head]

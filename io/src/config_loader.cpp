@@ -255,6 +255,29 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.done();
   }
   {
+    Section s = top.child("loop_closure");
+    LoopClosureConfig& l = e.loop;
+    s.get("enabled", l.enabled);
+    s.getPositive("search_radius", l.search_radius);
+    s.getPositive("min_time_gap", l.min_time_gap);
+    s.getPositiveInt("submap_keyframes", l.submap_keyframes);
+    s.get("min_interval", l.min_interval);
+    if (l.min_interval < 0) s.fail("min_interval", "expected a number of seconds >= 0");
+    s.getPositive("max_rmse", l.max_rmse);
+    s.getPositive("coarse_search", l.coarse_search);
+    s.getPositive("gate_min", l.gate_min);
+    s.getPositive("gate_fraction", l.gate_fraction);
+    s.get("attempt_interval", l.attempt_interval);
+    if (l.attempt_interval < 0) s.fail("attempt_interval", "expected a number of seconds >= 0");
+    s.get("ambiguity_shift", l.ambiguity_shift);
+    if (l.ambiguity_shift < 0) s.fail("ambiguity_shift", "expected metres >= 0 (0 = no ambiguity test)");
+    s.getPositive("ambiguity_ratio", l.ambiguity_ratio);
+    s.getPositive("inlier_distance", l.inlier_distance);
+    s.getVector<6>("sigmas", l.sigmas, true);
+    s.getPositive("robust_scale", l.robust_scale);
+    s.done();
+  }
+  {
     Section s = top.child("smoother");
     s.getPositiveInt("window_keyframes", e.smoother.window_keyframes);
     s.getPositiveInt("window_iterations", e.smoother.window_iterations);
@@ -435,6 +458,14 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  degenerate_inflation: " << e.lidar_odometry.degenerate_inflation
     << "\n  max_speed: " << e.lidar_odometry.max_speed << "\n  max_correction: " << e.lidar_odometry.max_correction
     << "\n";
+  o << "loop_closure:\n  enabled: " << (e.loop.enabled ? "true" : "false")
+    << "\n  search_radius: " << e.loop.search_radius << "\n  min_time_gap: " << e.loop.min_time_gap
+    << "\n  submap_keyframes: " << e.loop.submap_keyframes << "\n  min_interval: " << e.loop.min_interval
+    << "\n  max_rmse: " << e.loop.max_rmse << "\n  coarse_search: " << e.loop.coarse_search
+    << "\n  gate_min: " << e.loop.gate_min << "\n  gate_fraction: " << e.loop.gate_fraction
+    << "\n  attempt_interval: " << e.loop.attempt_interval << "\n  ambiguity_shift: " << e.loop.ambiguity_shift
+    << "\n  ambiguity_ratio: " << e.loop.ambiguity_ratio << "\n  inlier_distance: " << e.loop.inlier_distance
+    << "\n  sigmas: " << listOf(e.loop.sigmas) << "\n  robust_scale: " << e.loop.robust_scale << "\n";
   o << "smoother:\n  window_keyframes: " << e.smoother.window_keyframes
     << "\n  window_iterations: " << e.smoother.window_iterations
     << "\n  final_iterations: " << e.smoother.final_iterations

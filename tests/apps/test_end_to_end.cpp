@@ -77,6 +77,20 @@ TEST_F(EndToEnd, ParallelLaneReducesElevationError) {
   EXPECT_LT(par["metrics"]["ate_rmse"].get<double>(), 0.01 * path);
 }
 
+TEST_F(EndToEnd, LoopClosureBringsTheLoopEndNearZero) {
+  // The simulated loop ends where it started: with loop closure the end-of-loop discrepancy vanishes in
+  // every mode (measured 0.003-0.017 m against 0.02-0.05 m without).
+  for (const char* mode : {"off", "serial", "parallel"}) {
+    const auto lc = run(mode, "--loop-closure");
+    EXPECT_TRUE(lc["completed"].get<bool>()) << mode;
+    EXPECT_GE(lc["loop_closure"]["accepted"].get<int>(), 1) << mode;
+    EXPECT_LT(lc["metrics"]["dz"].get<double>(), 0.03) << mode;
+    EXPECT_LT(lc["metrics"]["dxy"].get<double>(), 0.03) << mode;
+  }
+  EXPECT_FALSE(run("off")["loop_closure"]["enabled"].get<bool>()) << "off by default";
+  EXPECT_LT(run("off", "--loop-closure")["metrics"]["dz"].get<double>(), run("off")["metrics"]["dz"].get<double>());
+}
+
 TEST_F(EndToEnd, MissingLegOdometryDegradesToTheBaseline) {
   const auto off = run("off");
   // Point the leg-odometry topic at one the bag lacks: the run completes as the baseline and says so.

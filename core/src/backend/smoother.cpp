@@ -131,6 +131,11 @@ void Smoother::slideWindowTo(int first) {
   }
 }
 
+void Smoother::addLoopClosure(int i, int j, const Pose3& Z, const Vector6d& sigmas, double robust_scale) {
+  add(new BetweenFactor(Z, sqrtInformation(sigmas)), {{i, Block::kX}, {j, Block::kX}},
+      new ceres::CauchyLoss(robust_scale));
+}
+
 double Smoother::solve(int first_keyframe, int iterations) {
   if (nodes_.empty()) return 0.0;
   ceres::Problem::Options po;

@@ -66,6 +66,7 @@ struct Estimator::Impl {
         extractor(c.lidar, c.features),
         matcher(c.matcher),
         smoother(c.smoother),
+        loops(c.loop, c.matcher, c.extrinsics.base_lidar, c.map.edge_leaf, c.map.surf_leaf),
         legs(c.kinematic.buffer),
         T_base_imu(c.extrinsics.base_imu),
         T_imu_base(c.extrinsics.base_imu.inverse()),
@@ -77,6 +78,9 @@ struct Estimator::Impl {
   FeatureExtractor extractor;
   ScanMatcher matcher;
   Smoother smoother;
+  LoopDetector loops;
+  double last_loop_t = -1e300, last_loop_attempt_t = -1e300;
+  std::vector<double> path_length;  ///< m travelled up to each keyframe (LiDAR lane estimate at creation)
   ImuBuffer imu;
   LegOdometryBuffer legs;
   Pose3 T_base_imu, T_imu_base, T_base_lidar, T_lidar_base, T_imu_lidar;
@@ -223,6 +227,7 @@ struct Estimator::Impl {
     kf.features = extractor.extract(scan);
     kf.cloud = mapCloud(scan);
     keyframes.push_back(std::move(kf));
+    path_length.push_back(0.0);
     addKinematic(k);
     initialized = true;
     map_dirty = true;
@@ -398,9 +403,14 @@ struct Estimator::Impl {
       kf.features = features;
       kf.cloud = mapCloud(scan);
       keyframes.push_back(std::move(kf));
+      path_length.push_back(path_length.back() + (pose.t - xK.t).norm());
       addKinematic(k);
-      smoother.optimizeWindow();
-      if (smoother.fullSolveDue()) smoother.optimizeAll(config.smoother.full_iterations);
+      if (closeLoop(k)) {
+        smoother.optimizeAll(config.smoother.full_iterations);  // spread the correction over the whole loop
+      } else {
+        smoother.optimizeWindow();
+        if (smoother.fullSolveDue()) smoother.optimizeAll(config.smoother.full_iterations);
+      }
       pose = smoother.pose(k);
       map_dirty = true;
       imu.dropBefore(tK - 1.0);
@@ -414,6 +424,45 @@ struct Estimator::Impl {
     r.process_ms = msSince(start);
     recordScan(r);
     return r;
+  }
+
+  /// Tries a loop closure from keyframe k; true when a loop factor was added.
+  bool closeLoop(int k) {
+    const LoopClosureConfig& lc = config.loop;
+    if (!lc.enabled || keyframes[k].t - last_loop_t < lc.min_interval ||
+        keyframes[k].t - last_loop_attempt_t < lc.attempt_interval) {
+      return false;
+    }
+    std::vector<LoopKeyframe> kfs;
+    kfs.reserve(keyframes.size());
+    for (int i = 0; i <= k; ++i) {
+      kfs.push_back({keyframes[i].t, smoother.pose(i), path_length[i], &keyframes[i].features});
+    }
+    const int c = loops.findCandidate(kfs);
+    if (c < 0) return false;
+    ++diag.loop_candidates;
+    last_loop_attempt_t = keyframes[k].t;
+    const auto t0 = Clock::now();
+    const LoopAttempt a = loops.verify(kfs, c);
+    diag.loop_ms += msSince(t0);
+    if (!a.registered) return false;
+    ++diag.loop_registered;
+    if (a.rmse > lc.max_rmse) {
+      ++diag.loop_rejected_fitness;
+      return false;
+    }
+    if (a.correction > a.gate) {
+      ++diag.loop_rejected_gate;
+      return false;
+    }
+    if (a.ambiguous) {
+      ++diag.loop_rejected_ambiguous;
+      return false;
+    }
+    smoother.addLoopClosure(c, k, a.T_candidate_newest, lc.sigmas, lc.robust_scale);
+    ++diag.loop_closures;
+    last_loop_t = keyframes[k].t;
+    return true;
   }
 
   void recordScan(const ScanResult& r) {

@@ -64,6 +64,9 @@ class Smoother {
   void addLegOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas, bool on_lidar_lane);
   void addElevationPrior(int k, double z, double sigma);
   void addCoupling(int k, CouplingFrame frame, const Vector6d& sigmas);
+  /// Loop closure between x_i and x_j (any two keyframes), with a Cauchy kernel of scale `robust_scale` on
+  /// the whitened residual so that one bad loop cannot bend the whole map.
+  void addLoopClosure(int i, int j, const Pose3& Z, const Vector6d& sigmas, double robust_scale);
 
   /// Fixed-lag update over the newest keyframes; returns Ceres' final cost.
   double optimizeWindow();

@@ -47,8 +47,12 @@ struct EstimatorDiagnostics {
   std::vector<double> scan_ms;        ///< per-scan processing time
   std::vector<double> backend_ms;     ///< per-keyframe back-end update time
   /// total milliseconds per stage: deskew, features, local_map, matching, backend
-  double deskew_ms = 0, features_ms = 0, local_map_ms = 0, matching_ms = 0, total_backend_ms = 0;
+  double deskew_ms = 0, features_ms = 0, local_map_ms = 0, matching_ms = 0, total_backend_ms = 0, loop_ms = 0;
   size_t max_pending_scans = 0;       ///< most scans queued waiting for IMU
+  // Loop closure: keyframes with a candidate in range, registrations that converged, accepted loops, and
+  // the rejections by fitness and by the drift gate.
+  size_t loop_candidates = 0, loop_registered = 0, loop_closures = 0, loop_rejected_fitness = 0,
+         loop_rejected_gate = 0, loop_rejected_ambiguous = 0;
   std::vector<std::string> warnings;
 };
 

@@ -1,6 +1,7 @@
 #pragma once
 // The whole estimator's configuration: one struct per module, each with documented defaults.
 // io/config_loader maps the YAML file onto these key by key (docs/config.md lists every key).
+#include "legslam/core/estimator/loop_closure.hpp"
 #include "legslam/core/backend/smoother.hpp"
 #include "legslam/core/imu/imu_types.hpp"
 #include "legslam/core/kinematic/leg_odometry_buffer.hpp"
@@ -83,6 +84,7 @@ struct EstimatorConfig {
   LidarOdometryConfig lidar_odometry;
   SmootherConfig smoother;
   KinematicConfig kinematic;
+  LoopClosureConfig loop;
 };
 
 const char* toString(FusionMode mode);

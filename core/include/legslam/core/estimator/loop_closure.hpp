@@ -1,0 +1,94 @@
+#pragma once
+// Loop closure for the LiDAR lane (as LIO-SAM does it): when the newest keyframe comes back within a radius
+// of a keyframe seen long enough ago, its features are registered against a submap around that old
+// keyframe; a registration that fits well and moves the pose by no more than the drift the odometry can
+// plausibly have accumulated becomes a relative pose factor (with a robust kernel) between the two.
+//
+// Two tests guard against false loops. The ambiguity test rejects a false candidate in a repetitive scene:
+// a row of identical pillars registers just as well one spacing off, so the registration is repeated from
+// starts shifted sideways and along the way, and a second, different alignment that fits about as well and
+// is also within the drift gate means the match is not unique. The drift gate rejects a correction larger
+// than what the path since the old keyframe could plausibly have drifted (and so rules out alternatives
+// that are further off: a warehouse with evenly spaced pillars still closes loops while the drift is small).
+#include <optional>
+#include <vector>
+
+#include "legslam/core/lidar/feature_extractor.hpp"
+#include "legslam/core/lidar/local_map.hpp"
+#include "legslam/core/lidar/scan_matcher.hpp"
+#include "legslam/core/math/pose3.hpp"
+
+namespace legslam {
+
+struct LoopClosureConfig {
+  bool enabled = false;
+  double search_radius = 15.0;  ///< m, candidates this close to the newest keyframe (LIO-SAM: 15 m)
+  double min_time_gap = 30.0;   ///< s, and at least this much older (LIO-SAM: 30 s)
+  int submap_keyframes = 25;    ///< the candidate's submap: this many keyframes on each side (LIO-SAM: 25)
+  double min_interval = 5.0;    ///< s between two accepted loop closures
+  double attempt_interval = 1.0;  ///< s between two attempts (LIO-SAM checks at 1 Hz)
+  double max_rmse = 0.1;        ///< m, fitness: weighted RMS point-to-feature distance after registration
+  double coarse_search = 3.0;   ///< m, neighbour distance of the first, coarse registration pass
+  /// Gate: the correction may not exceed max(gate_min, gate_fraction * path since the candidate).
+  double gate_min = 1.0;        ///< m
+  double gate_fraction = 0.05;  ///< of the path length
+  /// Ambiguity test: registrations started this far off (m, +-x and +-y) that converge elsewhere (more than
+  /// half of it away), lie within the drift gate too, and have at least ambiguity_ratio of the best
+  /// alignment's inliers (features within inlier_distance of the map) make the loop ambiguous. 0 = off.
+  double ambiguity_shift = 3.0;
+  double ambiguity_ratio = 0.8;
+  double inlier_distance = 0.1;  ///< m
+  /// Loop factor sigmas [rot rad x3; trans m x3] and the Cauchy kernel scale on the whitened residual.
+  Vector6d sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished();
+  double robust_scale = 3.0;  ///< 1 refuses a true loop that the serial design's overconfident odometry disagrees with
+};
+
+/// One keyframe as loop closure sees it.
+struct LoopKeyframe {
+  double t;
+  Pose3 T_world_base;    ///< current estimate
+  double path_length;    ///< m travelled from the start to this keyframe
+  const FeatureCloud* features;  ///< lidar frame
+};
+
+/// What one attempt found (for the summary and for tests).
+struct LoopAttempt {
+  int candidate = -1;     ///< the old keyframe, -1 when none was in range
+  bool registered = false;
+  double rmse = 0;
+  double correction = 0;  ///< m, how far registration moved the newest keyframe
+  double gate = 0;        ///< m, the largest correction allowed
+  bool ambiguous = false; ///< another alignment fits about as well
+  int inliers = 0;              ///< features within inlier_distance at the registered pose (ambiguity test)
+  int alternative_inliers = 0;  ///< of the alternative alignment that made it ambiguous
+  bool accepted = false;
+  Pose3 T_candidate_newest;  ///< the relative pose the factor will hold (when accepted)
+};
+
+class LoopDetector {
+ public:
+  LoopDetector(const LoopClosureConfig& config, const MatcherConfig& matcher, const Pose3& T_base_lidar,
+               double edge_leaf, double surf_leaf);
+
+  /// Tries to close a loop from the newest keyframe (the last element) to an older one.
+  LoopAttempt tryClose(const std::vector<LoopKeyframe>& keyframes) const;
+
+  /// Nearest keyframe within the radius and older than the time gap, or -1.
+  int findCandidate(const std::vector<LoopKeyframe>& keyframes) const;
+  /// Registers the newest keyframe against the candidate's submap and applies the fitness and gate tests.
+  LoopAttempt verify(const std::vector<LoopKeyframe>& keyframes, int candidate) const;
+
+  const LoopClosureConfig& config() const { return config_; }
+
+ private:
+  /// Coarse then fine registration of the newest keyframe's features from a start pose (T_world_lidar).
+  MatchResult registerFrom(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const;
+  int inliers(const FeatureCloud& features, const LocalMap& map, const Pose3& T_world_lidar) const;
+
+  LoopClosureConfig config_;
+  MatcherConfig matcher_;
+  Pose3 T_base_lidar_;
+  double edge_leaf_, surf_leaf_;
+};
+
+}  // namespace legslam

@@ -1,0 +1,149 @@
+// Loop closure verification on ray-cast scenes: a drifted revisit of a distinctive room is registered back to
+// the truth; the same revisit with a tighter drift gate is refused; and in a hall of identical pillars a
+// revisit that registers one pillar spacing off (a false loop that fits perfectly) is refused as ambiguous.
+#include <gtest/gtest.h>
+
+#include "core/test_lidar_scene.hpp"
+#include "legslam/core/estimator/loop_closure.hpp"
+
+namespace legslam {
+namespace {
+
+test::Scene distinctiveRoom() {
+  test::Scene scene;
+  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitX(), 25.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitX(), 20.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitY(), 18.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 15.0});
+  scene.boxes.push_back({Eigen::Vector3d(10, 4, -1), Eigen::Vector3d(12, 6, 3)});
+  scene.boxes.push_back({Eigen::Vector3d(-9, -7, -1), Eigen::Vector3d(-6, -5, 1)});
+  scene.boxes.push_back({Eigen::Vector3d(3, -12, -1), Eigen::Vector3d(5, -9, 4)});
+  scene.boxes.push_back({Eigen::Vector3d(-14, 6, -1), Eigen::Vector3d(-12, 9, 2)});
+  scene.boxes.push_back({Eigen::Vector3d(16, -5, -1), Eigen::Vector3d(17, -4, 5)});
+  return scene;
+}
+
+/// A long hall with a pillar every 4 m on both sides: every 4 m along x looks the same.
+test::Scene pillarHall() {
+  test::Scene scene;
+  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitY(), 6.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 6.0});
+  for (int i = -40; i <= 40; ++i) {
+    for (double y : {-3.0, 3.0}) {
+      scene.boxes.push_back({Eigen::Vector3d(4.0 * i - 0.2, y - 0.2, -1), Eigen::Vector3d(4.0 * i + 0.2, y + 0.2, 3)});
+    }
+  }
+  return scene;
+}
+
+Pose3 poseXYZYaw(double x, double y, double z, double yaw_deg) {
+  return {Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ())),
+          Eigen::Vector3d(x, y, z)};
+}
+
+/// The old visit: keyframes along x at the true poses (their estimates), 40 s before the revisit; then the
+/// revisit at `truth`, whose estimate is `estimate` (the drift). The LiDAR sits at the base origin.
+struct Revisit {
+  std::vector<FeatureCloud> features;
+  std::vector<LoopKeyframe> keyframes;
+};
+
+Revisit makeRevisit(const test::Scene& scene, const Pose3& truth, const Pose3& estimate) {
+  LidarModel model;
+  FeatureExtractor extractor(model, FeatureConfig{});
+  Revisit r;
+  const std::vector<Pose3> old_poses = {poseXYZYaw(-2, 0, 0, 0), poseXYZYaw(-1, 0.1, 0, 2), poseXYZYaw(0, 0, 0, 0),
+                                        poseXYZYaw(1, -0.1, 0, -2), poseXYZYaw(2, 0, 0, 0)};
+  for (const Pose3& T : old_poses) r.features.push_back(extractor.extract(test::scanScene(scene, model, T)));
+  r.features.push_back(extractor.extract(test::scanScene(scene, model, truth)));
+  for (size_t i = 0; i < old_poses.size(); ++i) {
+    r.keyframes.push_back({double(i), old_poses[i], double(i), &r.features[i]});
+  }
+  r.keyframes.push_back({45.0, estimate, 100.0, &r.features.back()});  // 100 m since the old visit: 5 m gate
+  return r;
+}
+
+LoopDetector detector(LoopClosureConfig config = {}) {
+  config.enabled = true;
+  return LoopDetector(config, MatcherConfig{}, Pose3::identity(), 0.2, 0.4);
+}
+
+TEST(LoopClosure, DriftedRevisitIsRegisteredBackToTheTruth) {
+  const Pose3 truth = poseXYZYaw(0.5, 0.3, 0.0, 8);
+  const Pose3 estimate = poseXYZYaw(1.2, -0.2, 0.4, 10);  // 0.95 m and 2 deg of drift
+  const Revisit r = makeRevisit(distinctiveRoom(), truth, estimate);
+  const LoopAttempt a = detector().tryClose(r.keyframes);
+  ASSERT_EQ(a.candidate, 3);  // the old keyframe nearest to the estimate (x = 1)
+  EXPECT_TRUE(a.registered);
+  EXPECT_FALSE(a.ambiguous);
+  EXPECT_TRUE(a.accepted);
+  EXPECT_NEAR(a.correction, (truth.t - estimate.t).norm(), 0.03);
+  // The factor's relative pose against the truth's.
+  const Pose3 expected = r.keyframes[3].T_world_base.inverse() * truth;
+  EXPECT_LT((a.T_candidate_newest.t - expected.t).norm(), 0.03);
+  EXPECT_LT(so3::log(a.T_candidate_newest.q.conjugate() * expected.q).norm(), 0.2 * M_PI / 180);
+}
+
+TEST(LoopClosure, CorrectionBeyondTheDriftGateIsRefused) {
+  const Pose3 truth = poseXYZYaw(0.5, 0.3, 0.0, 8);
+  const Pose3 estimate = poseXYZYaw(1.2, -0.2, 0.4, 10);
+  const Revisit r = makeRevisit(distinctiveRoom(), truth, estimate);
+  LoopClosureConfig tight;
+  tight.gate_min = 0.5;
+  tight.gate_fraction = 0.005;  // 0.5 m over the 100 m travelled: less than the 0.95 m correction
+  const LoopAttempt a = detector(tight).tryClose(r.keyframes);
+  EXPECT_TRUE(a.registered);
+  EXPECT_GT(a.correction, a.gate);
+  EXPECT_FALSE(a.accepted);
+}
+
+TEST(LoopClosure, RepetitiveSceneStillClosesWhenTheDriftIsSmall) {
+  // The same hall, 0.4 m of drift after 20 m: the alignments one pillar spacing away need a 4 m correction,
+  // which 20 m of odometry cannot have drifted, so the match near the estimate is the only plausible one.
+  const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
+  const Pose3 estimate = poseXYZYaw(0.6, 0.0, 0.15, 1);
+  Revisit r = makeRevisit(pillarHall(), truth, estimate);
+  r.keyframes.back().path_length = r.keyframes[3].path_length + 20.0;
+  const LoopAttempt a = detector().tryClose(r.keyframes);
+  EXPECT_TRUE(a.registered);
+  EXPECT_FALSE(a.ambiguous);
+  EXPECT_TRUE(a.accepted);
+  const Pose3 expected = r.keyframes[a.candidate].T_world_base.inverse() * truth;
+  EXPECT_LT((a.T_candidate_newest.t - expected.t).norm(), 0.05);
+}
+
+TEST(LoopClosure, NoCandidateWithinTheTimeGapOrRadius) {
+  const Pose3 truth = poseXYZYaw(0.5, 0.3, 0.0, 8);
+  Revisit r = makeRevisit(distinctiveRoom(), truth, truth);
+  r.keyframes.back().t = 10.0;  // too recent
+  EXPECT_EQ(detector().findCandidate(r.keyframes), -1);
+  r.keyframes.back().t = 45.0;
+  r.keyframes.back().T_world_base.t = Eigen::Vector3d(30, 0, 0);  // too far
+  EXPECT_EQ(detector().findCandidate(r.keyframes), -1);
+}
+
+TEST(LoopClosure, FalseLoopInARepetitiveHallIsRefusedAsAmbiguous) {
+  // The revisit is really at x = 0.3, but the estimate has drifted 3.5 m along the hall (within the 5 m that
+  // 100 m of odometry may drift): registration snaps to the pillars one spacing (4 m) ahead, a perfect but
+  // false fit, and the true alignment is just as plausible.
+  const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
+  const Pose3 estimate = poseXYZYaw(3.8, 0.2, 0.0, 0);
+  const Revisit r = makeRevisit(pillarHall(), truth, estimate);
+  LoopClosureConfig no_ambiguity_test;
+  no_ambiguity_test.ambiguity_shift = 0.0;
+  const LoopAttempt naive = detector(no_ambiguity_test).tryClose(r.keyframes);
+  ASSERT_TRUE(naive.registered);
+  EXPECT_TRUE(naive.accepted) << "without the ambiguity test the false loop passes fitness and gate";
+  const Pose3 expected = r.keyframes[naive.candidate].T_world_base.inverse() * truth;
+  EXPECT_GT((naive.T_candidate_newest.t - expected.t).norm(), 3.0) << "and it is 4 m wrong";
+
+  const LoopAttempt a = detector().tryClose(r.keyframes);
+  EXPECT_TRUE(a.registered);
+  EXPECT_TRUE(a.ambiguous);
+  EXPECT_FALSE(a.accepted);
+}
+
+}  // namespace
+}  // namespace legslam
