@@ -39,6 +39,8 @@ int runRun(const RunOptions& o) {
   req.ground_truth_file = o.ground_truth;
   req.quiet = o.quiet;
   req.write_map = !o.no_map;
+  req.map_leaf = o.map_leaf;
+  req.write_keyframe_clouds = o.keyframe_clouds;
   req.label = "run " + std::string(toString(req.config.estimator.kinematic.mode));
   const nlohmann::json s = runPipeline(req);
   if (!o.quiet) {

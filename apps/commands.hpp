@@ -37,6 +37,8 @@ struct RunOptions {
   std::string ground_truth;    ///< TUM file
   std::vector<std::string> overrides;  ///< --set section.key=value
   bool loop_closure = false;   ///< --loop-closure: switch loop closure on
+  double map_leaf = 0.0;       ///< --map-leaf: map.pcd voxel, m (0: the config's)
+  bool keyframe_clouds = false;  ///< --keyframe-clouds
   bool quiet = false;
   bool no_map = false;
 };

@@ -46,6 +46,10 @@ int main(int argc, char** argv) {
     cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file for metrics")->check(CLI::ExistingFile);
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
     cmd->add_flag("--loop-closure", opts->loop_closure, "close loops (loop_closure.enabled: true)");
+    cmd->add_option("--map-leaf", opts->map_leaf, "voxel of map.pcd in m (default: the config's map.map_leaf)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_flag("--keyframe-clouds", opts->keyframe_clouds,
+                  "also write keyframe_clouds/NNNNNN.pcd (LiDAR frame) and keyframe_clouds/poses.tum (T_world_lidar)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no progress or summary output");
     cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
     cmd->callback([opts, &exit_code] { exit_code = runRun(*opts); });

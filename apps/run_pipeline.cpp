@@ -78,9 +78,8 @@ class Progress {
 };
 
 /// Writes the trajectories, scans.csv and (optionally) map.pcd of a finished run; returns the map's point count.
-size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory, const std::string& out_dir,
-                       bool write_map) {
-  const std::filesystem::path out(out_dir);
+size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory, const RunRequest& req) {
+  const std::filesystem::path out(req.out_dir);
   io::writeTum((out / "trajectory.tum").string(), trajectory);
   io::writeTum((out / "trajectory_online.tum").string(), estimator.onlineTrajectory());
   io::writeTum((out / "keyframes.tum").string(), estimator.keyframePoses());
@@ -95,8 +94,23 @@ size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory,
         << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
     }
   });
-  if (!write_map) return 0;
-  const auto map = estimator.globalMap();
+  if (req.write_keyframe_clouds) {
+    // One cloud per keyframe in its LiDAR frame, and T_world_lidar per cloud: a user can rebuild the map at
+    // any resolution, or from a subset. Files of other names in the directory are left alone.
+    const std::filesystem::path dir = out / "keyframe_clouds";
+    std::filesystem::create_directories(dir);
+    Trajectory poses;
+    const Trajectory keyframes = estimator.keyframePoses();
+    for (size_t k = 0; k < keyframes.size(); ++k) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "%06zu.pcd", k);
+      io::writePcdBinary((dir / name).string(), estimator.keyframeCloud(k));
+      poses.push_back({keyframes[k].t, estimator.keyframeLidarPose(k)});
+    }
+    io::writeTum((dir / "poses.tum").string(), poses);
+  }
+  if (!req.write_map) return 0;
+  const auto map = req.map_leaf > 0 ? estimator.globalMap(req.map_leaf) : estimator.globalMap();
   io::writePcdBinary((out / "map.pcd").string(), map);
   return map.size();
 }
@@ -211,7 +225,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   const bool completed = !read_error && !stats.stopped_early && !interrupted();
 
   const Trajectory trajectory = estimator.trajectory();
-  const size_t map_points = writeRunOutputs(estimator, trajectory, req.out_dir, req.write_map);
+  const size_t map_points = writeRunOutputs(estimator, trajectory, req);
 
   const EstimatorDiagnostics& d = estimator.diagnostics();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

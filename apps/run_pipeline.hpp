@@ -18,6 +18,8 @@ struct RunRequest {
   double divergence_error_m = 20.0;  ///< with ground truth: a position error beyond this marks the run diverged
   bool quiet = false;
   bool write_map = true;
+  double map_leaf = 0.0;              ///< voxel of map.pcd, m; 0: the config's map.map_leaf
+  bool write_keyframe_clouds = false; ///< also DIR/keyframe_clouds/NNNNNN.pcd and their poses
   std::string label;  ///< shown in progress lines
 };
 

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "legslam/io/point_cloud_files.hpp"
 #include "legslam/io/trajectory_io.hpp"
 
 namespace fs = std::filesystem;
@@ -89,6 +90,35 @@ TEST_F(EndToEnd, LoopClosureBringsTheLoopEndNearZero) {
   }
   EXPECT_FALSE(run("off")["loop_closure"]["enabled"].get<bool>()) << "off by default";
   EXPECT_LT(run("off", "--loop-closure")["metrics"]["dz"].get<double>(), run("off")["metrics"]["dz"].get<double>());
+}
+
+TEST_F(EndToEnd, MapSavingKeepsTheUsersFilesAndWritesKeyframeClouds) {
+  const fs::path out = dir_ / "map_saving";
+  fs::create_directories(out / "keyframe_clouds");
+  { std::ofstream(out / "notes.txt") << "mine"; }
+  { std::ofstream(out / "keyframe_clouds" / "README") << "mine too"; }
+  const std::string sim = (dir_ / "sim").string();
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + sim + "/data.bag --config " + sim +
+                          "/config.yaml --mode off --quiet --keyframe-clouds --map-leaf 0.5 --out " + out.string();
+  ASSERT_EQ(sh(cmd), 0) << cmd;
+  EXPECT_TRUE(fs::exists(out / "notes.txt"));
+  EXPECT_TRUE(fs::exists(out / "keyframe_clouds" / "README"));
+  const auto keyframes = legslam::io::readTum((out / "keyframes.tum").string());
+  const auto poses = legslam::io::readTum((out / "keyframe_clouds" / "poses.tum").string());
+  ASSERT_EQ(poses.size(), keyframes.size());
+  ASSERT_TRUE(fs::exists(out / "keyframe_clouds" / "000000.pcd"));
+  for (size_t k = 0; k < poses.size(); ++k) {
+    EXPECT_DOUBLE_EQ(poses[k].t, keyframes[k].t);
+    // T_world_lidar = T_world_base * T_base_lidar, with the simulator's LiDAR 0.1 m ahead and 0.25 m up.
+    EXPECT_NEAR((poses[k].pose.t - keyframes[k].pose.t).norm(), std::hypot(0.1, 0.25), 1e-6) << k;
+  }
+  const auto first = legslam::io::readPcd((out / "keyframe_clouds" / "000000.pcd").string());
+  EXPECT_GT(first.points.size(), 1000u);
+  // A coarser voxel gives a smaller global map than the default 0.2 m one.
+  const size_t coarse = legslam::io::readPcd((out / "map.pcd").string()).points.size();
+  run("off");
+  const size_t fine = legslam::io::readPcd((dir_ / "run_off" / "map.pcd").string()).points.size();
+  EXPECT_LT(coarse, fine / 2);
 }
 
 TEST_F(EndToEnd, MissingLegOdometryDegradesToTheBaseline) {

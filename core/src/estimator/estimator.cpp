@@ -524,7 +524,15 @@ Trajectory Estimator::kinematicPoses() const {
   return out;
 }
 
-std::vector<Eigen::Vector4f> Estimator::globalMap() const {
+std::vector<Eigen::Vector4f> Estimator::globalMap() const { return globalMap(impl_->config.map.map_leaf); }
+
+const std::vector<Eigen::Vector4f>& Estimator::keyframeCloud(size_t k) const { return impl_->keyframes.at(k).cloud; }
+
+Pose3 Estimator::keyframeLidarPose(size_t k) const {
+  return impl_->smoother.pose(static_cast<int>(k)) * impl_->T_base_lidar;
+}
+
+std::vector<Eigen::Vector4f> Estimator::globalMap(double leaf) const {
   std::vector<Eigen::Vector4f> all;
   for (size_t k = 0; k < impl_->keyframes.size(); ++k) {
     const Pose3 T = impl_->smoother.pose(static_cast<int>(k)) * impl_->T_base_lidar;
@@ -535,7 +543,7 @@ std::vector<Eigen::Vector4f> Estimator::globalMap() const {
       all.emplace_back(w.x(), w.y(), w.z(), p.w());
     }
   }
-  return voxelDownsample(all, impl_->config.map.map_leaf);
+  return voxelDownsample(all, leaf);
 }
 
 const EstimatorDiagnostics& Estimator::diagnostics() const {

@@ -82,6 +82,11 @@ class Estimator {
   Trajectory kinematicPoses() const;
   /// Global map: keyframe clouds at their smoothed poses, voxel-downsampled; x y z intensity.
   std::vector<Eigen::Vector4f> globalMap() const;
+  /// The global map at voxel `leaf` (m) instead of map.map_leaf.
+  std::vector<Eigen::Vector4f> globalMap(double leaf) const;
+  /// Keyframe k's deskewed cloud (downsampled at map.map_leaf) in the LiDAR frame, and T_world_lidar at k.
+  const std::vector<Eigen::Vector4f>& keyframeCloud(size_t k) const;
+  Pose3 keyframeLidarPose(size_t k) const;
 
   const EstimatorDiagnostics& diagnostics() const;
   const EstimatorConfig& config() const;
