@@ -158,6 +158,7 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
   if (w_sum > 0) {
     disp = disp_sum / w_sum;
     v_world_ = vel_sum / w_sum;
+    last_anchor_t_ = t;
   } else if (slip_w_sum > 0) {
     // Every settled stance foot is flagged: their kinematics, down-weighted in the covariance, still beat
     // dead-reckoning on the accelerometer.
@@ -165,8 +166,9 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
     v_world_ = slip_vel_sum / slip_w_sum;
     w_sum = config_.min_weight;
   } else {
-    disp = v_pred * dt;  // flight phase, all feet slipping or settling: coast on the IMU
-    v_world_ = v_pred;
+    // No foot anchors: a short hand-over keeps the legs' last velocity, a longer gap coasts on the IMU.
+    if (t - last_anchor_t_ > config_.coast_hold_time) v_world_ = v_pred;
+    disp = v_world_ * dt;
     if (!first) {
       step.coasting = true;
       ++stats_.coasting_samples;

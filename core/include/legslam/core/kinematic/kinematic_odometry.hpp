@@ -52,6 +52,11 @@ struct KinematicOdometryConfig {
   double sigma_pos_per_sqrt_s = 0.002;  ///< m / sqrt(s) random walk, standing or moving
   double sigma_rot_per_sqrt_s = 0.002;  ///< rad / sqrt(s) attitude random walk
   double coast_sigma_per_s = 0.2; ///< m/s of extra position noise while coasting without stance feet
+  /// s: a gap without anchoring feet shorter than this (a trot's hand-over between diagonal pairs) keeps the
+  /// legs' last velocity; longer gaps (flight, all feet slipping) coast on the IMU. The IMU's velocity carries
+  /// the uncorrected accelerometer bias, and coasting on it at every hand-over made elevation drift
+  /// (simulated factory 250 m: dz 0.64 m vs 0.03 m from the controller's odometry).
+  double coast_hold_time = 0.15;
 };
 
 /// The contact measurement of one foot at a sample: a force, a flag, or both.
@@ -126,6 +131,7 @@ class KinematicOdometry {
   Eigen::Vector3d v_world_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d gyro_bias_{Eigen::Vector3d::Zero()};   ///< base frame
   double static_since_ = std::numeric_limits<double>::quiet_NaN();
+  double last_anchor_t_ = -std::numeric_limits<double>::infinity();  ///< last sample with anchoring feet
   bool static_ = false;                                     ///< the last joint sample found the robot standing
   Eigen::Vector3d v_ref_{Eigen::Vector3d::Zero()};        ///< IMU-propagated body velocity, world
   Eigen::Vector3d a_kin_world_{Eigen::Vector3d::Zero()};  ///< filtered body acceleration, world
