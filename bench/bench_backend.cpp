@@ -47,6 +47,7 @@ void BM_BackendKeyframeUpdate(benchmark::State& state) {
   auto pre = straightWalk(p);
   Smoother s(SmootherConfig{});
   for (int k = 0; k < n; ++k) addKeyframe(s, k, pre);
+  s.optimizeWindow();  // catch up: marginalizes the n - window keyframes added above (not timed)
   int k = n;
   for (auto _ : state) {
     state.PauseTiming();

@@ -45,13 +45,24 @@ lines = ["# legslam results", "",
          "LiDAR lane's own horizontal drift, which the kinematic lane does not address by design; its spread",
          "across the sweeps shows how sensitive that drift is to small changes. The fixed-boundary rows hold the",
          "nodes before the fixed-lag window constant instead of marginalizing them (`smoother.marginalize: false`):",
-         "the gyro bias then stays near its first few seconds' estimate and the yaw drifts steadily.", ""]
+         "the gyro bias then stays near its first few seconds' estimate and the yaw drifts steadily. The loop",
+         "closure rows (`--loop-closure`) show what a user with revisits gets; the paper's comparison, and the",
+         "rows above them, run without it, because closing the loop hides the drift the kinematic lane removes.",
+         ""]
 for world in ("factory", "cocopark"):
     lines += ["## %s" % world, "", head]
     for mode, label in (("off", "baseline (off)"), ("serial", "serial"), ("parallel", "parallel (world z, default)")):
         lines.append(row(label, load(os.path.join(world, "compare", mode))))
     lines.append(row("parallel (body z, paper's sigmas)", load(os.path.join(world, "parallel_body"))))
     lines.append(row("parallel (body z, rotation sigma 0.02)", load(os.path.join(world, "parallel_body_tight"))))
+    for mode in ("off", "serial", "parallel"):
+        s = load(os.path.join(world, "compare_loop_closure", mode))
+        lc = (s or {}).get("loop_closure", {})
+        refused = sum(lc.get(k, 0) for k in ("rejected_fitness", "rejected_gate", "rejected_ambiguous"))
+        label = "%s + loop closure" % ("baseline" if mode == "off" else mode)
+        if lc:
+            label += " (%s loops accepted, %s refused)" % (lc.get("accepted", "-"), refused)
+        lines.append(row(label, s))
     lines.append(row("baseline, fixed-boundary window", load(os.path.join(world, "off_fixed_boundary"))))
     lines.append(row("parallel, fixed-boundary window", load(os.path.join(world, "parallel_fixed_boundary"))))
     lines.append(row("baseline, seed 2", load(os.path.join(world, "seed2_off"))))

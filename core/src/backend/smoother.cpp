@@ -6,6 +6,7 @@
 #include "legslam/core/factors/bias_prior_factor.hpp"
 #include "legslam/core/factors/bias_random_walk_factor.hpp"
 #include "legslam/core/factors/elevation_prior_factor.hpp"
+#include "legslam/core/factors/gnss_position_factor.hpp"
 #include "legslam/core/factors/imu_factor.hpp"
 #include "legslam/core/factors/pose_manifold.hpp"
 #include "legslam/core/factors/pose_prior_factor.hpp"
@@ -118,22 +119,34 @@ void Smoother::slideWindowTo(int first) {
     window_start_ = 0;
     prior_stale_ = false;
   }
+  if (window_start_ >= first) return;
+  // The factors to fold, by the keyframe they leave with (their oldest), in one pass: a factor whose oldest
+  // keyframe is m was added after m was created.
+  std::vector<std::vector<FactorRef>> fold(static_cast<size_t>(first - window_start_));
+  for (size_t i = first_factor_of_keyframe_[window_start_]; i < factors_.size(); ++i) {
+    const Factor& f = factors_[i];
+    const int m = minKeyframe(f);
+    if (m >= window_start_ && m < first) {
+      fold[static_cast<size_t>(m - window_start_)].push_back({f.cost.get(), f.loss.get(), f.blocks, f.block_is_pose});
+    }
+  }
   for (; window_start_ < first; ++window_start_) {
     const int k = window_start_;
-    std::vector<FactorRef> fold;
-    for (size_t i = first_factor_of_keyframe_[k]; i < factors_.size(); ++i) {
-      const Factor& f = factors_[i];
-      if (minKeyframe(f) == k) fold.push_back({f.cost.get(), f.loss.get(), f.blocks, f.block_is_pose});
-    }
     std::vector<double*> eliminate{block(k, Block::kX), block(k, Block::kV), block(k, Block::kB)};
     if (nodes_[k]->has_y) eliminate.push_back(block(k, Block::kY));
-    prior_ = marginalize(fold, prior_.get(), eliminate);
+    prior_ = marginalize(fold[static_cast<size_t>(k - (first - static_cast<int>(fold.size())))], prior_.get(), eliminate);
   }
 }
 
 void Smoother::addLoopClosure(int i, int j, const Pose3& Z, const Vector6d& sigmas, double robust_scale) {
   add(new BetweenFactor(Z, sqrtInformation(sigmas)), {{i, Block::kX}, {j, Block::kX}},
       new ceres::CauchyLoss(robust_scale));
+}
+
+void Smoother::addGnss(int k, const Eigen::Vector3d& p_enu, const Eigen::Matrix3d& covariance_enu,
+                       std::shared_ptr<const Pose3> T_world_enu, const Eigen::Vector3d& lever, bool use_elevation) {
+  add(new GnssPositionFactor(p_enu, covariance_enu, std::move(T_world_enu), lever, use_elevation), {{k, Block::kX}},
+      new ceres::HuberLoss(3.0));
 }
 
 double Smoother::solve(int first_keyframe, int iterations) {
