@@ -25,15 +25,16 @@ int runSim(const SimOptions& o) {
   c.lz4 = o.lz4;
   c.leg.slip_rate_per_min = o.slip_rate_per_min;
   if (o.no_errors) c = sim::withoutErrors(c);
+  c.gnss.enabled = o.gnss;
   const sim::SimResult r = sim::simulate(c, o.out);
   if (!o.quiet) {
     std::printf("legslam sim: world %s seed %llu -> %s\n", o.world.c_str(), o.seed, o.out.c_str());
     std::printf("  path %.1f m in %.1f s (start-end distance %.2f m)\n", r.path_length_m, r.duration_s,
                 r.loop_closure_m);
     std::printf("  messages %zu: %zu scans (%zu points), %zu imu, %zu leg odometry, %zu joint states, %zu contacts, "
-                "%zu ground truth\n",
+                "%zu ground truth, %zu gnss\n",
                 r.messages, r.scans, r.lidar_points, r.imu, r.leg_odometry, r.joint_states, r.foot_contacts,
-                r.ground_truth);
+                r.ground_truth, r.gnss);
     std::printf("  wall %.1f s, real-time factor %.1fx\n", r.wall_s, r.realtime_factor);
   }
   return 0;

@@ -111,6 +111,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--slip-rate", opts->slip_rate_per_min, "foot slips per minute (default off)")
         ->capture_default_str();
     cmd->add_flag("--no-errors", opts->no_errors, "ideal sensors: every simulated error source off");
+    cmd->add_flag("--gnss", opts->gnss, "also write /gnss/fix (sensor_msgs/NavSatFix, 5 Hz, 0.3 m / 0.6 m noise)");
     cmd->add_flag("--lz4", opts->lz4, "LZ4-compress the bag chunks (~12 % smaller, ~15 % slower)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no summary output");
     cmd->footer(simHelpFooter());

@@ -16,6 +16,7 @@
 #include "legslam/eval/metrics.hpp"
 #include "legslam/io/atomic_file.hpp"
 #include "legslam/io/bag_reader.hpp"
+#include "legslam/io/gnss.hpp"
 #include "legslam/io/imu_checks.hpp"
 #include "legslam/io/metrics_json.hpp"
 #include "legslam/io/point_cloud_files.hpp"
@@ -197,6 +198,12 @@ nlohmann::json runPipeline(const RunRequest& req) {
   sink.on_leg_odometry = [&](const LegOdometry& o) { leg_jumps.push(o, o.t, add_leg_odometry); };
   sink.on_scan = [&](const Scan& s) { scan_jumps.push(s, s.stamp, add_scan); };
   sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
+  io::EnuConverter enu;  // GNSS: the first valid fix is the ENU origin
+  size_t gnss_no_fix = 0;
+  sink.on_gnss = [&](const GnssFix& f) {
+    if (auto p = enu.convert(f, ec_cfg.gnss.default_sigma)) estimator.addGnss(*p);
+    else ++gnss_no_fix;
+  };
   if (fk) {  // FK leg odometry: joint states become leg-odometry samples
     sink.on_foot_contacts = [&](const JointState& c) { fk->addFootContacts(c); };
     sink.on_joint_state = [&](const JointState& js) {
@@ -283,6 +290,13 @@ nlohmann::json runPipeline(const RunRequest& req) {
                       {"leg_odometry_resets", d.leg_odometry_resets},
                       {"kinematic_lane_active", d.kinematic_lane_active},
                       {"warnings", d.warnings}};
+  if (!topics.gnss.empty()) {
+    j["gnss"] = {{"fixes", stats.gnss},
+                 {"no_fix", gnss_no_fix},
+                 {"aligned", d.gnss_aligned},
+                 {"factors", d.gnss_factors},
+                 {"rejected_covariance", d.gnss_rejected_covariance}};
+  }
   j["loop_closure"] = {{"enabled", estimator.config().loop.enabled},
                        {"candidates", d.loop_candidates},
                        {"registered", d.loop_registered},

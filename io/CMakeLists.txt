@@ -15,9 +15,13 @@ target_include_directories(legslam_io PUBLIC
 find_package(orocos_kdl REQUIRED)
 find_library(LEGSLAM_URDFDOM_MODEL urdfdom_model REQUIRED)
 find_path(LEGSLAM_URDFDOM_INCLUDE urdf_parser/urdf_parser.h REQUIRED)
+# GNSS fixes to local ENU (io/src/gnss.cpp): Debian's GeographicLib.
+find_library(LEGSLAM_GEOGRAPHICLIB GeographicLib REQUIRED)
+find_path(LEGSLAM_GEOGRAPHICLIB_INCLUDE GeographicLib/LocalCartesian.hpp REQUIRED)
 target_link_libraries(legslam_io PUBLIC legslam_core legslam_eval nlohmann_json::nlohmann_json
   PRIVATE legslam_rosbag yaml-cpp $<BUILD_INTERFACE:legslam_warnings>
-  ${orocos_kdl_LIBRARIES} ${LEGSLAM_URDFDOM_MODEL})
-target_include_directories(legslam_io SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${LEGSLAM_URDFDOM_INCLUDE})
+  ${orocos_kdl_LIBRARIES} ${LEGSLAM_URDFDOM_MODEL} ${LEGSLAM_GEOGRAPHICLIB})
+target_include_directories(legslam_io SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${LEGSLAM_URDFDOM_INCLUDE}
+  ${LEGSLAM_GEOGRAPHICLIB_INCLUDE})
 install(TARGETS legslam_io EXPORT legslamTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

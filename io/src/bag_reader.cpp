@@ -3,6 +3,7 @@
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <nav_msgs/Odometry.h>
+#include <sensor_msgs/NavSatFix.h>
 #include <rosbag/bag.h>
 #include <rosbag/exceptions.h>
 #include <rosbag/view.h>
@@ -30,8 +31,9 @@ constexpr const char* kOdometry = "nav_msgs/Odometry";
 constexpr const char* kJointState = "sensor_msgs/JointState";
 constexpr const char* kPoseStamped = "geometry_msgs/PoseStamped";
 constexpr const char* kPoseWithCovStamped = "geometry_msgs/PoseWithCovarianceStamped";
+constexpr const char* kNavSatFix = "sensor_msgs/NavSatFix";
 
-enum class Role { kLidar, kImu, kLegOdometry, kJointStates, kFootContacts, kGroundTruth };
+enum class Role { kLidar, kImu, kLegOdometry, kJointStates, kFootContacts, kGroundTruth, kGnss };
 
 const char* roleName(Role r) {
   switch (r) {
@@ -47,6 +49,8 @@ const char* roleName(Role r) {
       return "foot_contacts";
     case Role::kGroundTruth:
       return "ground_truth";
+    case Role::kGnss:
+      return "gnss";
   }
   return "?";
 }
@@ -64,6 +68,8 @@ std::vector<std::string> acceptedTypes(Role r) {
       return {kJointState};
     case Role::kGroundTruth:
       return {kOdometry, kPoseStamped, kPoseWithCovStamped};
+    case Role::kGnss:
+      return {kNavSatFix};
   }
   return {};
 }
@@ -291,6 +297,24 @@ bool convertOdometry(ReadContext& ctx, const rosbag::MessageInstance& m, LegOdom
   return true;
 }
 
+bool convertNavSatFix(ReadContext& ctx, const rosbag::MessageInstance& m, GnssFix* out) {
+  const auto msg = instantiateChecked<sensor_msgs::NavSatFix>(ctx.ob, m);
+  out->t = ctx.stamp(msg->header.stamp, m);
+  out->latitude = msg->latitude;
+  out->longitude = msg->longitude;
+  out->altitude = msg->altitude;
+  out->status = msg->status.status;
+  out->covariance.reset();
+  const auto& c = msg->position_covariance;
+  if (msg->position_covariance_type > 0 && std::all_of(c.begin(), c.end(), [](double v) { return std::isfinite(v); })) {
+    Eigen::Matrix3d cov;
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) cov(r, k) = c[static_cast<size_t>(r * 3 + k)];
+    out->covariance = cov;
+  }
+  return true;  // a "no fix" status or NaN position is the converter's to refuse (it is not a corrupt message)
+}
+
 Scan convertCloud(ReadContext& ctx, const rosbag::MessageInstance& m) {
   const auto msg = instantiateChecked<sensor_msgs::PointCloud2>(ctx.ob, m);
   size_t dropped = 0;
@@ -326,7 +350,8 @@ BagReadStats readBag(const std::string& path, const BagTopics& topics, const Mea
                                                             {Role::kLegOdometry, &topics.leg_odometry},
                                                             {Role::kJointStates, &topics.joint_states},
                                                             {Role::kFootContacts, &topics.foot_contacts},
-                                                            {Role::kGroundTruth, &topics.ground_truth}};
+                                                            {Role::kGroundTruth, &topics.ground_truth},
+                                                            {Role::kGnss, &topics.gnss}};
   std::map<std::string, std::vector<Role>> roles_of_topic;  // one topic may serve several roles
   for (const auto& [role, name] : configured) {
     if (name->empty()) continue;
@@ -411,6 +436,15 @@ BagReadStats readBag(const std::string& path, const BagTopics& topics, const Mea
             ctx.noteTime(p.t);
             in_callback = true;
             if (sink.on_ground_truth) sink.on_ground_truth(p);
+            break;
+          }
+          case Role::kGnss: {
+            GnssFix f;
+            if (!convertNavSatFix(ctx, m, &f)) break;
+            ++stats.gnss;
+            ctx.noteTime(f.t);
+            in_callback = true;
+            if (sink.on_gnss) sink.on_gnss(f);
             break;
           }
         }

@@ -6,6 +6,7 @@
 #include <rosbag/bag.h>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/JointState.h>
+#include <sensor_msgs/NavSatFix.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <sensor_msgs/PointField.h>
 
@@ -212,6 +213,25 @@ void BagWriter::writePoseStamped(const std::string& topic, double t, const Pose3
   geometry_msgs::PoseStamped msg;
   msg.header = impl_->header(topic, t, frame_id);
   setPose(msg.pose, pose);
+  impl_->write(topic, rt, msg);
+}
+
+void BagWriter::writeNavSatFix(const std::string& topic, const GnssFix& fix, const std::string& frame_id) {
+  const ros::Time rt = impl_->recordTime(topic, fix.t);
+  sensor_msgs::NavSatFix msg;
+  msg.header = impl_->header(topic, fix.t, frame_id);
+  msg.status.status = static_cast<int8_t>(fix.status);
+  msg.status.service = sensor_msgs::NavSatStatus::SERVICE_GPS;
+  msg.latitude = fix.latitude;
+  msg.longitude = fix.longitude;
+  msg.altitude = fix.altitude;
+  if (fix.covariance) {
+    for (int r = 0; r < 3; ++r)
+      for (int k = 0; k < 3; ++k) msg.position_covariance[static_cast<size_t>(r * 3 + k)] = (*fix.covariance)(r, k);
+    msg.position_covariance_type = sensor_msgs::NavSatFix::COVARIANCE_TYPE_DIAGONAL_KNOWN;
+  } else {
+    msg.position_covariance_type = sensor_msgs::NavSatFix::COVARIANCE_TYPE_UNKNOWN;
+  }
   impl_->write(topic, rt, msg);
 }
 

@@ -40,6 +40,12 @@ class Section {
   void get(const std::string& key, T& value) {
     seen_.insert(key);
     if (!node_ || !node_[key]) return;
+    if constexpr (std::is_same_v<T, std::string>) {
+      if (node_[key].IsNull()) {  // `gnss:` or --set topics.gnss= : no topic
+        value.clear();
+        return;
+      }
+    }
     try {
       value = node_[key].as<T>();
     } catch (const YAML::Exception&) {
@@ -135,6 +141,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.get("joint_states", c.topics.joint_states);
     s.get("foot_contacts", c.topics.foot_contacts);
     s.get("ground_truth", c.topics.ground_truth);
+    s.get("gnss", c.topics.gnss);
     s.done();
     if (c.topics.lidar.empty()) s.fail("lidar", "expected a topic name");
     if (c.topics.imu.empty()) s.fail("imu", "expected a topic name");
@@ -144,6 +151,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     Section s = top.child("extrinsics");
     s.getPose("lidar", e.extrinsics.base_lidar);
     s.getPose("imu", e.extrinsics.base_imu);
+    s.getVector<3>("gnss", e.extrinsics.base_gnss, false);
     s.done();
   }
   {
@@ -252,6 +260,18 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositive("degenerate_inflation", e.lidar_odometry.degenerate_inflation);
     s.getPositive("max_speed", e.lidar_odometry.max_speed);
     s.getPositive("max_correction", e.lidar_odometry.max_correction);
+    s.done();
+  }
+  {
+    Section s = top.child("gnss");
+    GnssConfig& g = e.gnss;
+    s.getPositive("max_covariance", g.max_covariance);
+    s.get("min_distance", g.min_distance);
+    if (g.min_distance < 0) s.fail("min_distance", "expected metres >= 0");
+    s.getPositive("max_time_diff", g.max_time_diff);
+    s.get("use_elevation", g.use_elevation);
+    s.getPositive("default_sigma", g.default_sigma);
+    s.getPositive("align_distance", g.align_distance);
     s.done();
   }
   {
@@ -415,9 +435,10 @@ std::string dumpConfig(const RunConfig& c) {
   o << "topics:\n  lidar: " << quoted(c.topics.lidar) << "\n  imu: " << quoted(c.topics.imu)
     << "\n  leg_odometry: " << quoted(c.topics.leg_odometry) << "\n  joint_states: " << quoted(c.topics.joint_states)
     << "\n  foot_contacts: " << quoted(c.topics.foot_contacts) << "\n  ground_truth: " << quoted(c.topics.ground_truth)
+    << "\n  gnss: " << quoted(c.topics.gnss)
     << "\n";
   o << "extrinsics:\n  lidar: " << poseYaml(e.extrinsics.base_lidar) << "\n  imu: " << poseYaml(e.extrinsics.base_imu)
-    << "\n";
+    << "\n  gnss: " << listOf(e.extrinsics.base_gnss) << "  # antenna in the base frame, m\n";
   o << "lidar:\n  rings: " << e.lidar.rings << "\n  columns: " << e.lidar.columns << "\n  vertical_fov_deg: ["
     << e.lidar.vertical_fov_min_deg << ", " << e.lidar.vertical_fov_max_deg << "]\n  min_range: " << e.lidar.min_range
     << "\n  max_range: " << e.lidar.max_range << "\n  scan_rate_hz: " << e.lidar.scan_rate_hz << "\n";
@@ -458,6 +479,9 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  degenerate_inflation: " << e.lidar_odometry.degenerate_inflation
     << "\n  max_speed: " << e.lidar_odometry.max_speed << "\n  max_correction: " << e.lidar_odometry.max_correction
     << "\n";
+  o << "gnss:\n  max_covariance: " << e.gnss.max_covariance << "\n  min_distance: " << e.gnss.min_distance
+    << "\n  max_time_diff: " << e.gnss.max_time_diff << "\n  use_elevation: " << (e.gnss.use_elevation ? "true" : "false")
+    << "\n  default_sigma: " << e.gnss.default_sigma << "\n  align_distance: " << e.gnss.align_distance << "\n";
   o << "loop_closure:\n  enabled: " << (e.loop.enabled ? "true" : "false")
     << "\n  search_radius: " << e.loop.search_radius << "\n  min_time_gap: " << e.loop.min_time_gap
     << "\n  submap_keyframes: " << e.loop.submap_keyframes << "\n  min_interval: " << e.loop.min_interval

@@ -8,11 +8,13 @@
 #include <deque>
 #include <filesystem>
 #include <future>
+#include <random>
 #include <fstream>
 #include <sstream>
 
 #include "legslam/core/error.hpp"
 #include "legslam/io/bag_writer.hpp"
+#include "legslam/io/gnss.hpp"
 
 namespace legslam::sim {
 namespace {
@@ -49,6 +51,9 @@ void validate(const SimConfig& c) {
     throw Error("duration_s: expected >= 0 s (0 = the whole loop), got " + fmt(c.duration_s));
   if (!(c.start_time > 0.0 && c.start_time < 4e9)) throw Error("start_time: expected in (0, 4e9) s");
   if (!(std::abs(c.lidar_time_offset_s) <= 0.05)) throw Error("lidar_time_offset_s: expected |offset| <= 0.05 s");
+  if (c.gnss.enabled && !(c.gnss.rate_hz > 0.0 && c.gnss.rate_hz <= 100.0)) throw Error("gnss.rate_hz: expected in (0, 100]");
+  if (c.gnss.enabled && !(c.gnss.sigma_horizontal > 0.0 && c.gnss.sigma_vertical > 0.0))
+    throw Error("gnss sigmas: expected > 0");
   if (!(c.ground_truth_rate_hz > 0.0 && c.ground_truth_rate_hz <= 1000.0))
     throw Error("ground_truth_rate_hz: expected in (0, 1000]");
   if (c.world.length_m < 0.0 || !std::isfinite(c.world.length_m))
@@ -122,11 +127,12 @@ std::string nominalConfigYaml(const SimConfig& c, const std::string& urdf) {
        "not in here.\n"
     << "topics: {lidar: " << c.topics.lidar << ", imu: " << c.topics.imu << ", leg_odometry: " << c.topics.leg_odometry
     << ", joint_states: " << c.topics.joint_states << ", foot_contacts: " << c.topics.foot_contacts
-    << ", ground_truth: " << c.topics.ground_truth << "}\n"
+    << ", ground_truth: " << c.topics.ground_truth << (c.gnss.enabled ? ", gnss: " + c.topics.gnss : "") << "}\n"
     << "extrinsics:  # T_base_sensor: translation in m, rpy in rad (R = Rz(yaw)*Ry(pitch)*Rx(roll))\n"
     << "  lidar: {translation: " << vec3(c.extrinsics.lidar_translation) << ", rpy: " << vec3(c.extrinsics.lidar_rpy)
     << "}\n"
     << "  imu: {translation: " << vec3(c.extrinsics.imu_translation) << ", rpy: " << vec3(c.extrinsics.imu_rpy) << "}\n"
+    << (c.gnss.enabled ? "  gnss: " + vec3(c.gnss.antenna) + "\n" : "")
     << "lidar: {rings: " << l.rings << ", columns: " << l.columns << ", vertical_fov_deg: ["
     << fmt(l.vertical_fov_min_deg) << ", " << fmt(l.vertical_fov_max_deg) << "], min_range: " << fmt(l.min_range)
     << ", max_range: " << fmt(l.max_range) << ", scan_rate_hz: " << fmt(l.rate_hz) << "}\n"
@@ -235,16 +241,23 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
   const Eigen::Vector3d imu_cov = imu.orientationCovariance();
 
   // Streams merged by bag record time (trajectory time + start_time); ties go in this order.
-  enum Stream { kImu = 0, kLeg, kTruth, kLidar, kStreams };
+  enum Stream { kImu = 0, kLeg, kTruth, kLidar, kGnss, kStreams };
   const double period[kStreams] = {1.0 / config.imu.rate_hz, 1.0 / config.leg.rate_hz,
-                                   1.0 / config.ground_truth_rate_hz, sweep};
-  long index[kStreams] = {0, 0, 0, 0};
+                                   1.0 / config.ground_truth_rate_hz, sweep, 1.0 / config.gnss.rate_hz};
+  long index[kStreams] = {0, 0, 0, 0, 0};
+  io::EnuConverter enu;
+  enu.setOrigin(config.gnss.latitude, config.gnss.longitude, config.gnss.altitude);
+  std::mt19937_64 gnss_rng(config.seed * 0x9E3779B97F4A7C15ULL + 17);
+  std::normal_distribution<double> gnss_noise(0.0, 1.0);
   // Record time (trajectory clock) of the next message of each stream; a scan is recorded when its sweep ends.
   auto next_time = [&](int s) {
     const double t = index[s] * period[s];
     return s == kLidar ? t + sweep + config.lidar_time_offset_s : t;
   };
-  auto last_time = [&](int s) { return s == kLidar ? T - sweep : T; };  // last allowed sample start
+  auto last_time = [&](int s) {  // last allowed sample start
+    if (s == kGnss && !config.gnss.enabled) return -1.0;
+    return s == kLidar ? T - sweep : T;
+  };
   const std::string frame_imu = "imu_link", frame_lidar = "lidar_link";
   // Sweeps are ray cast ahead on worker threads (the simulator is const and deterministic per sweep) while
   // this thread writes the other streams; they are consumed in order, so the bag does not depend on timing.
@@ -321,6 +334,21 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
         bag.writeScan(config.topics.lidar, scan, frame_lidar, sweep);
         ++result.scans;
         result.lidar_points += scan.points.size();
+        break;
+      }
+      case kGnss: {
+        const Eigen::Vector3d antenna = traj.pose(t) * config.gnss.antenna;
+        const double sh = config.gnss.sigma_horizontal, sv = config.gnss.sigma_vertical;
+        const Eigen::Vector3d noise(sh * gnss_noise(gnss_rng), sh * gnss_noise(gnss_rng), sv * gnss_noise(gnss_rng));
+        GnssFix fix;
+        fix.t = t0 + t;
+        const Eigen::Vector3d geo = enu.toGeodetic(antenna + noise);
+        fix.latitude = geo.x();
+        fix.longitude = geo.y();
+        fix.altitude = geo.z();
+        fix.covariance = Eigen::Vector3d(sh * sh, sh * sh, sv * sv).asDiagonal().toDenseMatrix();
+        bag.writeNavSatFix(config.topics.gnss, fix, "gnss_link");
+        ++result.gnss;
         break;
       }
       default:

@@ -199,3 +199,36 @@ TEST_F(EndToEnd, SameInputSameAnswer) {
 }
 
 }  // namespace
+
+namespace {
+
+double metric(const nlohmann::json& s, const char* key) { return s["metrics"][key].get<double>(); }
+
+}  // namespace
+
+TEST(EndToEndGnss, GnssFactorsRemoveHorizontalDrift) {
+  // 250 m factory loop with a 5 Hz GNSS receiver (0.3 m horizontal noise). Measured: dxy 0.56 m without
+  // GNSS, 0.14 m with; with gnss.use_elevation dz also drops (1.25 -> 0.84 m).
+  const fs::path dir = fs::temp_directory_path() / ("legslam_e2e_gnss_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string bin = LEGSLAM_BINARY, sim = (dir / "sim").string();
+  ASSERT_EQ(sh(bin + " sim --world factory --seed 1 --length-m 250 --gnss --quiet --out " + sim), 0);
+  const auto run = [&](const std::string& name, const std::string& extra) {
+    const std::string out = (dir / name).string();
+    const std::string cmd = bin + " run " + sim + "/data.bag --config " + sim + "/config.yaml --gt " + sim +
+                            "/ground_truth.tum --mode off --quiet --no-map --out " + out + " " + extra;
+    EXPECT_EQ(sh(cmd), 0) << cmd;
+    return readJson(fs::path(out) / "summary.json");
+  };
+  const auto without = run("without", "--set 'topics.gnss=\"\"'");
+  const auto with = run("with", "");
+  const auto with_z = run("with_z", "--set gnss.use_elevation=true");
+  fs::remove_all(dir);
+  EXPECT_FALSE(without.contains("gnss"));
+  EXPECT_TRUE(with["gnss"]["aligned"].get<bool>());
+  EXPECT_GT(with["gnss"]["factors"].get<int>(), 30);
+  EXPECT_LT(metric(with, "dxy"), 0.5 * metric(without, "dxy"));
+  EXPECT_LT(metric(with, "dxy"), 0.3);
+  EXPECT_NEAR(metric(with, "dz"), metric(without, "dz"), 0.1) << "GNSS elevation is ignored by default";
+  EXPECT_LT(metric(with_z, "dz"), metric(without, "dz") - 0.2);
+}

@@ -11,6 +11,7 @@
 #include "legslam/core/factors/bias_prior_factor.hpp"
 #include "legslam/core/factors/bias_random_walk_factor.hpp"
 #include "legslam/core/factors/elevation_prior_factor.hpp"
+#include "legslam/core/factors/gnss_position_factor.hpp"
 #include "legslam/core/factors/imu_factor.hpp"
 #include "legslam/core/factors/pose_manifold.hpp"
 #include "legslam/core/factors/pose_prior_factor.hpp"
@@ -115,6 +116,30 @@ TEST(PosePriorFactor, ResidualAndJacobians) {
     f.Evaluate(p, r.data(), nullptr);
     EXPECT_LT((r - S * Pose3::log(P.inverse() * T)).norm(), 1e-12);
     maxJacobianError(f, {b}, {true});
+  }
+}
+
+TEST(GnssPositionFactor, ResidualAndJacobians) {
+  std::mt19937 rng(12);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Pose3 T = randomPose(rng);
+    const auto T_world_enu = std::make_shared<Pose3>(
+        Eigen::Quaterniond(Eigen::AngleAxisd(0.3 * trial, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(1, -2, 0.5));
+    const Eigen::Vector3d p_enu = test::randomVector(rng, 3, 5.0), lever(0.1, -0.2, 0.4);
+    const Eigen::Matrix3d cov = Eigen::Vector3d(0.09, 0.16, 0.36).asDiagonal();
+    for (bool elevation : {true, false}) {
+      GnssPositionFactor f(p_enu, cov, T_world_enu, lever, elevation);
+      auto b = poseBlock(T);
+      const double* p[1] = {b.data()};
+      Eigen::Vector3d r;
+      f.Evaluate(p, r.data(), nullptr);
+      // The whitened world-frame error; ENU and world differ by a yaw, which leaves z alone.
+      const Eigen::Vector3d e = (*T_world_enu) * p_enu - T * lever;
+      const Eigen::Vector3d e_enu = T_world_enu->R().transpose() * e;
+      EXPECT_NEAR(r.head<2>().squaredNorm(), e_enu.x() * e_enu.x() / 0.09 + e_enu.y() * e_enu.y() / 0.16, 1e-9);
+      EXPECT_NEAR(r.z(), elevation ? e.z() / 0.6 : 0.0, 1e-9);
+      maxJacobianError(f, {b}, {true});
+    }
   }
 }
 

@@ -79,7 +79,7 @@ TEST(Simulator, BagHoldsEveryStreamAtItsRate) {
   EXPECT_NEAR(topics["/points_raw"].rate_hz, 10.0, 0.01);
   EXPECT_NEAR(topics["/ground_truth"].rate_hz, 100.0, 0.1);
 
-  io::BagTopics bt{"/points_raw", "/imu/data", "/leg_odom", "/joint_states", "/foot_contacts", "/ground_truth"};
+  io::BagTopics bt{"/points_raw", "/imu/data", "/leg_odom", "/joint_states", "/foot_contacts", "/ground_truth", ""};
   std::vector<Scan> scans;
   std::vector<ImuSample> imu;
   std::vector<LegOdometry> odo;
@@ -162,7 +162,7 @@ TEST(Simulator, WithoutErrorsTheSensorsMeasureTheTruth) {
   sink.on_leg_odometry = [&](const LegOdometry& s) { odo.push_back(s); };
   sink.on_scan = [&](const Scan& s) { scans.push_back(s); };
   sink.on_ground_truth = [&](const StampedPose& s) { gt.push_back(s); };
-  io::readBag(r.bag_path, {"/points_raw", "/imu/data", "/leg_odom", "", "", "/ground_truth"}, sink);
+  io::readBag(r.bag_path, {"/points_raw", "/imu/data", "/leg_odom", "", "", "/ground_truth", ""}, sink);
   // The same trajectory as the simulator's (built from the same world), for the IMU oracle.
   const auto world = World::create(cfg.world);
   const GaitTrajectory traj(*world, cfg.motion, cfg.duration_s);
@@ -290,7 +290,7 @@ TEST(BagWriter, RejectsOutOfOrderRecordsAndBadPathsNamingThem) {
   std::vector<Scan> scans;
   io::MeasurementSink sink;
   sink.on_scan = [&](const Scan& sc) { scans.push_back(sc); };
-  io::readBag(path, {"/points", "", "", "", "", ""}, sink);
+  io::readBag(path, {"/points", "", "", "", "", "", ""}, sink);
   ASSERT_EQ(scans.size(), 1u);
   ASSERT_EQ(scans[0].points.size(), 1u);
   const LidarPoint& p = scans[0].points[0];

@@ -81,6 +81,11 @@ struct Estimator::Impl {
   LoopDetector loops;
   double last_loop_t = -1e300, last_loop_attempt_t = -1e300;
   std::vector<double> path_length;  ///< m travelled up to each keyframe (LiDAR lane estimate at creation)
+  // GNSS: buffered fixes, the fixes given to keyframes (ENU position, keyframe), and T_world_enu, which the
+  // factors read and which is refitted to those pairs at every new factor.
+  std::deque<GnssPosition> gnss;
+  std::vector<std::pair<GnssPosition, int>> gnss_pairs;
+  std::shared_ptr<Pose3> T_world_enu = std::make_shared<Pose3>();
   ImuBuffer imu;
   LegOdometryBuffer legs;
   Pose3 T_base_imu, T_imu_base, T_base_lidar, T_lidar_base, T_imu_lidar;
@@ -405,6 +410,7 @@ struct Estimator::Impl {
       keyframes.push_back(std::move(kf));
       path_length.push_back(path_length.back() + (pose.t - xK.t).norm());
       addKinematic(k);
+      addGnssFactor(k);
       if (closeLoop(k)) {
         smoother.optimizeAll(config.smoother.full_iterations);  // spread the correction over the whole loop
       } else {
@@ -424,6 +430,58 @@ struct Estimator::Impl {
     r.process_ms = msSince(start);
     recordScan(r);
     return r;
+  }
+
+  /// Antenna position in the world frame at keyframe i's current estimate.
+  Eigen::Vector3d antennaAt(int i) const { return smoother.pose(i) * config.extrinsics.base_gnss; }
+
+  /// Yaw and translation taking the ENU positions of the pairs onto the keyframes' antenna positions.
+  void fitEnuAlignment() {
+    Eigen::Vector3d ce = Eigen::Vector3d::Zero(), cw = Eigen::Vector3d::Zero();
+    for (const auto& [fix, k] : gnss_pairs) {
+      ce += fix.enu;
+      cw += antennaAt(k);
+    }
+    ce /= static_cast<double>(gnss_pairs.size());
+    cw /= static_cast<double>(gnss_pairs.size());
+    double sin_sum = 0, cos_sum = 0;
+    for (const auto& [fix, k] : gnss_pairs) {
+      const Eigen::Vector3d e = fix.enu - ce, w = antennaAt(k) - cw;
+      sin_sum += e.x() * w.y() - e.y() * w.x();
+      cos_sum += e.x() * w.x() + e.y() * w.y();
+    }
+    const Eigen::Quaterniond qz(Eigen::AngleAxisd(std::atan2(sin_sum, cos_sum), Eigen::Vector3d::UnitZ()));
+    *T_world_enu = Pose3(qz, cw - qz * ce);
+  }
+
+  /// Gives keyframe k the GNSS fix nearest in time, when one passes the gates.
+  void addGnssFactor(int k) {
+    const GnssConfig& gc = config.gnss;
+    const double t = keyframes[k].t;
+    while (gnss.size() > 1 && gnss[1].t <= t) gnss.pop_front();  // keep the newest fix at or before t
+    const GnssPosition* best = nullptr;
+    for (const GnssPosition& f : gnss) {
+      if (std::abs(f.t - t) <= gc.max_time_diff && (!best || std::abs(f.t - t) < std::abs(best->t - t))) best = &f;
+    }
+    if (!best) return;
+    if (std::max(best->covariance(0, 0), best->covariance(1, 1)) > gc.max_covariance) {
+      ++diag.gnss_rejected_covariance;
+      return;
+    }
+    if (!gnss_pairs.empty() && (antennaAt(k) - antennaAt(gnss_pairs.back().second)).norm() < gc.min_distance) return;
+    gnss_pairs.emplace_back(*best, k);
+    const bool was_aligned = diag.gnss_aligned;
+    if (!was_aligned && (gnss_pairs.size() < 3 || path_length[k] - path_length[gnss_pairs.front().second] < gc.align_distance)) {
+      return;
+    }
+    fitEnuAlignment();
+    diag.gnss_aligned = true;
+    const size_t first = was_aligned ? gnss_pairs.size() - 1 : 0;
+    for (size_t i = first; i < gnss_pairs.size(); ++i) {
+      const auto& [fix, kf] = gnss_pairs[i];
+      smoother.addGnss(kf, fix.enu, fix.covariance, T_world_enu, config.extrinsics.base_gnss, gc.use_elevation);
+      ++diag.gnss_factors;
+    }
   }
 
   /// Tries a loop closure from keyframe k; true when a loop factor was added.
@@ -479,6 +537,12 @@ Estimator::~Estimator() = default;
 void Estimator::addImu(const ImuSample& sample) { impl_->imu.add(sample); }
 
 void Estimator::addLegOdometry(const LegOdometry& odom) { impl_->legs.add(odom); }
+
+void Estimator::addGnss(const GnssPosition& fix) {
+  ++impl_->diag.gnss_fixes;
+  if (!impl_->gnss.empty() && fix.t <= impl_->gnss.back().t) return;  // out of order: dropped
+  impl_->gnss.push_back(fix);
+}
 
 std::vector<ScanResult> Estimator::addScan(const Scan& scan) {
   impl_->pending.push_back(scan);

@@ -50,6 +50,21 @@ struct JointState {
   std::vector<double> position, velocity, effort;
 };
 
+/// A GNSS fix as sensor_msgs/NavSatFix carries it (io/gnss converts it to a local ENU position).
+struct GnssFix {
+  double t = 0.0;
+  double latitude = 0.0, longitude = 0.0, altitude = 0.0;  ///< deg, deg, m above the WGS84 ellipsoid
+  int status = 0;                                          ///< NavSatStatus: -1 no fix, 0 fix, 1 SBAS, 2 GBAS
+  std::optional<Eigen::Matrix3d> covariance;               ///< ENU, m^2, when the message gives one
+};
+
+/// A GNSS position in a local east-north-up frame (origin: the first fix), as the estimator takes it.
+struct GnssPosition {
+  double t = 0.0;
+  Eigen::Vector3d enu{Eigen::Vector3d::Zero()};          ///< m
+  Eigen::Matrix3d covariance{Eigen::Matrix3d::Identity()};  ///< m^2
+};
+
 /// A timestamped pose (ground truth, or another estimator's output).
 struct StampedPose {
   double t = 0.0;

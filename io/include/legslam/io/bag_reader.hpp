@@ -10,6 +10,7 @@
 //   foot_contacts  sensor_msgs/JointState           -> JointState (e.g. effort = contact force or 0/1)
 //   ground_truth   nav_msgs/Odometry, geometry_msgs/PoseStamped or geometry_msgs/PoseWithCovarianceStamped
 //                                                   -> StampedPose
+//   gnss           sensor_msgs/NavSatFix            -> GnssFix (covariance when position_covariance_type > 0)
 // Behaviour on imperfect data (documented, not errors):
 //   - measurement times are header stamps; a message whose header stamp is 0 gets its bag receive time,
 //     with one warning per topic;
@@ -31,7 +32,7 @@ namespace legslam::io {
 
 /// Topic name per role; an empty name means the role is not read.
 struct BagTopics {
-  std::string lidar, imu, leg_odometry, joint_states, foot_contacts, ground_truth;
+  std::string lidar, imu, leg_odometry, joint_states, foot_contacts, ground_truth, gnss;
 };
 
 /// Callbacks receiving measurements in bag (receive) time order; unset callbacks are skipped.
@@ -44,11 +45,12 @@ struct MeasurementSink {
       on_foot_contacts;  ///< foot_contacts topic (also sensor_msgs/JointState)
   std::function<void(const StampedPose&)>
       on_ground_truth;                                    ///< nav_msgs/Odometry or geometry_msgs/PoseStamped
+  std::function<void(const GnssFix&)> on_gnss;
   std::function<bool(double fraction_done)> on_progress;  ///< called now and then; return false to stop early
 };
 
 struct BagReadStats {
-  size_t scans = 0, imu = 0, leg_odometry = 0, joint_states = 0, foot_contacts = 0, ground_truth = 0;
+  size_t scans = 0, imu = 0, leg_odometry = 0, joint_states = 0, foot_contacts = 0, ground_truth = 0, gnss = 0;
   size_t dropped_points = 0;             ///< NaN/inf LiDAR points
   size_t dropped_messages = 0;           ///< messages with NaN/inf values or inconsistent sizes
   double first_time = 0, last_time = 0;  ///< smallest / largest measurement time delivered (0 if none)

@@ -46,6 +46,8 @@ class BagWriter {
 
   /// geometry_msgs/PoseStamped.
   void writePoseStamped(const std::string& topic, double t, const Pose3& pose, const std::string& frame_id);
+  /// sensor_msgs/NavSatFix; covariance type DIAGONAL_KNOWN when the fix has one, else UNKNOWN.
+  void writeNavSatFix(const std::string& topic, const GnssFix& fix, const std::string& frame_id);
 
   /// Finishes the index and closes the file; throws legslam::Error naming the path on failure. Idempotent.
   void close();

@@ -25,7 +25,7 @@ struct RobotConfig {
 };
 
 struct RunConfig {
-  BagTopics topics{"/points_raw", "/imu/data", "/leg_odom", "", "", ""};
+  BagTopics topics{"/points_raw", "/imu/data", "/leg_odom", "", "", "", ""};
   EstimatorConfig estimator;
   RobotConfig robot;
   std::string source;  ///< the file it was read from ("" for defaults)

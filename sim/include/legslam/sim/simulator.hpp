@@ -30,6 +30,18 @@ struct SimTopics {
   std::string joint_states = "/joint_states";
   std::string foot_contacts = "/foot_contacts";
   std::string ground_truth = "/ground_truth";
+  std::string gnss = "/gnss/fix";  ///< written when SimConfig::gnss.enabled
+};
+
+/// An optional GNSS receiver: sensor_msgs/NavSatFix of the antenna with white noise, the simulator's world
+/// frame being east-north-up around a geodetic origin.
+struct GnssSimConfig {
+  bool enabled = false;
+  double rate_hz = 5.0;
+  double sigma_horizontal = 0.3;  ///< m, per axis (also the covariance in the message)
+  double sigma_vertical = 0.6;    ///< m
+  double latitude = 47.3769, longitude = 8.5417, altitude = 400.0;  ///< origin of the world frame
+  Eigen::Vector3d antenna{0.0, 0.0, 0.3};  ///< in the base frame, m
 };
 
 /// Nominal mounting T_base_sensor (what config.yaml says) and the hidden errors of the real mounting:
@@ -56,6 +68,7 @@ struct SimConfig {
   double lidar_time_offset_s = 0.003;  ///< LiDAR stamps = true time + offset (driver clock lag)
   double ground_truth_rate_hz = 100.0;
   SimTopics topics;
+  GnssSimConfig gnss;
   bool lz4 = false;                   ///< LZ4 bag chunks: point clouds shrink only ~12 % for ~15 % more CPU
   std::string urdf_path;              ///< robot.urdf path written into config.yaml; empty = "robot.urdf" (DIR/robot.urdf)
 };
@@ -79,7 +92,7 @@ struct SimResult {
   double duration_s = 0.0;
   double wall_s = 0.0;
   double realtime_factor = 0.0;       ///< duration_s / wall_s
-  size_t scans = 0, imu = 0, leg_odometry = 0, joint_states = 0, foot_contacts = 0, ground_truth = 0;
+  size_t scans = 0, imu = 0, leg_odometry = 0, joint_states = 0, foot_contacts = 0, ground_truth = 0, gnss = 0;
   size_t messages = 0;
   size_t lidar_points = 0;
   double loop_closure_m = 0.0;        ///< |p_end - p_start| of the true trajectory

@@ -53,6 +53,10 @@ struct EstimatorDiagnostics {
   // the rejections by fitness and by the drift gate.
   size_t loop_candidates = 0, loop_registered = 0, loop_closures = 0, loop_rejected_fitness = 0,
          loop_rejected_gate = 0, loop_rejected_ambiguous = 0;
+  // GNSS: fixes received, factors added, fixes refused by the covariance gate, and whether the ENU frame
+  // was aligned to the map (it needs gnss.align_distance of travel with fixes).
+  size_t gnss_fixes = 0, gnss_factors = 0, gnss_rejected_covariance = 0;
+  bool gnss_aligned = false;
   std::vector<std::string> warnings;
 };
 
@@ -65,6 +69,8 @@ class Estimator {
 
   void addImu(const ImuSample& sample);
   void addLegOdometry(const LegOdometry& odom);
+  /// A GNSS position in a local ENU frame (io/gnss converts NavSatFix); time-ordered.
+  void addGnss(const GnssPosition& fix);
   /// Queues a scan; it is processed once the IMU covers its sweep. Returns the results of scans processed now.
   std::vector<ScanResult> addScan(const Scan& scan);
   /// Processes queued scans and runs the final whole-graph optimization. Call once at the end.

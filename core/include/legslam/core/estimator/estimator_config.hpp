@@ -15,6 +15,19 @@ namespace legslam {
 struct Extrinsics {
   Pose3 base_lidar;  ///< T_base_lidar
   Pose3 base_imu;    ///< T_base_imu
+  Eigen::Vector3d base_gnss{Eigen::Vector3d::Zero()};  ///< GNSS antenna in the base frame, m
+};
+
+/// GNSS position factors (used when topics.gnss is set), gated as LIO-SAM gates them.
+struct GnssConfig {
+  double max_covariance = 2.0;   ///< m^2, fixes with a larger horizontal variance are skipped (LIO-SAM: 2)
+  double min_distance = 5.0;     ///< m between two keyframes given a GNSS factor (LIO-SAM: 5 m)
+  double max_time_diff = 0.2;    ///< s, a fix this close to a keyframe's time is used for it
+  bool use_elevation = false;    ///< also constrain z (LIO-SAM's useGpsElevation; off: GNSS z is poor)
+  double default_sigma = 1.0;    ///< m, when a fix carries no covariance
+  /// m travelled with fixes before the ENU frame is aligned to the map (yaw and translation, refitted at
+  /// every new factor) and the first factors are added
+  double align_distance = 20.0;
 };
 
 struct ImuConfig {
@@ -85,6 +98,7 @@ struct EstimatorConfig {
   SmootherConfig smoother;
   KinematicConfig kinematic;
   LoopClosureConfig loop;
+  GnssConfig gnss;
 };
 
 const char* toString(FusionMode mode);
