@@ -193,6 +193,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
     if (first_scan < 0) first_scan = s.stamp;
     last_scan = s.stamp;
     estimator.addScan(s);
+    if (fk) fk->setImuBias(estimator.currentBias());  // FK attitude: the estimator's bias-corrected IMU
   };
   sink.on_imu = [&](const ImuSample& s) { imu_jumps.push(s, s.t, add_imu); };
   sink.on_leg_odometry = [&](const LegOdometry& o) { leg_jumps.push(o, o.t, add_leg_odometry); };

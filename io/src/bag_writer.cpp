@@ -75,6 +75,9 @@ struct BagWriter::Impl {
 
   ros::Time recordTime(const std::string& topic, double t) {
     if (!open) throw Error("bag " + path + ": write after close");
+    // Below the bag's nanosecond resolution two times are the same record time (streams merged by computed
+    // times differ by round-off: 1024.1999999999998 after 1024.2).
+    if (t < last_time && t > last_time - 1e-9) t = last_time;
     const ros::Time rt = toRosTime(t, where(topic));
     if (t < last_time) {
       std::ostringstream os;

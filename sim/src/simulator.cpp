@@ -120,7 +120,14 @@ std::string quadrupedUrdf(const LegGeometry& g, double mass) {
 /// config.yaml for `legslam run`: the NOMINAL calibration (no hidden mounting errors, no time offset).
 std::string nominalConfigYaml(const SimConfig& c, const std::string& urdf) {
   const LidarSimConfig& l = c.lidar;
-  const ImuSimConfig& i = c.imu;
+  // An ideal IMU (--no-errors) still needs positive noise densities in the estimator's config: write the
+  // default sensor's datasheet values then, as a user would.
+  ImuSimConfig i = c.imu;
+  const ImuSimConfig datasheet;
+  for (auto [v, d] : {std::pair{&i.acc_noise, datasheet.acc_noise}, {&i.gyro_noise, datasheet.gyro_noise},
+                      {&i.acc_bias_walk, datasheet.acc_bias_walk}, {&i.gyro_bias_walk, datasheet.gyro_bias_walk}}) {
+    if (!(*v > 0.0)) *v = d;
+  }
   std::ostringstream o;
   o << "# legslam config written by `legslam sim` (world " << c.world.name << ", seed " << c.seed
     << "): the nominal calibration a user\n# would have; the simulator's hidden mounting, clock and bias errors are "

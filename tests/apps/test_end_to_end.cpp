@@ -232,3 +232,28 @@ TEST(EndToEndGnss, GnssFactorsRemoveHorizontalDrift) {
   EXPECT_NEAR(metric(with, "dz"), metric(without, "dz"), 0.1) << "GNSS elevation is ignored by default";
   EXPECT_LT(metric(with_z, "dz"), metric(without, "dz") - 0.2);
 }
+
+TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
+  // 100 m factory loop with 12 foot slips per minute, leg odometry from raw joints (kinematic.source joints).
+  // Measured: max |dz| 0.089 m with slip detection, 0.250 m without (worse than the baseline's 0.231 m).
+  const fs::path dir = fs::temp_directory_path() / ("legslam_e2e_slip_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string bin = LEGSLAM_BINARY, sim = (dir / "sim").string();
+  ASSERT_EQ(sh(bin + " sim --world factory --seed 3 --length-m 100 --slip-rate 12 --quiet --out " + sim), 0);
+  const auto run = [&](const std::string& name, const std::string& extra) {
+    const std::string out = (dir / name).string();
+    const std::string cmd = bin + " run " + sim + "/data.bag --config " + sim + "/config.yaml --gt " + sim +
+                            "/ground_truth.tum --quiet --no-map --out " + out + " " + extra;
+    EXPECT_EQ(sh(cmd), 0) << cmd;
+    return readJson(fs::path(out) / "summary.json");
+  };
+  const auto off = run("off", "--mode off");
+  const auto detect = run("detect", "--mode parallel --set kinematic.source=joints");
+  const auto blind = run("blind", "--mode parallel --set kinematic.source=joints robot.slip_velocity=1000");
+  fs::remove_all(dir);
+  EXPECT_GT(detect["kinematic_fk"]["slips"].get<int>(), 5);
+  EXPECT_EQ(blind["kinematic_fk"]["slips"].get<int>(), 0);
+  EXPECT_LT(metric(detect, "max_abs_dz"), 0.6 * metric(blind, "max_abs_dz"));
+  EXPECT_LT(metric(detect, "max_abs_dz"), metric(off, "max_abs_dz"));
+  EXPECT_LT(metric(detect, "dz"), 0.1);
+}

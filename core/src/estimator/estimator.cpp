@@ -538,6 +538,11 @@ void Estimator::addImu(const ImuSample& sample) { impl_->imu.add(sample); }
 
 void Estimator::addLegOdometry(const LegOdometry& odom) { impl_->legs.add(odom); }
 
+ImuBias Estimator::currentBias() const {
+  const int n = impl_->smoother.numKeyframes();
+  return n > 0 ? impl_->smoother.bias(n - 1) : ImuBias();
+}
+
 void Estimator::addGnss(const GnssPosition& fix) {
   ++impl_->diag.gnss_fixes;
   if (!impl_->gnss.empty() && fix.t <= impl_->gnss.back().t) return;  // out of order: dropped

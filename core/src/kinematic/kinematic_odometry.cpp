@@ -37,7 +37,7 @@ void KinematicOdometry::initializeAttitude(const Eigen::Vector3d& acc_base) {
 void KinematicOdometry::addImu(const ImuSample& s) {
   ++stats_.imu;
   const Eigen::Matrix3d R_bi = config_.base_imu.R();
-  const Eigen::Vector3d acc = R_bi * s.acc, gyro_raw = R_bi * s.gyro;
+  const Eigen::Vector3d acc = R_bi * (s.acc - imu_bias_.acc), gyro_raw = R_bi * (s.gyro - imu_bias_.gyro);
   // Standing still on fixed stance feet the body cannot turn: the gyro then reads its bias.
   if (static_ && config_.gyro_bias_time > 0 && std::isfinite(last_imu_t_) && s.t > last_imu_t_ &&
       (gyro_raw - gyro_bias_).norm() < config_.static_gyro) {

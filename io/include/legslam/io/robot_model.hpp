@@ -59,6 +59,7 @@ class LegOdometryFromJoints {
   /// on its effort.
   LegOdometryFromJoints(RobotModel model, const KinematicOdometryConfig& config, bool use_contact_flags);
   void addImu(const ImuSample& sample) { odometry_.addImu(sample); }
+  void setImuBias(const ImuBias& bias) { odometry_.setImuBias(bias); }
   /// Keeps the newest contact state of each foot named in the message (other names are ignored).
   void addFootContacts(const JointState& contacts);
   /// FK + contacts -> one odometry sample; nullopt until every foot has had a contact message. Throws

@@ -71,6 +71,8 @@ class Estimator {
   void addLegOdometry(const LegOdometry& odom);
   /// A GNSS position in a local ENU frame (io/gnss converts NavSatFix); time-ordered.
   void addGnss(const GnssPosition& fix);
+  /// IMU bias of the newest keyframe (zero before the first one).
+  ImuBias currentBias() const;
   /// Queues a scan; it is processed once the IMU covers its sweep. Returns the results of scans processed now.
   std::vector<ScanResult> addScan(const Scan& scan);
   /// Processes queued scans and runs the final whole-graph optimization. Call once at the end.

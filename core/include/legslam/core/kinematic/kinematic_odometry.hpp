@@ -23,6 +23,7 @@
 #include <optional>
 #include <vector>
 
+#include "legslam/core/imu/imu_types.hpp"
 #include "legslam/core/kinematic/contact_detector.hpp"
 #include "legslam/core/kinematic/leg_kinematics.hpp"
 #include "legslam/core/measurements.hpp"
@@ -103,6 +104,9 @@ class KinematicOdometry {
   void setInitialPose(const Pose3& T_odom_base);
   /// IMU sample in the IMU frame; call in time order, interleaved with addFeet.
   void addImu(const ImuSample& sample);
+  /// IMU biases (IMU frame) to remove from the samples from now on, e.g. the estimator's current estimate:
+  /// an uncorrected accelerometer bias tilts the attitude, and the tilt turns into elevation drift.
+  void setImuBias(const ImuBias& bias) { imu_bias_ = bias; }
   /// One joint sample's foot kinematics and contacts (same size as `feet`). Throws legslam::Error on a
   /// size mismatch.
   KinematicStep addFeet(double t, const std::vector<FootKinematics>& feet, const std::vector<FootContact>& contacts);
@@ -130,6 +134,7 @@ class KinematicOdometry {
   Eigen::Vector3d p_world_base_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d v_world_{Eigen::Vector3d::Zero()};
   Eigen::Vector3d gyro_bias_{Eigen::Vector3d::Zero()};   ///< base frame
+  ImuBias imu_bias_;  ///< external bias estimate removed from the IMU samples
   double static_since_ = std::numeric_limits<double>::quiet_NaN();
   double last_anchor_t_ = -std::numeric_limits<double>::infinity();  ///< last sample with anchoring feet
   bool static_ = false;                                     ///< the last joint sample found the robot standing
