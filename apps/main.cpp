@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
     cmd->add_option("bag", opts->bag, "ROS1 bag")->required()->check(CLI::ExistingFile);
     cmd->add_option("--config,-c", opts->config, "YAML config (docs/config.md); defaults when omitted");
     cmd->add_option("--out,-o", opts->out, "output directory")->required();
-    cmd->add_option("--mode,-m", opts->mode, "kinematic lane: off (baseline), serial, parallel (the paper's)");
+    cmd->add_option("--mode,-m", opts->mode, "kinematic lane: off (baseline), serial, parallel (the paper's), symmetric (all six axes)");
     cmd->add_option("--coupling-frame", opts->coupling_frame, "coupling z in the body frame (paper) or world frame");
     cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file for metrics")->check(CLI::ExistingFile);
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--out,-o", opts->out, "output directory (one sub-directory per mode)")->required();
     cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file")->check(CLI::ExistingFile);
     cmd->add_option("--name", opts->name, "dataset name in the table (default: from the bag path)");
-    cmd->add_option("--modes", opts->modes, "modes to run (default: off serial parallel)");
+    cmd->add_option("--modes", opts->modes, "modes to run (default: off serial parallel; also symmetric)");
     cmd->add_option("--coupling-frame", opts->coupling_frame, "body or world");
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
     cmd->add_flag("--loop-closure", opts->loop_closure, "close loops in every mode (the paper's table has it off)");

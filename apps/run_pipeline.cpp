@@ -289,6 +289,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
                       {"leg_odometry_keyframes", d.leg_odometry_keyframes},
                       {"leg_odometry_missing", d.leg_odometry_missing},
                       {"leg_odometry_resets", d.leg_odometry_resets},
+                      {"leg_steps_without_covariance", d.leg_steps_without_covariance},
                       {"kinematic_lane_active", d.kinematic_lane_active},
                       {"warnings", d.warnings}};
   if (!topics.gnss.empty()) {

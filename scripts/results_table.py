@@ -48,6 +48,10 @@ lines = ["# legslam results", "",
          "the gyro bias then stays near its first few seconds' estimate and the yaw drifts steadily. The loop",
          "closure rows (`--loop-closure`) show what a user with revisits gets; the paper's comparison, and the",
          "rows above them, run without it, because closing the loop hides the drift the kinematic lane removes.",
+         "The FK rows replace the gait controller's odometry by legslam's own from the joint states, foot forces",
+         "and the URDF (`kinematic.source: joints`); `symmetric` couples the lanes in all six axes and weights",
+         "each leg step by the FK odometry's contact-quality covariance (the simulated controller reports a",
+         "constant covariance, so its symmetric row uses the configured step sigmas).",
          ""]
 for world in ("factory", "cocopark"):
     lines += ["## %s" % world, "", head]
@@ -63,6 +67,9 @@ for world in ("factory", "cocopark"):
         if lc:
             label += " (%s loops accepted, %s refused)" % (lc.get("accepted", "-"), refused)
         lines.append(row(label, s))
+    lines.append(row("parallel, FK odometry from raw joints", load(os.path.join(world, "parallel_joints"))))
+    lines.append(row("symmetric, FK odometry from raw joints", load(os.path.join(world, "symmetric_joints"))))
+    lines.append(row("symmetric, controller odometry", load(os.path.join(world, "symmetric_controller"))))
     lines.append(row("baseline, fixed-boundary window", load(os.path.join(world, "off_fixed_boundary"))))
     lines.append(row("parallel, fixed-boundary window", load(os.path.join(world, "parallel_fixed_boundary"))))
     lines.append(row("baseline, seed 2", load(os.path.join(world, "seed2_off"))))

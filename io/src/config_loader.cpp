@@ -333,6 +333,8 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getVector<6>("body_coupling_sigmas", e.kinematic.body_coupling_sigmas, true);
     s.getVector<6>("world_coupling_sigmas", e.kinematic.world_coupling_sigmas, true);
     s.getVector<6>("odometry_sigmas", e.kinematic.odometry_sigmas, true);
+    s.getVector<6>("symmetric_coupling_sigmas", e.kinematic.symmetric_coupling_sigmas, true);
+    s.getVector<6>("min_step_sigmas", e.kinematic.min_step_sigmas, true);
     s.get("elevation_priors", e.kinematic.elevation_priors);
     s.getPositive("elevation_prior_sigma", e.kinematic.elevation_prior_sigma);
     s.get("time_offset", e.kinematic.buffer.time_offset);
@@ -503,6 +505,8 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  body_coupling_sigmas: " << listOf(e.kinematic.body_coupling_sigmas)
     << "\n  world_coupling_sigmas: " << listOf(e.kinematic.world_coupling_sigmas)
     << "\n  odometry_sigmas: " << listOf(e.kinematic.odometry_sigmas)
+    << "\n  symmetric_coupling_sigmas: " << listOf(e.kinematic.symmetric_coupling_sigmas)
+    << "\n  min_step_sigmas: " << listOf(e.kinematic.min_step_sigmas)
     << "\n  elevation_priors: " << (e.kinematic.elevation_priors ? "true" : "false")
     << "\n  elevation_prior_sigma: " << e.kinematic.elevation_prior_sigma
     << "\n  time_offset: " << e.kinematic.buffer.time_offset << "\n  max_gap: " << e.kinematic.buffer.max_gap

@@ -121,6 +121,22 @@ TEST_F(EndToEnd, MapSavingKeepsTheUsersFilesAndWritesKeyframeClouds) {
   EXPECT_LT(coarse, fine / 2);
 }
 
+TEST_F(EndToEnd, SymmetricFusionWeighsFkStepsByTheirCovariance) {
+  // FK odometry from raw joints reports a covariance that grows with the contact quality: every step is
+  // weighted by it. The simulated controller publishes a constant covariance: its steps fall back to the
+  // configured sigmas, and the summary says how many did.
+  const auto off = run("off");
+  const auto fk = run("symmetric", "--set kinematic.source=joints");
+  EXPECT_EQ(fk["mode"].get<std::string>(), "symmetric");
+  EXPECT_TRUE(fk["completed"].get<bool>());
+  EXPECT_TRUE(fk["diagnostics"]["kinematic_lane_active"].get<bool>());
+  EXPECT_EQ(fk["diagnostics"]["leg_steps_without_covariance"].get<int>(), 0);
+  EXPECT_LT(fk["metrics"]["max_abs_dz"].get<double>(), off["metrics"]["max_abs_dz"].get<double>());
+  EXPECT_LT(fk["metrics"]["ate_rmse"].get<double>(), 0.01 * fk["metrics"]["path_length_m"].get<double>());
+  const auto controller = run("symmetric");
+  EXPECT_GT(controller["diagnostics"]["leg_steps_without_covariance"].get<int>(), 10);
+}
+
 TEST_F(EndToEnd, MissingLegOdometryDegradesToTheBaseline) {
   const auto off = run("off");
   // Point the leg-odometry topic at one the bag lacks: the run completes as the baseline and says so.

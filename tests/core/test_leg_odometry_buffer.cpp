@@ -97,3 +97,28 @@ TEST(LegOdometryBuffer, ResetStartsNewSegmentAndOutOfOrderIsDropped) {
 
 }  // namespace
 }  // namespace legslam
+
+namespace legslam {
+namespace {
+
+TEST(LegOdometryBuffer, VarianceIsInterpolatedWhenTheOdometryReportsOne) {
+  LegOdometryBuffer buf;
+  for (int i = 0; i <= 10; ++i) {
+    LegOdometry o = sample(0.1 * i);
+    Eigen::Matrix<double, 6, 1> v;
+    v << 1, 2, 3, 4, 5, 6;
+    o.covariance = Eigen::Matrix<double, 6, 6>((v * (0.1 * i)).asDiagonal());  // grows linearly with time
+    buf.add(o);
+  }
+  const auto v = buf.varianceAt(0.45);
+  ASSERT_TRUE(v);
+  for (int k = 0; k < 6; ++k) EXPECT_NEAR((*v)[k], (k + 1) * 0.45, 1e-12) << k;
+  EXPECT_FALSE(buf.varianceAt(1.5));  // after the last sample
+
+  LegOdometryBuffer without;  // a controller that publishes no covariance
+  for (int i = 0; i <= 10; ++i) without.add(sample(0.1 * i));
+  EXPECT_FALSE(without.varianceAt(0.45));
+}
+
+}  // namespace
+}  // namespace legslam

@@ -21,6 +21,7 @@ const char* toString(FusionMode mode) {
     case FusionMode::kOff: return "off";
     case FusionMode::kSerial: return "serial";
     case FusionMode::kParallel: return "parallel";
+    case FusionMode::kSymmetric: return "symmetric";
   }
   return "?";
 }
@@ -29,7 +30,8 @@ FusionMode fusionModeFromString(const std::string& s) {
   if (s == "off") return FusionMode::kOff;
   if (s == "serial") return FusionMode::kSerial;
   if (s == "parallel") return FusionMode::kParallel;
-  throw Error("unknown mode '" + s + "': expected off, serial or parallel");
+  if (s == "symmetric") return FusionMode::kSymmetric;
+  throw Error("unknown mode '" + s + "': expected off, serial, parallel or symmetric");
 }
 
 namespace {
@@ -265,6 +267,21 @@ struct Estimator::Impl {
     return states.front();
   }
 
+  /// Sigmas [rot; trans] of the leg-odometry step between two keyframe times from the odometry's covariance
+  /// growth, floored; the configured odometry_sigmas when the odometry reports no growing covariance.
+  Vector6d stepSigmas(double ti, double tj) {
+    const KinematicConfig& kc = config.kinematic;
+    const auto vi = legs.varianceAt(ti), vj = legs.varianceAt(tj);
+    if (!vi || !vj || !((*vj - *vi).array() > 0.0).all()) {
+      ++diag.leg_steps_without_covariance;
+      return kc.odometry_sigmas;
+    }
+    const Eigen::Matrix<double, 6, 1> d = *vj - *vi;  // ROS order x y z rx ry rz
+    Vector6d s;
+    s << d.tail<3>().cwiseSqrt(), d.head<3>().cwiseSqrt();
+    return s.cwiseMax(kc.min_step_sigmas);
+  }
+
   void addKinematic(int k) {
     const KinematicConfig& kc = config.kinematic;
     if (kc.mode == FusionMode::kOff) return;
@@ -285,13 +302,17 @@ struct Estimator::Impl {
       if (has_prev) smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/true);
       return;
     }
-    // Parallel lane: y_k, coupled to x_k, with leg-odometry betweens and elevation priors.
+    // Parallel lane: y_k, coupled to x_k, with leg-odometry betweens and elevation priors. The symmetric
+    // mode couples all six axes and weights each step by the odometry's covariance growth.
+    const bool symmetric = kc.mode == FusionMode::kSymmetric;
     const Pose3 x = smoother.pose(k);
     const Pose3 y_guess = (has_prev && smoother.hasKinematicNode(k - 1)) ? smoother.kinematicPose(k - 1) * Z : x;
     smoother.addKinematicNode(k, y_guess);
-    smoother.addCoupling(k, kc.coupling_frame, kc.couplingSigmas());
+    if (symmetric) smoother.addCoupling(k, CouplingFrame::kBody, kc.symmetric_coupling_sigmas);
+    else smoother.addCoupling(k, kc.coupling_frame, kc.couplingSigmas());
     if (has_prev && smoother.hasKinematicNode(k - 1)) {
-      smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/false);
+      smoother.addLegOdometry(k - 1, k, Z, symmetric ? stepSigmas(keyframes[k - 1].t, kf.t) : kc.odometry_sigmas,
+                              /*on_lidar_lane=*/false);
     }
     if (kc.elevation_priors) {
       if (!odom_aligned || aligned_segment != kf.leg_segment) {

@@ -44,6 +44,7 @@ struct EstimatorDiagnostics {
   size_t leg_odometry_resets = 0;
   size_t leg_odometry_out_of_order = 0;
   bool kinematic_lane_active = false; ///< the mode asks for leg odometry and some arrived
+  size_t leg_steps_without_covariance = 0;  ///< symmetric mode: steps weighted by the configured sigmas
   std::vector<double> scan_ms;        ///< per-scan processing time
   std::vector<double> backend_ms;     ///< per-keyframe back-end update time
   /// total milliseconds per stage: deskew, features, local_map, matching, backend

@@ -62,7 +62,10 @@ struct LidarOdometryConfig {
   double max_correction = 1.0;         ///< m, a match moving the pose further than this from the IMU guess is rejected
 };
 
-enum class FusionMode { kOff, kSerial, kParallel };
+/// kSymmetric (beyond the paper): the kinematic lane is coupled to the LiDAR lane in all six degrees of freedom
+/// (symmetric_coupling_sigmas, body frame), and its leg-odometry steps are weighted by the odometry's own
+/// covariance growth (contact quality) when it reports one.
+enum class FusionMode { kOff, kSerial, kParallel, kSymmetric };
 
 struct KinematicConfig {
   FusionMode mode = FusionMode::kParallel;
@@ -79,6 +82,11 @@ struct KinematicConfig {
   const Vector6d& couplingSigmas() const {
     return coupling_frame == CouplingFrame::kBody ? body_coupling_sigmas : world_coupling_sigmas;
   }
+  /// Coupling sigmas of the symmetric mode [rot x3 rad; trans x3 m], body frame: all six axes count.
+  Vector6d symmetric_coupling_sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.02).finished();
+  /// Floor on the covariance-derived step sigmas of the symmetric mode [rot; trans] (a step that the
+  /// odometry calls perfect still has this much noise).
+  Vector6d min_step_sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.01, 0.01, 0.005).finished();
   /// leg-odometry between-factor sigmas per keyframe step [rot; trans]
   Vector6d odometry_sigmas = (Vector6d() << 0.01, 0.01, 0.02, 0.05, 0.05, 0.01).finished();
   bool elevation_priors = true;

@@ -36,12 +36,17 @@ class LegOdometryBuffer {
   /// Segment id of the sample bracketing t: changes after every detected reset, so a caller can tell
   /// that two stamps lie in different odometry frames.
   int segmentAt(double t) const;
+  /// Accumulated variance (diagonal of the message covariance, ROS order x y z rx ry rz) interpolated at t,
+  /// when the samples around t carry one. Odometry whose covariance grows with the path (legslam's FK
+  /// odometry) gives the variance of a relative step as the difference of two such values.
+  std::optional<Eigen::Matrix<double, 6, 1>> varianceAt(double t) const;
 
  private:
   struct Sample {
     double t;
     Pose3 pose;
     int segment;
+    Eigen::Matrix<double, 6, 1> variance;  ///< NaN when the message had no covariance
   };
   LegOdometryBufferConfig config_;
   std::deque<Sample> samples_;
