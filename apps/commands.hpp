@@ -96,4 +96,6 @@ struct ConfigShowOptions {
   std::string config;
 };
 int runConfigShow(const ConfigShowOptions& options);
+/// `legslam config import-liosam params.yaml`: LIO-SAM's parameters as a legslam config on stdout.
+int runConfigImportLioSam(const std::string& params_path);
 }  // namespace legslam::apps

@@ -23,6 +23,11 @@ int main(int argc, char** argv) {
     CLI::App* show = cmd->add_subcommand("show", "Print the effective configuration (defaults merged with FILE) as YAML");
     show->add_option("file", opts->config, "YAML config; omitted: the defaults")->check(CLI::ExistingFile);
     show->callback([opts, &exit_code] { exit_code = runConfigShow(*opts); });
+    auto lio_path = std::make_shared<std::string>();
+    CLI::App* lio = cmd->add_subcommand(
+        "import-liosam", "Print a legslam config made from LIO-SAM's params.yaml; unmapped keys are listed on stderr");
+    lio->add_option("params", *lio_path, "LIO-SAM params.yaml (ROS1 or ROS2 layout)")->required()->check(CLI::ExistingFile);
+    lio->callback([lio_path, &exit_code] { exit_code = runConfigImportLioSam(*lio_path); });
   }
   {  // info
     auto opts = std::make_shared<InfoOptions>();

@@ -193,7 +193,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
     if (first_scan < 0) first_scan = s.stamp;
     last_scan = s.stamp;
     estimator.addScan(s);
-    if (fk) fk->setImuBias(estimator.currentBias());  // FK attitude: the estimator's bias-corrected IMU
+    // FK attitude: the estimator's bias-corrected IMU
+    if (fk && req.config.robot.estimator_imu_bias) fk->setImuBias(estimator.currentBias());
   };
   sink.on_imu = [&](const ImuSample& s) { imu_jumps.push(s, s.t, add_imu); };
   sink.on_leg_odometry = [&](const LegOdometry& o) { leg_jumps.push(o, o.t, add_leg_odometry); };

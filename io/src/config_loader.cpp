@@ -204,6 +204,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     fk.contact.break_time = fk.contact.make_time;
     s.getPositive("slip_velocity", fk.slip_velocity);
     s.getNonNegative("tilt_gain", fk.tilt_gain);
+    s.get("estimator_imu_bias", c.robot.estimator_imu_bias);
     s.done();
     if (!c.robot.urdf.empty() && !source.empty()) {
       const std::filesystem::path p(c.robot.urdf);
@@ -460,7 +461,8 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  contact_make_force: " << c.robot.fk.contact.make_force
     << "\n  contact_break_force: " << c.robot.fk.contact.break_force
     << "\n  contact_time: " << c.robot.fk.contact.make_time << "\n  slip_velocity: " << c.robot.fk.slip_velocity
-    << "\n  tilt_gain: " << c.robot.fk.tilt_gain << "\n";
+    << "\n  tilt_gain: " << c.robot.fk.tilt_gain
+    << "\n  estimator_imu_bias: " << (c.robot.estimator_imu_bias ? "true" : "false") << "\n";
   o << "features:\n  curvature_half_window: " << e.features.curvature_half_window
     << "\n  edge_threshold: " << e.features.edge_threshold << "\n  surf_threshold: " << e.features.surf_threshold
     << "\n  sectors_per_ring: " << e.features.sectors_per_ring << "\n  edges_per_sector: " << e.features.edges_per_sector
