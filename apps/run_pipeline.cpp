@@ -193,7 +193,9 @@ nlohmann::json runPipeline(const RunRequest& req) {
     if (first_scan < 0) first_scan = s.stamp;
     last_scan = s.stamp;
     estimator.addScan(s);
-    // FK attitude: the estimator's bias-corrected IMU
+    // FK attitude from the estimator's bias-corrected IMU (robot.estimator_imu_bias, off by default: the
+    // estimator's biases are not independent of the LiDAR lane's tilt, and feeding them made the FK
+    // elevation worse on the full simulated loops, see docs/config.md).
     if (fk && req.config.robot.estimator_imu_bias) fk->setImuBias(estimator.currentBias());
   };
   sink.on_imu = [&](const ImuSample& s) { imu_jumps.push(s, s.t, add_imu); };

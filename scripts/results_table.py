@@ -51,7 +51,13 @@ lines = ["# legslam results", "",
          "The FK rows replace the gait controller's odometry by legslam's own from the joint states, foot forces",
          "and the URDF (`kinematic.source: joints`); `symmetric` couples the lanes in all six axes and weights",
          "each leg step by the FK odometry's contact-quality covariance (the simulated controller reports a",
-         "constant covariance, so its symmetric row uses the configured step sigmas).",
+         "constant covariance, so its symmetric row uses the configured step sigmas). On these full loops the",
+         "FK odometry's elevation drifts (its roll/pitch error turns into climb: 0.1 deg is 0.17 m per 100 m)",
+         "and the FK rows lose to the controller's odometry; the simulated controller's odometry has no tilt",
+         "error of its own, so it is the optimistic case. Symmetric fusion with the controller's odometry",
+         "improves dxy and ATE over parallel; with the FK odometry it inherits the FK odometry's yaw drift",
+         "(its gyro bias is left uncorrected by default, `robot.estimator_imu_bias`), so dxy grows. The FK",
+         "elevation on long runs is an open problem (issue 6's note has the measurements).",
          ""]
 for world in ("factory", "cocopark"):
     lines += ["## %s" % world, "", head]

@@ -250,8 +250,10 @@ TEST(EndToEndGnss, GnssFactorsRemoveHorizontalDrift) {
 }
 
 TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
-  // 100 m factory loop with 12 foot slips per minute, leg odometry from raw joints (kinematic.source joints).
-  // Measured: max |dz| 0.089 m with slip detection, 0.250 m without (worse than the baseline's 0.231 m).
+  // 100 m factory loop with 12 foot slips per minute, leg odometry from raw joints (kinematic.source joints),
+  // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its
+  // best attitude on a run this short). Measured: max |dz| 0.089 m with slip detection, 0.250 m without
+  // (worse than the baseline's 0.231 m).
   const fs::path dir = fs::temp_directory_path() / ("legslam_e2e_slip_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const std::string bin = LEGSLAM_BINARY, sim = (dir / "sim").string();
@@ -264,8 +266,9 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
     return readJson(fs::path(out) / "summary.json");
   };
   const auto off = run("off", "--mode off");
-  const auto detect = run("detect", "--mode parallel --set kinematic.source=joints");
-  const auto blind = run("blind", "--mode parallel --set kinematic.source=joints robot.slip_velocity=1000");
+  const std::string fk = "--mode parallel --set kinematic.source=joints robot.estimator_imu_bias=true";
+  const auto detect = run("detect", fk);
+  const auto blind = run("blind", fk + " robot.slip_velocity=1000");
   fs::remove_all(dir);
   EXPECT_GT(detect["kinematic_fk"]["slips"].get<int>(), 5);
   EXPECT_EQ(blind["kinematic_fk"]["slips"].get<int>(), 0);
