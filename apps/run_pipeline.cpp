@@ -136,15 +136,21 @@ nlohmann::json runPipeline(const RunRequest& req) {
   const io::RobotConfig& robot = req.config.robot;
   std::optional<io::LegOdometryFromJoints> fk;
   if (robot.leg_odometry_source == "joints" && ec_cfg.kinematic.mode != FusionMode::kOff) {
-    if (topics.joint_states.empty() || topics.foot_contacts.empty() || robot.urdf.empty()) {
+    if (topics.joint_states.empty() || (topics.foot_contacts.empty() && !robot.contact_from_effort) ||
+        robot.urdf.empty()) {
       throw Error(req.config.source +
-                  ": kinematic.source joints needs topics.joint_states, topics.foot_contacts and robot.urdf");
+                  ": kinematic.source joints needs topics.joint_states, robot.urdf and topics.foot_contacts "
+                  "(or robot.contact_from_effort: true)");
     }
     KinematicOdometryConfig fk_config = robot.fk;
     fk_config.base_imu = ec_cfg.extrinsics.base_imu;
     fk_config.gravity = ec_cfg.imu.noise.gravity;
     fk.emplace(io::RobotModel::load(robot.urdf, robot.base_link, robot.foot_links, robot.joint_names), fk_config,
                robot.contact_flags);
+    if (robot.contact_from_effort) {
+      fk->useJointEffort(true);
+      topics.foot_contacts.clear();
+    }
     topics.leg_odometry.clear();  // the controller's odometry is not used
   } else {
     topics.joint_states.clear();

@@ -196,6 +196,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.get("base_link", c.robot.base_link);
     s.get("joint_names", c.robot.joint_names);
     s.get("contact_flags", c.robot.contact_flags);
+    s.get("contact_from_effort", c.robot.contact_from_effort);
     KinematicOdometryConfig& fk = c.robot.fk;
     s.getPositive("contact_make_force", fk.contact.make_force);
     s.getNonNegative("contact_break_force", fk.contact.break_force);
@@ -458,6 +459,7 @@ std::string dumpConfig(const RunConfig& c) {
   o << "  base_link: " << quoted(c.robot.base_link) << "\n  joint_names: [";
   for (size_t i = 0; i < c.robot.joint_names.size(); ++i) o << (i ? ", " : "") << quoted(c.robot.joint_names[i]);
   o << "]\n  contact_flags: " << (c.robot.contact_flags ? "true" : "false")
+    << "\n  contact_from_effort: " << (c.robot.contact_from_effort ? "true" : "false")
     << "\n  contact_make_force: " << c.robot.fk.contact.make_force
     << "\n  contact_break_force: " << c.robot.fk.contact.break_force
     << "\n  contact_time: " << c.robot.fk.contact.make_time << "\n  slip_velocity: " << c.robot.fk.slip_velocity

@@ -3,9 +3,11 @@
 #include <kdl/chain.hpp>
 #include <kdl/chainfksolverpos_recursive.hpp>
 #include <kdl/chainfksolvervel_recursive.hpp>
+#include <kdl/chainjnttojacsolver.hpp>
 #include <kdl/tree.hpp>
 #include <urdf_parser/urdf_parser.h>
 
+#include <Eigen/QR>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -175,6 +177,38 @@ std::vector<FootKinematics> RobotModel::feet(const JointState& js) const {
   return out;
 }
 
+std::vector<Eigen::Vector3d> RobotModel::footForces(const JointState& js) const {
+  const std::vector<std::string>& names = js.names.empty() ? impl_->joint_order : js.names;
+  if (names.size() != js.position.size() || js.effort.size() != js.position.size()) {
+    throw Error("joint state at t=" + std::to_string(js.t) + ": expected a position and an effort per joint name");
+  }
+  std::unordered_map<std::string, size_t> index;
+  for (size_t i = 0; i < names.size(); ++i) index.emplace(names[i], i);
+  std::vector<Eigen::Vector3d> out(impl_->chains.size(), Eigen::Vector3d::Constant(std::nan("")));
+  for (size_t f = 0; f < impl_->chains.size(); ++f) {
+    const std::vector<std::string>& leg = impl_->leg_joints[f];
+    KDL::JntArray q(static_cast<unsigned>(leg.size()));
+    Eigen::VectorXd tau(static_cast<int>(leg.size()));
+    bool ok = true;
+    for (size_t k = 0; k < leg.size() && ok; ++k) {
+      const auto it = index.find(leg[k]);
+      ok = it != index.end() && std::isfinite(js.position[it->second]) && std::isfinite(js.effort[it->second]);
+      if (ok) {
+        q(k) = js.position[it->second];
+        tau[static_cast<int>(k)] = js.effort[it->second];
+      }
+    }
+    if (!ok) continue;
+    KDL::Jacobian jac(static_cast<unsigned>(leg.size()));
+    if (KDL::ChainJntToJacSolver(impl_->chains[f]).JntToJac(q, jac) < 0) continue;
+    // Linear rows, base frame, reference point at the foot. The joints hold the ground reaction force f
+    // at the foot: tau = -J^T f, solved in the least-squares sense (legs with more than three joints).
+    const Eigen::MatrixXd Jt = jac.data.topRows<3>().transpose();
+    out[f] = -Jt.colPivHouseholderQr().solve(tau);
+  }
+  return out;
+}
+
 Pose3 RobotModel::linkPose(const std::string& link, const JointState& js) const {
   KDL::Chain chain;
   if (!impl_->tree.getChain(impl_->base, link, chain)) {
@@ -217,6 +251,14 @@ void LegOdometryFromJoints::addFootContacts(const JointState& js) {
 }
 
 std::optional<LegOdometry> LegOdometryFromJoints::addJointState(const JointState& js) {
+  if (use_effort_) {
+    const std::vector<Eigen::Vector3d> f = model_.footForces(js);
+    for (size_t i = 0; i < f.size(); ++i) {
+      FootContact c;
+      c.force = f[i].z();  // NaN when the leg's efforts are missing: the detector then keeps its state
+      contacts_[i] = c;
+    }
+  }
   std::vector<FootContact> c;
   c.reserve(contacts_.size());
   for (const auto& fc : contacts_) {

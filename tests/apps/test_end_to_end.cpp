@@ -175,6 +175,18 @@ TEST_F(EndToEnd, NineAxisImuOrientationInitializesAsWell) {
   EXPECT_LT(s["metrics"]["ate_rmse"].get<double>(), 0.01 * path);
 }
 
+TEST_F(EndToEnd, ContactsFromJointEffortMatchTheFootForceTopic) {
+  // robot.contact_from_effort: the foot forces come from the joint efforts through the URDF's Jacobians
+  // instead of the /foot_contacts topic. The simulator's efforts hold its foot forces, so contact switches
+  // and results must agree.
+  const auto topic = run("parallel", "--set kinematic.source=joints");
+  const auto effort = run("parallel", "--set kinematic.source=joints robot.contact_from_effort=true");
+  const double switches = topic["kinematic_fk"]["contact_switches"].get<double>();
+  EXPECT_GT(switches, 100);
+  EXPECT_NEAR(effort["kinematic_fk"]["contact_switches"].get<double>(), switches, 0.01 * switches);
+  EXPECT_NEAR(effort["metrics"]["max_abs_dz"].get<double>(), topic["metrics"]["max_abs_dz"].get<double>(), 0.01);
+}
+
 TEST_F(EndToEnd, LegOdometryFromRawJointsAlsoHoldsElevation) {
   // kinematic.source joints: legslam's own FK leg odometry (joint states + foot contacts through the URDF)
   // replaces the controller's; the kinematic lane must still beat the baseline's elevation error.

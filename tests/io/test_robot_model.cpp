@@ -146,6 +146,38 @@ TEST(RobotModel, SimulatedQuadrupedUrdfAgreesWithTheSimulatorsAnalyticLegs) {
 }
 
 
+TEST(RobotModel, FootForcesFromJointEffortsMatchTheSimulatorsStatics) {
+  // The simulator's efforts are tau = -J^T f with its own analytic leg Jacobian; the model recovers f from
+  // the URDF through KDL's Jacobian.
+  const RobotModel m = RobotModel::load(std::string(LEGSLAM_SOURCE_DIR) + "/config/robots/quadruped.urdf",
+                                        "base_link", sim::footNames());
+  const sim::LegGeometry g;
+  for (int trial = 0; trial < 10; ++trial) {
+    JointState js;
+    js.names = sim::jointNames();
+    std::vector<Eigen::Vector3d> forces;
+    for (int leg = 0; leg < sim::kLegCount; ++leg) {
+      // A stance-like posture (knee bent, away from the singular straight leg) and a force of up to 150 N.
+      const Eigen::Vector3d q(0.2 * std::sin(trial + leg), 0.7 + 0.2 * std::cos(trial), -1.4 + 0.1 * leg);
+      const Eigen::Vector3d f(10.0 * std::sin(trial), -5.0 * leg, 80.0 + 7.0 * trial);
+      const Eigen::Vector3d tau = -sim::legJacobian(g, leg, q).transpose() * f;
+      for (int j = 0; j < 3; ++j) {
+        js.position.push_back(q[j]);
+        js.effort.push_back(tau[j]);
+      }
+      forces.push_back(f);
+    }
+    const auto est = m.footForces(js);
+    for (int leg = 0; leg < sim::kLegCount; ++leg) {
+      EXPECT_LT((est[leg] - forces[leg]).norm(), 1e-6) << leg << " " << trial;
+    }
+  }
+  JointState no_effort;
+  no_effort.names = sim::jointNames();
+  no_effort.position.assign(12, 0.3);
+  EXPECT_THROW(m.footForces(no_effort), Error);
+}
+
 TEST(RobotModel, ConfigKeysForFkOdometryReadAndRoundTrip) {
   const RunConfig c = parseConfig(
       "robot: {urdf: /r.urdf, foot_links: [a, b], base_link: trunk, joint_names: [j1, j2], contact_flags: true,\n"

@@ -18,6 +18,7 @@ struct RobotConfig {
   std::string base_link = "base_link";   ///< URDF link of the base frame
   std::vector<std::string> joint_names;  ///< URDF joint order of joint-state arrays that carry no names
   bool contact_flags = false;            ///< use the foot_contacts flag (position) instead of force hysteresis
+  bool contact_from_effort = false;      ///< contact forces from the joint efforts (no foot_contacts topic needed)
   bool estimator_imu_bias = false;       ///< remove the estimator's current IMU bias from the FK odometry's IMU
   KinematicOdometryConfig fk;            ///< contact thresholds, slip threshold, ...
   /// "controller": the gait controller's nav_msgs/Odometry (topics.leg_odometry); "joints": legslam's FK

@@ -35,6 +35,10 @@ class RobotModel final : public LegKinematics {
   /// FK of every foot. Throws legslam::Error naming the first joint of a leg chain that the state lacks
   /// (or whose value is not finite).
   std::vector<FootKinematics> feet(const JointState& joints) const override;
+  /// Ground reaction force on each foot in the base frame from the joint efforts (tau = -J^T f); NaN for a
+  /// foot whose joints lack a finite position or effort. Throws legslam::Error when the state carries no
+  /// effort per joint.
+  std::vector<Eigen::Vector3d> footForces(const JointState& joints) const;
 
   /// Moving joints on the base-to-foot chains, per foot in chain order (URDF names).
   const std::vector<std::vector<std::string>>& legJoints() const;
@@ -60,6 +64,9 @@ class LegOdometryFromJoints {
   LegOdometryFromJoints(RobotModel model, const KinematicOdometryConfig& config, bool use_contact_flags);
   void addImu(const ImuSample& sample) { odometry_.addImu(sample); }
   void setImuBias(const ImuBias& bias) { odometry_.setImuBias(bias); }
+  /// Contacts from the joint efforts (the normal force is the base-frame z of footForces) instead of a
+  /// foot-contact topic.
+  void useJointEffort(bool on) { use_effort_ = on; }
   /// Keeps the newest contact state of each foot named in the message (other names are ignored).
   void addFootContacts(const JointState& contacts);
   /// FK + contacts -> one odometry sample; nullopt until every foot has had a contact message. Throws
@@ -71,6 +78,7 @@ class LegOdometryFromJoints {
   RobotModel model_;
   KinematicOdometry odometry_;
   bool use_flags_;
+  bool use_effort_ = false;
   std::vector<std::optional<FootContact>> contacts_;
 };
 
