@@ -268,8 +268,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     Section s = top.child("gnss");
     GnssConfig& g = e.gnss;
     s.getPositive("max_covariance", g.max_covariance);
-    s.get("min_distance", g.min_distance);
-    if (g.min_distance < 0) s.fail("min_distance", "expected metres >= 0");
+    s.getNonNegative("min_distance", g.min_distance);
     s.getPositive("max_time_diff", g.max_time_diff);
     s.get("use_elevation", g.use_elevation);
     s.getPositive("default_sigma", g.default_sigma);
@@ -283,16 +282,13 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositive("search_radius", l.search_radius);
     s.getPositive("min_time_gap", l.min_time_gap);
     s.getPositiveInt("submap_keyframes", l.submap_keyframes);
-    s.get("min_interval", l.min_interval);
-    if (l.min_interval < 0) s.fail("min_interval", "expected a number of seconds >= 0");
+    s.getNonNegative("min_interval", l.min_interval);
     s.getPositive("max_rmse", l.max_rmse);
     s.getPositive("coarse_search", l.coarse_search);
     s.getPositive("gate_min", l.gate_min);
     s.getPositive("gate_fraction", l.gate_fraction);
-    s.get("attempt_interval", l.attempt_interval);
-    if (l.attempt_interval < 0) s.fail("attempt_interval", "expected a number of seconds >= 0");
-    s.get("ambiguity_shift", l.ambiguity_shift);
-    if (l.ambiguity_shift < 0) s.fail("ambiguity_shift", "expected metres >= 0 (0 = no ambiguity test)");
+    s.getNonNegative("attempt_interval", l.attempt_interval);
+    s.getNonNegative("ambiguity_shift", l.ambiguity_shift);  // 0 = no ambiguity test
     s.getPositive("ambiguity_ratio", l.ambiguity_ratio);
     s.getPositive("inlier_distance", l.inlier_distance);
     s.getVector<6>("sigmas", l.sigmas, true);

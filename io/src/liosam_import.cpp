@@ -46,45 +46,45 @@ LioSamImport importLioSamParams(const std::string& path) {
   };
   // key -> what to do with its value; returns the legslam key it went to.
   using Setter = std::function<std::string(const std::string&)>;
-  auto num = [&](double& target, const char* to, double scale = 1.0) -> Setter {
-    return [&, to, scale](const std::string& k) {
-      double v;
-      as(k, v);
-      target = v * scale;
-      return std::string(to);
-    };
-  };
-  auto integer = [&](int& target, const char* to) -> Setter {
+  auto value = [&](auto& target, const char* to) -> Setter {  // a number or flag taken as it is
     return [&, to](const std::string& k) {
       as(k, target);
       return std::string(to);
     };
   };
+  auto topic = [&](std::string& target, const char* to) -> Setter {
+    return [&, to](const std::string& k) {
+      std::string t;
+      as(k, t);
+      target = topicName(t);
+      return std::string(to);
+    };
+  };
   std::map<std::string, Setter> setters = {
-      {"pointCloudTopic", [&](const std::string& k) { std::string t; as(k, t); c.topics.lidar = topicName(t); return std::string("topics.lidar"); }},
-      {"imuTopic", [&](const std::string& k) { std::string t; as(k, t); c.topics.imu = topicName(t); return std::string("topics.imu"); }},
-      {"N_SCAN", integer(e.lidar.rings, "lidar.rings")},
-      {"Horizon_SCAN", integer(e.lidar.columns, "lidar.columns")},
-      {"lidarMinRange", num(e.lidar.min_range, "lidar.min_range")},
-      {"lidarMaxRange", num(e.lidar.max_range, "lidar.max_range")},
+      {"pointCloudTopic", topic(c.topics.lidar, "topics.lidar")},
+      {"imuTopic", topic(c.topics.imu, "topics.imu")},
+      {"N_SCAN", value(e.lidar.rings, "lidar.rings")},
+      {"Horizon_SCAN", value(e.lidar.columns, "lidar.columns")},
+      {"lidarMinRange", value(e.lidar.min_range, "lidar.min_range")},
+      {"lidarMaxRange", value(e.lidar.max_range, "lidar.max_range")},
       // LIO-SAM's IMU noises are GTSAM's continuous-time sigmas, as legslam's densities are.
-      {"imuAccNoise", num(e.imu.noise.acc_noise, "imu.acc_noise")},
-      {"imuGyrNoise", num(e.imu.noise.gyro_noise, "imu.gyro_noise")},
-      {"imuAccBiasN", num(e.imu.noise.acc_bias_walk, "imu.acc_bias_walk")},
-      {"imuGyrBiasN", num(e.imu.noise.gyro_bias_walk, "imu.gyro_bias_walk")},
+      {"imuAccNoise", value(e.imu.noise.acc_noise, "imu.acc_noise")},
+      {"imuGyrNoise", value(e.imu.noise.gyro_noise, "imu.gyro_noise")},
+      {"imuAccBiasN", value(e.imu.noise.acc_bias_walk, "imu.acc_bias_walk")},
+      {"imuGyrBiasN", value(e.imu.noise.gyro_bias_walk, "imu.gyro_bias_walk")},
       {"imuGravity", [&](const std::string& k) { double g; as(k, g); e.imu.noise.gravity = Eigen::Vector3d(0, 0, -g); return std::string("imu.gravity"); }},
-      {"edgeThreshold", num(e.features.edge_threshold, "features.edge_threshold")},
-      {"surfThreshold", num(e.features.surf_threshold, "features.surf_threshold")},
-      {"edgeFeatureMinValidNum", integer(e.matcher.min_edges, "matcher.min_edges")},
-      {"surfFeatureMinValidNum", integer(e.matcher.min_planes, "matcher.min_planes")},
-      {"odometrySurfLeafSize", num(e.features.surf_leaf, "features.surf_leaf")},
-      {"mappingCornerLeafSize", num(e.map.edge_leaf, "mapping.edge_leaf")},
-      {"mappingSurfLeafSize", num(e.map.surf_leaf, "mapping.surf_leaf")},
-      {"surroundingkeyframeAddingDistThreshold", num(e.keyframes.distance, "keyframes.distance")},
-      {"surroundingkeyframeAddingAngleThreshold", num(e.keyframes.angle, "keyframes.angle")},
-      {"surroundingKeyframeDensity", num(e.map.keyframe_density, "mapping.keyframe_density")},
-      {"surroundingKeyframeSearchRadius", num(e.map.radius, "mapping.radius")},
-      {"loopClosureEnableFlag", [&](const std::string& k) { as(k, e.loop.enabled); return std::string("loop_closure.enabled"); }},
+      {"edgeThreshold", value(e.features.edge_threshold, "features.edge_threshold")},
+      {"surfThreshold", value(e.features.surf_threshold, "features.surf_threshold")},
+      {"edgeFeatureMinValidNum", value(e.matcher.min_edges, "matcher.min_edges")},
+      {"surfFeatureMinValidNum", value(e.matcher.min_planes, "matcher.min_planes")},
+      {"odometrySurfLeafSize", value(e.features.surf_leaf, "features.surf_leaf")},
+      {"mappingCornerLeafSize", value(e.map.edge_leaf, "mapping.edge_leaf")},
+      {"mappingSurfLeafSize", value(e.map.surf_leaf, "mapping.surf_leaf")},
+      {"surroundingkeyframeAddingDistThreshold", value(e.keyframes.distance, "keyframes.distance")},
+      {"surroundingkeyframeAddingAngleThreshold", value(e.keyframes.angle, "keyframes.angle")},
+      {"surroundingKeyframeDensity", value(e.map.keyframe_density, "mapping.keyframe_density")},
+      {"surroundingKeyframeSearchRadius", value(e.map.radius, "mapping.radius")},
+      {"loopClosureEnableFlag", value(e.loop.enabled, "loop_closure.enabled")},
       {"loopClosureFrequency", [&](const std::string& k) {
          double f;
          as(k, f);
@@ -92,11 +92,11 @@ LioSamImport importLioSamParams(const std::string& path) {
          e.loop.attempt_interval = 1.0 / f;
          return std::string("loop_closure.attempt_interval (1 / frequency)");
        }},
-      {"historyKeyframeSearchRadius", num(e.loop.search_radius, "loop_closure.search_radius")},
-      {"historyKeyframeSearchTimeDiff", num(e.loop.min_time_gap, "loop_closure.min_time_gap")},
-      {"historyKeyframeSearchNum", integer(e.loop.submap_keyframes, "loop_closure.submap_keyframes")},
-      {"useGpsElevation", [&](const std::string& k) { as(k, e.gnss.use_elevation); return std::string("gnss.use_elevation"); }},
-      {"gpsCovThreshold", num(e.gnss.max_covariance, "gnss.max_covariance")},
+      {"historyKeyframeSearchRadius", value(e.loop.search_radius, "loop_closure.search_radius")},
+      {"historyKeyframeSearchTimeDiff", value(e.loop.min_time_gap, "loop_closure.min_time_gap")},
+      {"historyKeyframeSearchNum", value(e.loop.submap_keyframes, "loop_closure.submap_keyframes")},
+      {"useGpsElevation", value(e.gnss.use_elevation, "gnss.use_elevation")},
+      {"gpsCovThreshold", value(e.gnss.max_covariance, "gnss.max_covariance")},
   };
   const std::map<std::string, std::string> reasons = {
       {"odomTopic", "legslam publishes no IMU-rate odometry topic offline"},

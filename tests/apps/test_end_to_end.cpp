@@ -226,32 +226,47 @@ TEST_F(EndToEnd, SameInputSameAnswer) {
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].pose.t, b[i].pose.t) << i;
 }
 
-}  // namespace
-
-namespace {
-
 double metric(const nlohmann::json& s, const char* key) { return s["metrics"][key].get<double>(); }
+
+/// A simulated bag of its own in a temporary directory (removed at the end), for tests that need other
+/// simulator options than the EndToEnd fixture's.
+class SimulatedSequence {
+ public:
+  SimulatedSequence(const std::string& name, const std::string& sim_args)
+      : dir_(fs::temp_directory_path() / ("legslam_e2e_" + name + "_" + std::to_string(::getpid()))),
+        sim_((dir_ / "sim").string()) {
+    fs::remove_all(dir_);
+    ok_ = sh(std::string(LEGSLAM_BINARY) + " sim " + sim_args + " --quiet --out " + sim_) == 0;
+  }
+  ~SimulatedSequence() { fs::remove_all(dir_); }
+  bool ok() const { return ok_; }
+
+  /// `legslam run` on the bag with its ground truth; returns summary.json.
+  nlohmann::json run(const std::string& name, const std::string& args) const {
+    const std::string out = (dir_ / name).string();
+    const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + sim_ + "/data.bag --config " + sim_ +
+                            "/config.yaml --gt " + sim_ + "/ground_truth.tum --quiet --no-map --out " + out + " " +
+                            args;
+    EXPECT_EQ(sh(cmd), 0) << cmd;
+    return readJson(fs::path(out) / "summary.json");
+  }
+
+ private:
+  fs::path dir_;
+  std::string sim_;
+  bool ok_ = false;
+};
 
 }  // namespace
 
 TEST(EndToEndGnss, GnssFactorsRemoveHorizontalDrift) {
   // 250 m factory loop with a 5 Hz GNSS receiver (0.3 m horizontal noise). Measured: dxy 0.56 m without
   // GNSS, 0.14 m with; with gnss.use_elevation dz also drops (1.25 -> 0.84 m).
-  const fs::path dir = fs::temp_directory_path() / ("legslam_e2e_gnss_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  const std::string bin = LEGSLAM_BINARY, sim = (dir / "sim").string();
-  ASSERT_EQ(sh(bin + " sim --world factory --seed 1 --length-m 250 --gnss --quiet --out " + sim), 0);
-  const auto run = [&](const std::string& name, const std::string& extra) {
-    const std::string out = (dir / name).string();
-    const std::string cmd = bin + " run " + sim + "/data.bag --config " + sim + "/config.yaml --gt " + sim +
-                            "/ground_truth.tum --mode off --quiet --no-map --out " + out + " " + extra;
-    EXPECT_EQ(sh(cmd), 0) << cmd;
-    return readJson(fs::path(out) / "summary.json");
-  };
-  const auto without = run("without", "--set 'topics.gnss=\"\"'");
-  const auto with = run("with", "");
-  const auto with_z = run("with_z", "--set gnss.use_elevation=true");
-  fs::remove_all(dir);
+  const SimulatedSequence seq("gnss", "--world factory --seed 1 --length-m 250 --gnss");
+  ASSERT_TRUE(seq.ok());
+  const auto without = seq.run("without", "--mode off --set 'topics.gnss=\"\"'");
+  const auto with = seq.run("with", "--mode off");
+  const auto with_z = seq.run("with_z", "--mode off --set gnss.use_elevation=true");
   EXPECT_FALSE(without.contains("gnss"));
   EXPECT_TRUE(with["gnss"]["aligned"].get<bool>());
   EXPECT_GT(with["gnss"]["factors"].get<int>(), 30);
@@ -266,22 +281,12 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its
   // best attitude on a run this short). Measured: max |dz| 0.089 m with slip detection, 0.250 m without
   // (worse than the baseline's 0.231 m).
-  const fs::path dir = fs::temp_directory_path() / ("legslam_e2e_slip_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  const std::string bin = LEGSLAM_BINARY, sim = (dir / "sim").string();
-  ASSERT_EQ(sh(bin + " sim --world factory --seed 3 --length-m 100 --slip-rate 12 --quiet --out " + sim), 0);
-  const auto run = [&](const std::string& name, const std::string& extra) {
-    const std::string out = (dir / name).string();
-    const std::string cmd = bin + " run " + sim + "/data.bag --config " + sim + "/config.yaml --gt " + sim +
-                            "/ground_truth.tum --quiet --no-map --out " + out + " " + extra;
-    EXPECT_EQ(sh(cmd), 0) << cmd;
-    return readJson(fs::path(out) / "summary.json");
-  };
-  const auto off = run("off", "--mode off");
+  const SimulatedSequence seq("slip", "--world factory --seed 3 --length-m 100 --slip-rate 12");
+  ASSERT_TRUE(seq.ok());
+  const auto off = seq.run("off", "--mode off");
   const std::string fk = "--mode parallel --set kinematic.source=joints robot.estimator_imu_bias=true";
-  const auto detect = run("detect", fk);
-  const auto blind = run("blind", fk + " robot.slip_velocity=1000");
-  fs::remove_all(dir);
+  const auto detect = seq.run("detect", fk);
+  const auto blind = seq.run("blind", fk + " robot.slip_velocity=1000");
   EXPECT_GT(detect["kinematic_fk"]["slips"].get<int>(), 5);
   EXPECT_EQ(blind["kinematic_fk"]["slips"].get<int>(), 0);
   EXPECT_LT(metric(detect, "max_abs_dz"), 0.6 * metric(blind, "max_abs_dz"));

@@ -14,27 +14,8 @@
 namespace legslam {
 namespace {
 
-test::Scene roomWithBoxes() {
-  test::Scene scene;
-  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
-  scene.planes.push_back({Eigen::Vector3d::UnitX(), 25.0});
-  scene.planes.push_back({-Eigen::Vector3d::UnitX(), 20.0});
-  scene.planes.push_back({Eigen::Vector3d::UnitY(), 18.0});
-  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 15.0});
-  scene.boxes.push_back({Eigen::Vector3d(10, 4, -1), Eigen::Vector3d(12, 6, 3)});
-  scene.boxes.push_back({Eigen::Vector3d(-9, -7, -1), Eigen::Vector3d(-6, -5, 1)});
-  scene.boxes.push_back({Eigen::Vector3d(3, -12, -1), Eigen::Vector3d(5, -9, 4)});
-  scene.boxes.push_back({Eigen::Vector3d(-14, 6, -1), Eigen::Vector3d(-12, 9, 2)});
-  scene.boxes.push_back({Eigen::Vector3d(16, -5, -1), Eigen::Vector3d(17, -4, 5)});
-  return scene;
-}
-
-Pose3 poseXYZYaw(double x, double y, double z, double yaw_deg, double roll_deg = 0, double pitch_deg = 0) {
-  const Eigen::Quaterniond q = Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ()) *
-                               Eigen::AngleAxisd(pitch_deg * M_PI / 180, Eigen::Vector3d::UnitY()) *
-                               Eigen::AngleAxisd(roll_deg * M_PI / 180, Eigen::Vector3d::UnitX());
-  return {q, Eigen::Vector3d(x, y, z)};
-}
+using test::poseXYZYaw;
+using test::roomWithBoxes;
 
 // A world-frame feature map from scans taken at the given poses (as a keyframe map would be).
 LocalMap buildMap(const test::Scene& scene, const LidarModel& model, const std::vector<Pose3>& poses,

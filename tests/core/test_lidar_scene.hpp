@@ -92,4 +92,26 @@ inline Scan scanScene(const Scene& scene, const LidarModel& m, const Pose3& T_wo
   return scanScene(scene, m, [&](double) { return T_world_sensor; });
 }
 
+/// A 45 m x 33 m room with five boxes: no two poses in it look alike.
+inline Scene roomWithBoxes() {
+  Scene scene;
+  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitX(), 25.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitX(), 20.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitY(), 18.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 15.0});
+  scene.boxes.push_back({Eigen::Vector3d(10, 4, -1), Eigen::Vector3d(12, 6, 3)});
+  scene.boxes.push_back({Eigen::Vector3d(-9, -7, -1), Eigen::Vector3d(-6, -5, 1)});
+  scene.boxes.push_back({Eigen::Vector3d(3, -12, -1), Eigen::Vector3d(5, -9, 4)});
+  scene.boxes.push_back({Eigen::Vector3d(-14, 6, -1), Eigen::Vector3d(-12, 9, 2)});
+  scene.boxes.push_back({Eigen::Vector3d(16, -5, -1), Eigen::Vector3d(17, -4, 5)});
+  return scene;
+}
+
+/// A pose from a position and yaw / roll / pitch in degrees (R = Rz(yaw) Ry(pitch) Rx(roll)).
+inline Pose3 poseXYZYaw(double x, double y, double z, double yaw_deg, double roll_deg = 0, double pitch_deg = 0) {
+  const double d = M_PI / 180.0;
+  return {quaternionFromRpy(Eigen::Vector3d(roll_deg * d, pitch_deg * d, yaw_deg * d)), Eigen::Vector3d(x, y, z)};
+}
+
 }  // namespace legslam::test

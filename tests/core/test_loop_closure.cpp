@@ -9,20 +9,7 @@
 namespace legslam {
 namespace {
 
-test::Scene distinctiveRoom() {
-  test::Scene scene;
-  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
-  scene.planes.push_back({Eigen::Vector3d::UnitX(), 25.0});
-  scene.planes.push_back({-Eigen::Vector3d::UnitX(), 20.0});
-  scene.planes.push_back({Eigen::Vector3d::UnitY(), 18.0});
-  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 15.0});
-  scene.boxes.push_back({Eigen::Vector3d(10, 4, -1), Eigen::Vector3d(12, 6, 3)});
-  scene.boxes.push_back({Eigen::Vector3d(-9, -7, -1), Eigen::Vector3d(-6, -5, 1)});
-  scene.boxes.push_back({Eigen::Vector3d(3, -12, -1), Eigen::Vector3d(5, -9, 4)});
-  scene.boxes.push_back({Eigen::Vector3d(-14, 6, -1), Eigen::Vector3d(-12, 9, 2)});
-  scene.boxes.push_back({Eigen::Vector3d(16, -5, -1), Eigen::Vector3d(17, -4, 5)});
-  return scene;
-}
+using test::poseXYZYaw;
 
 /// A long hall with a pillar every 4 m on both sides: every 4 m along x looks the same.
 test::Scene pillarHall() {
@@ -36,11 +23,6 @@ test::Scene pillarHall() {
     }
   }
   return scene;
-}
-
-Pose3 poseXYZYaw(double x, double y, double z, double yaw_deg) {
-  return {Eigen::Quaterniond(Eigen::AngleAxisd(yaw_deg * M_PI / 180, Eigen::Vector3d::UnitZ())),
-          Eigen::Vector3d(x, y, z)};
 }
 
 /// The old visit: keyframes along x at the true poses (their estimates), 40 s before the revisit; then the
@@ -73,7 +55,7 @@ LoopDetector detector(LoopClosureConfig config = {}) {
 TEST(LoopClosure, DriftedRevisitIsRegisteredBackToTheTruth) {
   const Pose3 truth = poseXYZYaw(0.5, 0.3, 0.0, 8);
   const Pose3 estimate = poseXYZYaw(1.2, -0.2, 0.4, 10);  // 0.95 m and 2 deg of drift
-  const Revisit r = makeRevisit(distinctiveRoom(), truth, estimate);
+  const Revisit r = makeRevisit(test::roomWithBoxes(), truth, estimate);
   const LoopAttempt a = detector().tryClose(r.keyframes);
   ASSERT_EQ(a.candidate, 3);  // the old keyframe nearest to the estimate (x = 1)
   EXPECT_TRUE(a.registered);
@@ -89,7 +71,7 @@ TEST(LoopClosure, DriftedRevisitIsRegisteredBackToTheTruth) {
 TEST(LoopClosure, CorrectionBeyondTheDriftGateIsRefused) {
   const Pose3 truth = poseXYZYaw(0.5, 0.3, 0.0, 8);
   const Pose3 estimate = poseXYZYaw(1.2, -0.2, 0.4, 10);
-  const Revisit r = makeRevisit(distinctiveRoom(), truth, estimate);
+  const Revisit r = makeRevisit(test::roomWithBoxes(), truth, estimate);
   LoopClosureConfig tight;
   tight.gate_min = 0.5;
   tight.gate_fraction = 0.005;  // 0.5 m over the 100 m travelled: less than the 0.95 m correction
@@ -116,7 +98,7 @@ TEST(LoopClosure, RepetitiveSceneStillClosesWhenTheDriftIsSmall) {
 
 TEST(LoopClosure, NoCandidateWithinTheTimeGapOrRadius) {
   const Pose3 truth = poseXYZYaw(0.5, 0.3, 0.0, 8);
-  Revisit r = makeRevisit(distinctiveRoom(), truth, truth);
+  Revisit r = makeRevisit(test::roomWithBoxes(), truth, truth);
   r.keyframes.back().t = 10.0;  // too recent
   EXPECT_EQ(detector().findCandidate(r.keyframes), -1);
   r.keyframes.back().t = 45.0;

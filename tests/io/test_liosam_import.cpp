@@ -108,23 +108,22 @@ TEST(LioSamImport, Ros2LayoutIsReadToo) {
   std::filesystem::remove(path);
 }
 
+/// The import of `text` fails with a message that names `key`.
+void expectErrorNaming(const std::string& name, const std::string& text, const std::string& key) {
+  const std::string path = writeTemp(name, text);
+  try {
+    io::importLioSamParams(path);
+    ADD_FAILURE() << "expected an error naming " << key;
+  } catch (const Error& err) {
+    EXPECT_NE(std::string(err.what()).find(key), std::string::npos) << err.what();
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(LioSamImport, BadValuesNameTheKey) {
-  const std::string not_rotation = writeTemp("legslam_liosam_bad1.yaml", "lio_sam:\n  extrinsicRot: [1, 0, 0, 0, 2, 0, 0, 0, 1]\n");
-  try {
-    io::importLioSamParams(not_rotation);
-    FAIL() << "expected an error";
-  } catch (const Error& err) {
-    EXPECT_NE(std::string(err.what()).find("extrinsicRot"), std::string::npos) << err.what();
-  }
-  const std::string bad_type = writeTemp("legslam_liosam_bad2.yaml", "lio_sam:\n  N_SCAN: sixteen\n");
-  try {
-    io::importLioSamParams(bad_type);
-    FAIL() << "expected an error";
-  } catch (const Error& err) {
-    EXPECT_NE(std::string(err.what()).find("N_SCAN"), std::string::npos) << err.what();
-  }
-  std::filesystem::remove(not_rotation);
-  std::filesystem::remove(bad_type);
+  expectErrorNaming("legslam_liosam_bad1.yaml", "lio_sam:\n  extrinsicRot: [1, 0, 0, 0, 2, 0, 0, 0, 1]\n",
+                    "extrinsicRot");
+  expectErrorNaming("legslam_liosam_bad2.yaml", "lio_sam:\n  N_SCAN: sixteen\n", "N_SCAN");
 }
 
 }  // namespace
