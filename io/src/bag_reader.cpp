@@ -20,6 +20,7 @@
 #include "bag_file_check.hpp"
 #include "legslam/core/error.hpp"
 #include "legslam/io/pointcloud2.hpp"
+#include "legslam/io/ros_messages.hpp"
 #include "ros_conversions.hpp"
 
 namespace legslam::io {
@@ -124,30 +125,6 @@ void openBag(OpenedBag& ob, const std::string& path) {
   }
 }
 
-bool finite3(double a, double b, double c) {
-  return std::isfinite(a) && std::isfinite(b) && std::isfinite(c);
-}
-
-template <typename Vec>
-bool finiteVec3(const Vec& v) {
-  return finite3(v.x, v.y, v.z);
-}
-
-// Pose from a geometry_msgs/Pose; false when non-finite or the quaternion is far from unit length.
-bool toPose(const geometry_msgs::Pose& p, Pose3* out) {
-  const auto& q = p.orientation;
-  if (!finiteVec3(p.position) || !finite3(q.x, q.y, q.z) || !std::isfinite(q.w)) return false;
-  const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-  if (std::abs(n - 1.0) > 0.1) return false;
-  *out = Pose3(Eigen::Quaterniond(q.w, q.x, q.y, q.z),
-               Eigen::Vector3d(p.position.x, p.position.y, p.position.z));
-  return true;
-}
-
-bool allFinite(const std::vector<double>& v) {
-  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
-}
-
 // Per-topic problem counters, turned into one warning line each at the end.
 struct TopicIssues {
   size_t non_finite = 0, bad_sizes = 0, zero_stamps = 0, cleared_vectors = 0;
@@ -170,12 +147,13 @@ struct ReadContext {
   }
   // Header stamp, or the bag receive time when the stamp is zero (some drivers leave it unset).
   double stamp(const ros::Time& header, const rosbag::MessageInstance& m) {
-    if (header.sec == 0 && header.nsec == 0) {
+    bool zero = false;
+    const double t = stampOr(header, m.getTime().toSec(), &zero);
+    if (zero) {
       TopicIssues& is = issues[m.getTopic()];
-      if (is.zero_stamps++ == 0 && is.non_finite == 0) is.first_time = m.getTime().toSec();
-      return m.getTime().toSec();
+      if (is.zero_stamps++ == 0 && is.non_finite == 0) is.first_time = t;
     }
-    return header.toSec();
+    return t;
   }
   void dropped(const rosbag::MessageInstance& m, bool sizes) {
     TopicIssues& is = issues[m.getTopic()];
@@ -215,114 +193,75 @@ boost::shared_ptr<Msg> instantiateChecked(const OpenedBag& ob, const rosbag::Mes
   return msg;
 }
 
+// The converters of ros_messages.hpp, with the bag's bookkeeping: fallback stamps, drop counts.
 bool convertJointState(ReadContext& ctx, const rosbag::MessageInstance& m, JointState* out) {
   const auto msg = instantiateChecked<sensor_msgs::JointState>(ctx.ob, m);
-  const size_t n = msg->name.size();
-  const auto size_ok = [n](size_t s) { return s == 0 || s == n; };
-  if (msg->position.size() != n || !size_ok(msg->velocity.size()) || !size_ok(msg->effort.size()) ||
-      !allFinite(msg->position)) {
+  bool cleared = false;
+  std::optional<JointState> j = jointStateFromMsg(*msg, ctx.stamp(msg->header.stamp, m), &cleared);
+  if (!j) {
     ctx.dropped(m, true);
     return false;
   }
-  out->t = ctx.stamp(msg->header.stamp, m);
-  out->names = msg->name;
-  out->position = msg->position;
-  out->velocity = msg->velocity;
-  out->effort = msg->effort;
-  bool cleared = false;
-  if (!allFinite(out->velocity)) out->velocity.clear(), cleared = true;
-  if (!allFinite(out->effort)) out->effort.clear(), cleared = true;
   if (cleared) ctx.issues[m.getTopic()].cleared_vectors++;
+  *out = std::move(*j);
   return true;
 }
 
 bool convertPose(ReadContext& ctx, const rosbag::MessageInstance& m, StampedPose* out) {
   const std::string& type = m.getDataType();
-  bool ok = false;
+  std::optional<Pose3> pose;
   if (type == kPoseStamped) {
     const auto msg = instantiateChecked<geometry_msgs::PoseStamped>(ctx.ob, m);
-    ok = toPose(msg->pose, &out->pose);
+    pose = poseFromMsg(msg->pose);
     out->t = ctx.stamp(msg->header.stamp, m);
   } else if (type == kPoseWithCovStamped) {
     const auto msg = instantiateChecked<geometry_msgs::PoseWithCovarianceStamped>(ctx.ob, m);
-    ok = toPose(msg->pose.pose, &out->pose);
+    pose = poseFromMsg(msg->pose.pose);
     out->t = ctx.stamp(msg->header.stamp, m);
   } else {
     const auto msg = instantiateChecked<nav_msgs::Odometry>(ctx.ob, m);
-    ok = toPose(msg->pose.pose, &out->pose);
+    pose = poseFromMsg(msg->pose.pose);
     out->t = ctx.stamp(msg->header.stamp, m);
   }
-  if (!ok) ctx.dropped(m, false);
-  return ok;
+  if (!pose) {
+    ctx.dropped(m, false);
+    return false;
+  }
+  out->pose = *pose;
+  return true;
+}
+
+template <typename Out, typename Msg, typename Convert>
+bool convertChecked(ReadContext& ctx, const rosbag::MessageInstance& m, Out* out, Convert convert) {
+  const auto msg = instantiateChecked<Msg>(ctx.ob, m);
+  std::optional<Out> v = convert(*msg, ctx.stamp(msg->header.stamp, m));
+  if (!v) {
+    ctx.dropped(m, false);
+    return false;
+  }
+  *out = std::move(*v);
+  return true;
 }
 
 bool convertImu(ReadContext& ctx, const rosbag::MessageInstance& m, ImuSample* out) {
-  const auto msg = instantiateChecked<sensor_msgs::Imu>(ctx.ob, m);
-  if (!finiteVec3(msg->linear_acceleration) || !finiteVec3(msg->angular_velocity)) {
-    ctx.dropped(m, false);
-    return false;
-  }
-  out->t = ctx.stamp(msg->header.stamp, m);
-  out->acc = {msg->linear_acceleration.x, msg->linear_acceleration.y, msg->linear_acceleration.z};
-  out->gyro = {msg->angular_velocity.x, msg->angular_velocity.y, msg->angular_velocity.z};
-  out->orientation.reset();
-  const auto& q = msg->orientation;
-  if (msg->orientation_covariance[0] != -1.0 && finite3(q.x, q.y, q.z) && std::isfinite(q.w)) {
-    const double n = std::sqrt(q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-    if (std::abs(n - 1.0) < 1e-2) out->orientation = Eigen::Quaterniond(q.w, q.x, q.y, q.z).normalized();
-  }
-  return true;
+  return convertChecked<ImuSample, sensor_msgs::Imu>(ctx, m, out, imuFromMsg);
 }
 
 bool convertOdometry(ReadContext& ctx, const rosbag::MessageInstance& m, LegOdometry* out) {
-  const auto msg = instantiateChecked<nav_msgs::Odometry>(ctx.ob, m);
-  const auto& tw = msg->twist.twist;
-  if (!toPose(msg->pose.pose, &out->pose) || !finiteVec3(tw.linear) || !finiteVec3(tw.angular)) {
-    ctx.dropped(m, false);
-    return false;
-  }
-  out->t = ctx.stamp(msg->header.stamp, m);
-  out->linear_velocity = {tw.linear.x, tw.linear.y, tw.linear.z};
-  out->angular_velocity = {tw.angular.x, tw.angular.y, tw.angular.z};
-  out->covariance.reset();
-  const auto& c = msg->pose.covariance;
-  const bool any_nonzero = std::any_of(c.begin(), c.end(), [](double v) { return v != 0.0; });
-  const bool finite = std::all_of(c.begin(), c.end(), [](double v) { return std::isfinite(v); });
-  if (any_nonzero && finite) {
-    Eigen::Matrix<double, 6, 6> cov;
-    for (int r = 0; r < 6; ++r)
-      for (int k = 0; k < 6; ++k) cov(r, k) = c[static_cast<size_t>(r * 6 + k)];
-    out->covariance = cov;
-  }
-  return true;
+  return convertChecked<LegOdometry, nav_msgs::Odometry>(ctx, m, out, legOdometryFromMsg);
 }
 
 bool convertNavSatFix(ReadContext& ctx, const rosbag::MessageInstance& m, GnssFix* out) {
   const auto msg = instantiateChecked<sensor_msgs::NavSatFix>(ctx.ob, m);
-  out->t = ctx.stamp(msg->header.stamp, m);
-  out->latitude = msg->latitude;
-  out->longitude = msg->longitude;
-  out->altitude = msg->altitude;
-  out->status = msg->status.status;
-  out->covariance.reset();
-  const auto& c = msg->position_covariance;
-  if (msg->position_covariance_type > 0 && std::all_of(c.begin(), c.end(), [](double v) { return std::isfinite(v); })) {
-    Eigen::Matrix3d cov;
-    for (int r = 0; r < 3; ++r)
-      for (int k = 0; k < 3; ++k) cov(r, k) = c[static_cast<size_t>(r * 3 + k)];
-    out->covariance = cov;
-  }
-  return true;  // a "no fix" status or NaN position is the converter's to refuse (it is not a corrupt message)
+  *out = gnssFromMsg(*msg, ctx.stamp(msg->header.stamp, m));
+  return true;
 }
 
 Scan convertCloud(ReadContext& ctx, const rosbag::MessageInstance& m) {
   const auto msg = instantiateChecked<sensor_msgs::PointCloud2>(ctx.ob, m);
   size_t dropped = 0;
-  const double stamp = ctx.stamp(msg->header.stamp, m);
-  Scan scan =
-      decodePointCloud2(detail::toFieldDescs(msg->fields), msg->data.data(), msg->data.size(), msg->width,
-                        msg->height, msg->point_step, msg->row_step, msg->is_bigendian != 0, stamp,
-                        "bag file '" + ctx.ob.path + "' topic '" + m.getTopic() + "'", &dropped);
+  Scan scan = scanFromMsg(*msg, ctx.stamp(msg->header.stamp, m),
+                          "bag file '" + ctx.ob.path + "' topic '" + m.getTopic() + "'", &dropped);
   ctx.stats.dropped_points += dropped;
   return scan;
 }
