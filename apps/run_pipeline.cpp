@@ -19,8 +19,7 @@
 #include "legslam/io/gnss.hpp"
 #include "legslam/io/imu_checks.hpp"
 #include "legslam/io/metrics_json.hpp"
-#include "legslam/io/point_cloud_files.hpp"
-#include "legslam/io/robot_model.hpp"
+#include "legslam/io/run_setup.hpp"
 #include "legslam/io/stamp_guard.hpp"
 #include "legslam/io/trajectory_io.hpp"
 
@@ -78,44 +77,6 @@ class Progress {
   int last_pct_ = -1;
 };
 
-/// Writes the trajectories, scans.csv and (optionally) map.pcd of a finished run; returns the map's point count.
-size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory, const RunRequest& req) {
-  const std::filesystem::path out(req.out_dir);
-  io::writeTum((out / "trajectory.tum").string(), trajectory);
-  io::writeTum((out / "trajectory_online.tum").string(), estimator.onlineTrajectory());
-  io::writeTum((out / "keyframes.tum").string(), estimator.keyframePoses());
-  const Trajectory kinematic = estimator.kinematicPoses();
-  if (!kinematic.empty()) io::writeTum((out / "kinematic_lane.tum").string(), kinematic);
-  // Per-scan diagnostics for plotting and for finding where a run went wrong.
-  io::writeFileAtomically((out / "scans.csv").string(), [&](std::ostream& f) {
-    f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms\n";
-    f.precision(15);
-    for (const ScanResult& r : estimator.scanResults()) {
-      f << r.t << "," << r.keyframe << "," << r.matched << "," << r.degenerate_directions << "," << r.edge_matches
-        << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
-    }
-  });
-  if (req.write_keyframe_clouds) {
-    // One cloud per keyframe in its LiDAR frame, and T_world_lidar per cloud: a user can rebuild the map at
-    // any resolution, or from a subset. Files of other names in the directory are left alone.
-    const std::filesystem::path dir = out / "keyframe_clouds";
-    std::filesystem::create_directories(dir);
-    Trajectory poses;
-    const Trajectory keyframes = estimator.keyframePoses();
-    for (size_t k = 0; k < keyframes.size(); ++k) {
-      char name[32];
-      std::snprintf(name, sizeof(name), "%06zu.pcd", k);
-      io::writePcdBinary((dir / name).string(), estimator.keyframeCloud(k));
-      poses.push_back({keyframes[k].t, estimator.keyframeLidarPose(k)});
-    }
-    io::writeTum((dir / "poses.tum").string(), poses);
-  }
-  if (!req.write_map) return 0;
-  const auto map = req.map_leaf > 0 ? estimator.globalMap(req.map_leaf) : estimator.globalMap();
-  io::writePcdBinary((out / "map.pcd").string(), map);
-  return map.size();
-}
-
 }  // namespace
 
 void installInterruptHandler() { std::signal(SIGINT, onSigint); }
@@ -130,33 +91,10 @@ nlohmann::json runPipeline(const RunRequest& req) {
 
   const EstimatorConfig& ec_cfg = req.config.estimator;
   Estimator estimator(ec_cfg);
-  io::BagTopics topics = req.config.topics;
-  if (ec_cfg.kinematic.mode == FusionMode::kOff) topics.leg_odometry.clear();
-  // --- FK leg odometry from raw joints (kinematic.source: joints; io/robot_model.hpp) ---
-  const io::RobotConfig& robot = req.config.robot;
-  std::optional<io::LegOdometryFromJoints> fk;
-  if (robot.leg_odometry_source == "joints" && ec_cfg.kinematic.mode != FusionMode::kOff) {
-    if (topics.joint_states.empty() || (topics.foot_contacts.empty() && !robot.contact_from_effort) ||
-        robot.urdf.empty()) {
-      throw Error(req.config.source +
-                  ": kinematic.source joints needs topics.joint_states, robot.urdf and topics.foot_contacts "
-                  "(or robot.contact_from_effort: true)");
-    }
-    KinematicOdometryConfig fk_config = robot.fk;
-    fk_config.base_imu = ec_cfg.extrinsics.base_imu;
-    fk_config.gravity = ec_cfg.imu.noise.gravity;
-    fk.emplace(io::RobotModel::load(robot.urdf, robot.base_link, robot.foot_links, robot.joint_names), fk_config,
-               robot.contact_flags);
-    if (robot.contact_from_effort) {
-      fk->useJointEffort(true);
-      topics.foot_contacts.clear();
-    }
-    topics.leg_odometry.clear();  // the controller's odometry is not used
-  } else {
-    topics.joint_states.clear();
-    topics.foot_contacts.clear();
-  }
-  // --- end FK leg odometry ---
+  // The topics to read, and the FK leg odometry from raw joints when the config asks for it (io/run_setup.hpp).
+  io::RunInputs inputs = io::runInputsFor(req.config);
+  io::BagTopics& topics = inputs.topics;
+  std::optional<io::LegOdometryFromJoints>& fk = inputs.fk;
   // A ground-truth file is read before the run, so a bad one fails in a second, not after the whole bag.
   Trajectory gt_from_file;
   if (!req.ground_truth_file.empty()) {
@@ -242,7 +180,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
   const bool completed = !read_error && !stats.stopped_early && !interrupted();
 
   const Trajectory trajectory = estimator.trajectory();
-  const size_t map_points = writeRunOutputs(estimator, trajectory, req);
+  const size_t map_points =
+      io::writeRunOutputs(estimator, trajectory, {req.out_dir, req.write_map, req.map_leaf, req.write_keyframe_clouds});
 
   const EstimatorDiagnostics& d = estimator.diagnostics();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -251,7 +190,15 @@ nlohmann::json runPipeline(const RunRequest& req) {
   nlohmann::json j;
   j["mode"] = toString(ec_cfg.kinematic.mode);
   j["coupling_frame"] = ec_cfg.kinematic.coupling_frame == CouplingFrame::kBody ? "body" : "world";
-  j["bag"] = req.bag;
+  j["bag"] = fs::absolute(req.bag).lexically_normal().string();
+  // Where the metrics' ground truth came from (legslam report plots against it).
+  if (!req.ground_truth_file.empty()) {
+    j["ground_truth"] = {{"source", "file"}, {"path", fs::absolute(req.ground_truth_file).lexically_normal().string()}};
+  } else if (!gt_from_bag.empty()) {
+    j["ground_truth"] = {{"source", "bag"}, {"topic", topics.ground_truth}};
+  } else {
+    j["ground_truth"] = nullptr;
+  }
   j["config"] = req.config.source;
   j["completed"] = completed;
   j["counts"] = {{"scans", d.scans},

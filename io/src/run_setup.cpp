@@ -1,0 +1,80 @@
+#include "legslam/io/run_setup.hpp"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "legslam/core/error.hpp"
+#include "legslam/io/atomic_file.hpp"
+#include "legslam/io/point_cloud_files.hpp"
+#include "legslam/io/trajectory_io.hpp"
+
+namespace legslam::io {
+
+RunInputs runInputsFor(const RunConfig& config) {
+  RunInputs in;
+  in.topics = config.topics;
+  const EstimatorConfig& ec = config.estimator;
+  if (ec.kinematic.mode == FusionMode::kOff) in.topics.leg_odometry.clear();
+  const RobotConfig& robot = config.robot;
+  if (robot.leg_odometry_source != "joints" || ec.kinematic.mode == FusionMode::kOff) {
+    in.topics.joint_states.clear();
+    in.topics.foot_contacts.clear();
+    return in;
+  }
+  if (in.topics.joint_states.empty() || (in.topics.foot_contacts.empty() && !robot.contact_from_effort) ||
+      robot.urdf.empty()) {
+    throw Error(config.source +
+                ": kinematic.source joints needs topics.joint_states, robot.urdf and topics.foot_contacts "
+                "(or robot.contact_from_effort: true)");
+  }
+  KinematicOdometryConfig fk_config = robot.fk;
+  fk_config.base_imu = ec.extrinsics.base_imu;
+  fk_config.gravity = ec.imu.noise.gravity;
+  in.fk.emplace(RobotModel::load(robot.urdf, robot.base_link, robot.foot_links, robot.joint_names), fk_config,
+                robot.contact_flags);
+  if (robot.contact_from_effort) {
+    in.fk->useJointEffort(true);
+    in.topics.foot_contacts.clear();
+  }
+  in.topics.leg_odometry.clear();  // the controller's odometry is not used
+  return in;
+}
+
+size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory, const RunOutputOptions& options) {
+  const std::filesystem::path out(options.out_dir);
+  writeTum((out / "trajectory.tum").string(), trajectory);
+  writeTum((out / "trajectory_online.tum").string(), estimator.onlineTrajectory());
+  writeTum((out / "keyframes.tum").string(), estimator.keyframePoses());
+  const Trajectory kinematic = estimator.kinematicPoses();
+  if (!kinematic.empty()) writeTum((out / "kinematic_lane.tum").string(), kinematic);
+  // Per-scan diagnostics for plotting and for finding where a run went wrong.
+  writeFileAtomically((out / "scans.csv").string(), [&](std::ostream& f) {
+    f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms\n";
+    f.precision(15);
+    for (const ScanResult& r : estimator.scanResults()) {
+      f << r.t << "," << r.keyframe << "," << r.matched << "," << r.degenerate_directions << "," << r.edge_matches
+        << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
+    }
+  });
+  if (options.write_keyframe_clouds) {
+    // One cloud per keyframe in its LiDAR frame, and T_world_lidar per cloud: a user can rebuild the map at
+    // any resolution, or from a subset. Files of other names in the directory are left alone.
+    const std::filesystem::path dir = out / "keyframe_clouds";
+    std::filesystem::create_directories(dir);
+    Trajectory poses;
+    const Trajectory keyframes = estimator.keyframePoses();
+    for (size_t k = 0; k < keyframes.size(); ++k) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "%06zu.pcd", k);
+      writePcdBinary((dir / name).string(), estimator.keyframeCloud(k));
+      poses.push_back({keyframes[k].t, estimator.keyframeLidarPose(k)});
+    }
+    writeTum((dir / "poses.tum").string(), poses);
+  }
+  if (!options.write_map) return 0;
+  const auto map = options.map_leaf > 0 ? estimator.globalMap(options.map_leaf) : estimator.globalMap();
+  writePcdBinary((out / "map.pcd").string(), map);
+  return map.size();
+}
+
+}  // namespace legslam::io
