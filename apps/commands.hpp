@@ -72,6 +72,15 @@ int runSim(const SimOptions& options);
 /// The simulator's error sources and their defaults (the `legslam sim --help` footer).
 std::string simHelpFooter();
 
+/// `legslam report DIR... --out REPORT`: PNG figures and index.html from run / compare directories.
+struct ReportOptions {
+  std::vector<std::string> dirs;  ///< run directories (summary.json) or compare directories (compare.json)
+  std::string out;                ///< report directory (created; files in it are overwritten)
+  std::string ground_truth;       ///< TUM file for every run; empty: what each summary.json records
+  bool quiet = false;
+};
+int runReport(const ReportOptions& options);
+
 /// `legslam posegraph`: optimise a g2o 3D pose graph (VERTEX_SE3:QUAT / EDGE_SE3:QUAT).
 struct PosegraphOptions {
   std::string input;    ///< g2o file

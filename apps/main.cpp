@@ -76,6 +76,20 @@ int main(int argc, char** argv) {
     cmd->callback([opts, &exit_code] { exit_code = runCompare(*opts); });
   }
 
+  {  // report
+    auto opts = std::make_shared<ReportOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "report",
+        "Write PNG figures and an index.html from run or compare directories: top view of the trajectories, "
+        "elevation and error against distance travelled (with ground truth), elevation-coloured top view of each "
+        "map.pcd, and the summary tables. Runs of the same bag share their figures.");
+    cmd->add_option("dirs", opts->dirs, "run directories (legslam run --out) or compare directories")->required();
+    cmd->add_option("--out,-o", opts->out, "report directory")->required();
+    cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file (default: the one each run was evaluated on)")
+        ->check(CLI::ExistingFile);
+    cmd->add_flag("--quiet,-q", opts->quiet, "do not list the files written");
+    cmd->callback([opts, &exit_code] { exit_code = runReport(*opts); });
+  }
   {  // eval
     auto opts = std::make_shared<EvalOptionsCli>();
     CLI::App* cmd = app.add_subcommand(

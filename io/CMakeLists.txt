@@ -18,10 +18,13 @@ find_path(LEGSLAM_URDFDOM_INCLUDE urdf_parser/urdf_parser.h REQUIRED)
 # GNSS fixes to local ENU (io/src/gnss.cpp): Debian's GeographicLib.
 find_library(LEGSLAM_GEOGRAPHICLIB GeographicLib REQUIRED)
 find_path(LEGSLAM_GEOGRAPHICLIB_INCLUDE GeographicLib/LocalCartesian.hpp REQUIRED)
+# Report figures (io/src/plot.cpp): Cairo draws, antialiased, with fontconfig's fonts (fonts-dejavu-core).
+find_library(LEGSLAM_CAIRO cairo REQUIRED)
+find_path(LEGSLAM_CAIRO_INCLUDE cairo/cairo.h REQUIRED)
 target_link_libraries(legslam_io PUBLIC legslam_core legslam_eval nlohmann_json::nlohmann_json
   PRIVATE legslam_rosbag yaml-cpp $<BUILD_INTERFACE:legslam_warnings>
-  ${orocos_kdl_LIBRARIES} ${LEGSLAM_URDFDOM_MODEL} ${LEGSLAM_GEOGRAPHICLIB})
+  ${orocos_kdl_LIBRARIES} ${LEGSLAM_URDFDOM_MODEL} ${LEGSLAM_GEOGRAPHICLIB} ${LEGSLAM_CAIRO})
 target_include_directories(legslam_io SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${LEGSLAM_URDFDOM_INCLUDE}
-  ${LEGSLAM_GEOGRAPHICLIB_INCLUDE})
+  ${LEGSLAM_GEOGRAPHICLIB_INCLUDE} ${LEGSLAM_CAIRO_INCLUDE})
 install(TARGETS legslam_io EXPORT legslamTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

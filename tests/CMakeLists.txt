@@ -12,7 +12,7 @@ foreach(_src ${_test_srcs})
   add_executable(${_target} ${_src})
   target_include_directories(${_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${_target} PRIVATE legslam_core legslam_io legslam_eval legslam_sim
-    GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json legslam_warnings)
+    GTest::gtest GTest::gtest_main nlohmann_json::nlohmann_json PNG::PNG legslam_warnings)
   target_compile_definitions(${_target} PRIVATE LEGSLAM_DATA_DIR="${LEGSLAM_DATA_DIR}"
     LEGSLAM_BINARY="$<TARGET_FILE:legslam>" LEGSLAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(${_target} legslam)

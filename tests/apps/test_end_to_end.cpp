@@ -38,7 +38,8 @@ class EndToEnd : public ::testing::Test {
   /// Runs once per (mode, extra arguments); later calls reuse the summary unless fresh is asked for.
   static nlohmann::json run(const std::string& mode, const std::string& extra_args = "", bool fresh = false) {
     const fs::path out =
-        dir_ / ("run_" + mode + (extra_args.empty() ? "" : "_" + std::to_string(std::hash<std::string>{}(extra_args))));
+        dir_ / (extra_args.empty() ? "run_" + mode
+                                   : "run_" + mode + "_" + std::to_string(std::hash<std::string>{}(extra_args)));
     if (!fresh && fs::exists(out / "summary.json")) return readJson(out / "summary.json");
     const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() +
                             " --config " + (dir_ / "sim" / "config.yaml").string() + " --out " + out.string() +
@@ -224,6 +225,49 @@ TEST_F(EndToEnd, SameInputSameAnswer) {
   const auto b = legslam::io::readTum((dir_ / "run_parallel" / "trajectory.tum").string());
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].pose.t, b[i].pose.t) << i;
+}
+
+// PNG width and height from the IHDR chunk (bytes 16..23, big-endian): the file is a PNG of the asked size.
+std::pair<uint32_t, uint32_t> pngSize(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  unsigned char b[24] = {};
+  in.read(reinterpret_cast<char*>(b), 24);
+  if (!in || b[1] != 'P' || b[2] != 'N' || b[3] != 'G') return {0, 0};
+  const auto be = [&](int o) { return (uint32_t(b[o]) << 24) | (uint32_t(b[o + 1]) << 16) | (uint32_t(b[o + 2]) << 8) | b[o + 3]; };
+  return {be(16), be(20)};
+}
+
+TEST_F(EndToEnd, ReportDrawsTheRunsAndTabulatesTheirSummaries) {
+  const auto off = run("off"), parallel = run("parallel");
+  const fs::path report = dir_ / "report";
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " report " + (dir_ / "run_off").string() + " " +
+                          (dir_ / "run_parallel").string() + " --out " + report.string() + " --quiet";
+  ASSERT_EQ(sh(cmd), 0) << cmd;
+  // One set of figures for the bag (ground truth recorded in the summaries), one map per run.
+  for (const char* f : {"sim_top_view.png", "sim_error.png", "sim_map_run_off__baseline__off__.png",
+                        "sim_map_run_parallel__parallel_.png"}) {
+    EXPECT_EQ(pngSize(report / f), (std::pair<uint32_t, uint32_t>{1100, 800})) << f;
+  }
+  EXPECT_EQ(pngSize(report / "sim_elevation.png"), (std::pair<uint32_t, uint32_t>{1100, 560}));
+  std::ifstream in(report / "index.html");
+  const std::string html((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (const auto* s : {&off, &parallel}) {
+    char dz[32];
+    std::snprintf(dz, sizeof(dz), "<td>%.3f</td>", (*s)["metrics"]["dz"].get<double>());
+    EXPECT_NE(html.find(dz), std::string::npos) << "index.html lacks " << dz;
+  }
+  EXPECT_NE(html.find("ground_truth.tum"), std::string::npos);
+  EXPECT_NE(html.find("<img src=\"sim_top_view.png\""), std::string::npos);
+  // Not a run directory: one line naming it, non-zero exit, nothing written.
+  const fs::path err = dir_ / "report.err";
+  EXPECT_NE(sh(std::string(LEGSLAM_BINARY) + " report " + (dir_ / "sim").string() + " --out " +
+               (dir_ / "report_bad").string() + " 2> " + err.string()),
+            0);
+  std::ifstream e(err);
+  std::string line;
+  std::getline(e, line);
+  EXPECT_NE(line.find((dir_ / "sim").string()), std::string::npos) << line;
+  EXPECT_FALSE(fs::exists(dir_ / "report_bad" / "index.html"));
 }
 
 double metric(const nlohmann::json& s, const char* key) { return s["metrics"][key].get<double>(); }
