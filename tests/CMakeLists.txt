@@ -16,6 +16,12 @@ foreach(_src ${_test_srcs})
   target_compile_definitions(${_target} PRIVATE LEGSLAM_DATA_DIR="${LEGSLAM_DATA_DIR}"
     LEGSLAM_BINARY="$<TARGET_FILE:legslam>" LEGSLAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(${_target} legslam)
+  if(_layer STREQUAL "ros")  # the online node's tests talk ROS themselves (ros/CMakeLists.txt)
+    set_target_properties(${_target} PROPERTIES CXX_STANDARD 17)
+    target_link_libraries(${_target} PRIVATE legslam_roscpp legslam_rosbag)
+    target_compile_definitions(${_target} PRIVATE LEGSLAM_NODE_BINARY="$<TARGET_FILE:legslam_node>")
+    add_dependencies(${_target} legslam_node)
+  endif()
   gtest_discover_tests(${_target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endforeach()
 

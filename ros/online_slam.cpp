@@ -1,0 +1,297 @@
+#include "online_slam.hpp"
+
+#include <nav_msgs/Path.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include <filesystem>
+#include <sstream>
+
+#include "legslam/core/error.hpp"
+#include "legslam/eval/metrics.hpp"
+#include "legslam/io/atomic_file.hpp"
+#include "legslam/io/metrics_json.hpp"
+#include "legslam/io/ros_messages.hpp"
+
+namespace legslam::ros_node {
+
+namespace {
+
+// Queue lengths: long enough that nothing is dropped while a scan is being processed (a scan takes up to
+// ~100 ms; IMU and leg odometry arrive at up to 1 kHz).
+constexpr uint32_t kScanQueue = 50, kFastQueue = 5000;
+
+geometry_msgs::Pose toMsg(const Pose3& p) {
+  geometry_msgs::Pose m;
+  m.position.x = p.t.x();
+  m.position.y = p.t.y();
+  m.position.z = p.t.z();
+  m.orientation.w = p.q.w();
+  m.orientation.x = p.q.x();
+  m.orientation.y = p.q.y();
+  m.orientation.z = p.q.z();
+  return m;
+}
+
+ros::Time rosTime(double t) { return ros::Time(t); }
+
+// Points (x y z intensity) moved by T into a PointCloud2 of four float32 fields.
+sensor_msgs::PointCloud2 cloudMsg(const std::vector<Eigen::Vector4f>& points, const Pose3& T, double t,
+                                  const std::string& frame) {
+  sensor_msgs::PointCloud2 m;
+  m.header.stamp = rosTime(t);
+  m.header.frame_id = frame;
+  m.height = 1;
+  m.width = static_cast<uint32_t>(points.size());
+  const char* names[] = {"x", "y", "z", "intensity"};
+  for (uint32_t i = 0; i < 4; ++i) {
+    sensor_msgs::PointField f;
+    f.name = names[i];
+    f.offset = 4 * i;
+    f.datatype = sensor_msgs::PointField::FLOAT32;
+    f.count = 1;
+    m.fields.push_back(f);
+  }
+  m.point_step = 16;
+  m.row_step = m.point_step * m.width;
+  m.is_dense = true;
+  m.data.resize(m.row_step);
+  const Eigen::Matrix3f R = T.q.toRotationMatrix().cast<float>();
+  const Eigen::Vector3f tr = T.t.cast<float>();
+  float* out = reinterpret_cast<float*>(m.data.data());
+  for (const Eigen::Vector4f& p : points) {
+    const Eigen::Vector3f w = R * p.head<3>() + tr;
+    *out++ = w.x();
+    *out++ = w.y();
+    *out++ = w.z();
+    *out++ = p.w();
+  }
+  return m;
+}
+
+}  // namespace
+
+OnlineSlam::OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOptions options)
+    : options_(std::move(options)),
+      estimator_(options_.config.estimator),
+      inputs_(io::runInputsFor(options_.config)) {
+  std::error_code ec;
+  std::filesystem::create_directories(options_.out_dir, ec);
+  if (!std::filesystem::is_directory(options_.out_dir)) {
+    throw Error(options_.out_dir + ": cannot create output directory");
+  }
+  const io::BagTopics& t = inputs_.topics;
+  if (t.lidar.empty() || t.imu.empty()) throw Error(options_.config.source + ": topics.lidar and topics.imu are required");
+  const auto hints = ros::TransportHints().tcpNoDelay();
+  subscribers_.push_back(nh.subscribe(t.lidar, kScanQueue, &OnlineSlam::onScan, this, hints));
+  subscribers_.push_back(nh.subscribe(t.imu, kFastQueue, &OnlineSlam::onImu, this, hints));
+  if (!t.leg_odometry.empty()) {
+    subscribers_.push_back(nh.subscribe(t.leg_odometry, kFastQueue, &OnlineSlam::onLegOdometry, this, hints));
+  }
+  if (inputs_.fk) {
+    subscribers_.push_back(nh.subscribe(t.joint_states, kFastQueue, &OnlineSlam::onJointState, this, hints));
+    if (!t.foot_contacts.empty()) {
+      subscribers_.push_back(nh.subscribe(t.foot_contacts, kFastQueue, &OnlineSlam::onFootContacts, this, hints));
+    }
+  }
+  odometry_pub_ = private_nh.advertise<nav_msgs::Odometry>("odometry", 100);
+  path_pub_ = private_nh.advertise<nav_msgs::Path>("path", 2, true);
+  cloud_pub_ = private_nh.advertise<sensor_msgs::PointCloud2>("cloud_registered", 5);
+  tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 100);
+  save_service_ = private_nh.advertiseService("save", &OnlineSlam::onSave, this);
+  if (!options_.quiet) {
+    ROS_INFO("legslam: mode %s; lidar %s, imu %s, leg odometry %s; outputs to %s",
+             toString(options_.config.estimator.kinematic.mode), t.lidar.c_str(), t.imu.c_str(),
+             inputs_.fk ? ("FK from " + t.joint_states).c_str() : (t.leg_odometry.empty() ? "(none)" : t.leg_odometry.c_str()),
+             options_.out_dir.c_str());
+  }
+}
+
+double OnlineSlam::stamp(const ros::Time& header, const std::string& topic) {
+  bool zero = false;
+  const double t = io::stampOr(header, ros::Time::now().toSec(), &zero);
+  if (zero) ++zero_stamps_[topic];
+  return t;
+}
+
+void OnlineSlam::dropped(const std::string& topic) { ++dropped_messages_[topic]; }
+
+void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
+  if (finished_) return;
+  const std::string& topic = inputs_.topics.lidar;
+  Scan scan;
+  try {
+    size_t dropped_points = 0;
+    scan = io::scanFromMsg(*msg, stamp(msg->header.stamp, topic), "topic '" + topic + "'", &dropped_points);
+    dropped_points_ += dropped_points;
+  } catch (const Error& e) {
+    // A cloud legslam cannot decode: said once, and the scan is skipped (the node keeps running).
+    if (dropped_messages_[topic]++ == 0) ROS_ERROR("legslam: %s", e.what());
+    return;
+  }
+  ++scans_;
+  publish(estimator_.addScan(scan));
+}
+
+void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
+  if (finished_) return;
+  const std::optional<ImuSample> s = io::imuFromMsg(*msg, stamp(msg->header.stamp, inputs_.topics.imu));
+  if (!s) return dropped(inputs_.topics.imu);
+  ++imu_;
+  estimator_.addImu(*s);
+  if (inputs_.fk) inputs_.fk->addImu(*s);
+}
+
+void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
+  if (finished_) return;
+  const std::string& topic = inputs_.topics.leg_odometry;
+  const std::optional<LegOdometry> o = io::legOdometryFromMsg(*msg, stamp(msg->header.stamp, topic));
+  if (!o) return dropped(topic);
+  ++leg_odometry_;
+  estimator_.addLegOdometry(*o);
+}
+
+void OnlineSlam::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
+  if (finished_) return;
+  const std::string& topic = inputs_.topics.joint_states;
+  const std::optional<JointState> j = io::jointStateFromMsg(*msg, stamp(msg->header.stamp, topic), nullptr);
+  if (!j) return dropped(topic);
+  ++joint_states_;
+  if (auto o = inputs_.fk->addJointState(*j)) {
+    ++leg_odometry_;
+    estimator_.addLegOdometry(*o);
+  }
+}
+
+void OnlineSlam::onFootContacts(const sensor_msgs::JointState::ConstPtr& msg) {
+  if (finished_) return;
+  const std::string& topic = inputs_.topics.foot_contacts;
+  const std::optional<JointState> j = io::jointStateFromMsg(*msg, stamp(msg->header.stamp, topic), nullptr);
+  if (!j) return dropped(topic);
+  inputs_.fk->addFootContacts(*j);
+}
+
+void OnlineSlam::publish(const std::vector<ScanResult>& results) {
+  if (inputs_.fk && options_.config.robot.estimator_imu_bias) inputs_.fk->setImuBias(estimator_.currentBias());
+  bool new_keyframe = false;
+  for (const ScanResult& r : results) {
+    nav_msgs::Odometry odom;
+    odom.header.stamp = rosTime(r.t);
+    odom.header.frame_id = options_.world_frame;
+    odom.child_frame_id = options_.base_frame;
+    odom.pose.pose = toMsg(r.T_world_base);
+    // Body-frame twist from the previous published pose (the estimator's velocity state is per keyframe).
+    if (last_published_ && r.t > last_published_->t) {
+      const double dt = r.t - last_published_->t;
+      const Pose3 d = last_published_->T_world_base.inverse() * r.T_world_base;
+      const Eigen::AngleAxisd aa(d.q);
+      const Eigen::Vector3d v = d.t / dt, w = aa.axis() * aa.angle() / dt;
+      odom.twist.twist.linear.x = v.x();
+      odom.twist.twist.linear.y = v.y();
+      odom.twist.twist.linear.z = v.z();
+      odom.twist.twist.angular.x = w.x();
+      odom.twist.twist.angular.y = w.y();
+      odom.twist.twist.angular.z = w.z();
+    }
+    odometry_pub_.publish(odom);
+    tf2_msgs::TFMessage tf;
+    geometry_msgs::TransformStamped ts;
+    ts.header = odom.header;
+    ts.child_frame_id = options_.base_frame;
+    ts.transform.translation.x = r.T_world_base.t.x();
+    ts.transform.translation.y = r.T_world_base.t.y();
+    ts.transform.translation.z = r.T_world_base.t.z();
+    ts.transform.rotation = odom.pose.pose.orientation;
+    tf.transforms.push_back(ts);
+    tf_pub_.publish(tf);
+    last_published_ = r;
+    new_keyframe = new_keyframe || r.keyframe;
+  }
+  if (!new_keyframe) return;
+  // The path is the keyframes as smoothed so far; the registered cloud is the newest keyframe's.
+  const Trajectory keyframes = estimator_.keyframePoses();
+  if (path_pub_.getNumSubscribers() > 0) {
+    nav_msgs::Path path;
+    path.header.stamp = rosTime(keyframes.back().t);
+    path.header.frame_id = options_.world_frame;
+    for (const StampedPose& p : keyframes) {
+      geometry_msgs::PoseStamped ps;
+      ps.header.stamp = rosTime(p.t);
+      ps.header.frame_id = options_.world_frame;
+      ps.pose = toMsg(p.pose);
+      path.poses.push_back(ps);
+    }
+    path_pub_.publish(path);
+  }
+  if (cloud_pub_.getNumSubscribers() > 0) {
+    const size_t k = keyframes.size() - 1;
+    cloud_pub_.publish(cloudMsg(estimator_.keyframeCloud(k), estimator_.keyframeLidarPose(k), keyframes.back().t,
+                                options_.world_frame));
+  }
+}
+
+bool OnlineSlam::onSave(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+  try {
+    response.message = writeOutputs(false);
+    response.success = true;
+  } catch (const std::exception& e) {
+    response.message = e.what();
+    response.success = false;
+  }
+  return true;
+}
+
+std::string OnlineSlam::writeOutputs(bool final) {
+  const Trajectory trajectory = estimator_.trajectory();
+  const size_t map_points =
+      io::writeRunOutputs(estimator_, trajectory, {options_.out_dir, options_.write_map, options_.map_leaf, false});
+  const EstimatorDiagnostics& d = estimator_.diagnostics();
+  nlohmann::json j;
+  j["mode"] = toString(options_.config.estimator.kinematic.mode);
+  j["bag"] = "(online: " + ros::master::getURI() + ")";
+  j["ground_truth"] = nullptr;
+  j["config"] = options_.config.source;
+  j["source"] = "legslam_node";
+  j["completed"] = final;  // a save on request is a snapshot of a run still going
+  j["counts"] = {{"scans", d.scans},
+                 {"keyframes", d.keyframes},
+                 {"factors", d.factors},
+                 {"scan_messages", scans_},
+                 {"imu", imu_},
+                 {"leg_odometry", leg_odometry_},
+                 {"joint_states", joint_states_},
+                 {"map_points", map_points}};
+  j["diagnostics"] = {{"dropped_points", dropped_points_},
+                      {"dropped_messages", dropped_messages_},
+                      {"zero_stamps", zero_stamps_},
+                      {"scans_waiting_for_imu", d.scans_waiting_for_imu},
+                      {"leg_odometry_keyframes", d.leg_odometry_keyframes},
+                      {"leg_odometry_missing", d.leg_odometry_missing},
+                      {"kinematic_lane_active", d.kinematic_lane_active},
+                      {"warnings", d.warnings}};
+  if (trajectory.size() >= 2) {
+    try {
+      j["metrics"] = io::metricsToJson(eval::evaluateWithoutGroundTruth(trajectory));
+    } catch (const Error& e) {
+      j["warnings"] = {std::string("metrics not computed: ") + e.what()};
+    }
+  }
+  j["diverged"] = std::any_of(trajectory.begin(), trajectory.end(),
+                              [](const StampedPose& p) { return !p.pose.t.allFinite(); });
+  io::writeFileAtomically((std::filesystem::path(options_.out_dir) / "summary.json").string(),
+                          [&](std::ostream& f) { f << j.dump(2) << "\n"; });
+  std::ostringstream msg;
+  msg << "wrote " << trajectory.size() << " poses, " << d.keyframes << " keyframes"
+      << (options_.write_map ? ", map of " + std::to_string(map_points) + " points" : std::string()) << " to "
+      << options_.out_dir;
+  return msg.str();
+}
+
+void OnlineSlam::shutdown() {
+  if (finished_) return;
+  finished_ = true;
+  publish(estimator_.finish());
+  const std::string account = writeOutputs(true);
+  if (!options_.quiet) std::fprintf(stderr, "legslam_node: %s\n", account.c_str());
+}
+
+}  // namespace legslam::ros_node
