@@ -17,10 +17,9 @@
 #include "legslam/io/atomic_file.hpp"
 #include "legslam/io/bag_reader.hpp"
 #include "legslam/io/gnss.hpp"
-#include "legslam/io/imu_checks.hpp"
+#include "legslam/io/estimator_feed.hpp"
 #include "legslam/io/metrics_json.hpp"
 #include "legslam/io/run_setup.hpp"
-#include "legslam/io/stamp_guard.hpp"
 #include "legslam/io/trajectory_io.hpp"
 
 namespace legslam::apps {
@@ -118,33 +117,12 @@ nlohmann::json runPipeline(const RunRequest& req) {
   Trajectory gt_from_bag;
   Progress progress(req.quiet, req.label.empty() ? "run" : req.label);
   io::MeasurementSink sink;
-  // Checks at the boundary, before the estimator sees a message: IMU units (g instead of m/s^2 is an error,
-  // deg/s a warning) and gaps (io/imu_checks.hpp); single stamps leaping ahead (io/stamp_guard.hpp).
-  io::ImuUnitCheckConfig imu_check_config;
-  imu_check_config.max_gap_s = ec_cfg.imu.max_gap;
-  io::ImuUnitCheck imu_units(topics.imu, imu_check_config);
-  io::StampJumpGuard<ImuSample> imu_jumps(topics.imu);
-  io::StampJumpGuard<LegOdometry> leg_jumps(topics.leg_odometry);
-  io::StampJumpGuard<Scan> scan_jumps(topics.lidar);
-  double first_scan = -1, last_scan = -1;
-  const auto add_imu = [&](const ImuSample& s) {
-    imu_units.add(s);
-    estimator.addImu(s);
-    if (fk) fk->addImu(s);  // FK leg odometry
-  };
-  const auto add_leg_odometry = [&](const LegOdometry& o) { estimator.addLegOdometry(o); };
-  const auto add_scan = [&](const Scan& s) {
-    if (first_scan < 0) first_scan = s.stamp;
-    last_scan = s.stamp;
-    estimator.addScan(s);
-    // FK attitude from the estimator's bias-corrected IMU (robot.estimator_imu_bias, off by default: the
-    // estimator's biases are not independent of the LiDAR lane's tilt, and feeding them made the FK
-    // elevation worse on the full simulated loops, see docs/config.md).
-    if (fk && req.config.robot.estimator_imu_bias) fk->setImuBias(estimator.currentBias());
-  };
-  sink.on_imu = [&](const ImuSample& s) { imu_jumps.push(s, s.t, add_imu); };
-  sink.on_leg_odometry = [&](const LegOdometry& o) { leg_jumps.push(o, o.t, add_leg_odometry); };
-  sink.on_scan = [&](const Scan& s) { scan_jumps.push(s, s.stamp, add_scan); };
+  // Checks at the boundary, before the estimator sees a message (IMU units and gaps, stamps leaping ahead),
+  // and FK leg odometry from joint states: io/estimator_feed.hpp, shared with the online node.
+  io::EstimatorFeed feed(estimator, req.config, inputs);
+  sink.on_imu = [&](const ImuSample& s) { feed.addImu(s); };
+  sink.on_leg_odometry = [&](const LegOdometry& o) { feed.addLegOdometry(o); };
+  sink.on_scan = [&](const Scan& s) { feed.addScan(s); };
   sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
   io::EnuConverter enu;  // GNSS: the first valid fix is the ENU origin
   size_t gnss_no_fix = 0;
@@ -153,14 +131,12 @@ nlohmann::json runPipeline(const RunRequest& req) {
     else ++gnss_no_fix;
   };
   if (fk) {  // FK leg odometry: joint states become leg-odometry samples
-    sink.on_foot_contacts = [&](const JointState& c) { fk->addFootContacts(c); };
-    sink.on_joint_state = [&](const JointState& js) {
-      if (auto o = fk->addJointState(js)) add_leg_odometry(*o);
-    };
+    sink.on_foot_contacts = [&](const JointState& c) { feed.addFootContacts(c); };
+    sink.on_joint_state = [&](const JointState& js) { feed.addJointState(js); };
   }
   sink.on_progress = [&](double fraction) {
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    progress.update(fraction, last_scan > first_scan ? last_scan - first_scan : 0.0, wall);
+    progress.update(fraction, std::max(0.0, feed.lastScanStamp() - feed.firstScanStamp()), wall);
     return !interrupted();
   };
 
@@ -168,10 +144,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   std::optional<Error> read_error;
   try {
     stats = io::readBag(req.bag, topics, sink);
-    imu_jumps.flush(add_imu);
-    leg_jumps.flush(add_leg_odometry);
-    scan_jumps.flush(add_scan);
-    imu_units.finish();
+    feed.flush();
   } catch (const Error& e) {
     read_error = e;
   }
@@ -185,7 +158,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
 
   const EstimatorDiagnostics& d = estimator.diagnostics();
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  const double data_s = (last_scan > first_scan) ? last_scan - first_scan : 0.0;
+  const double data_s = std::max(0.0, feed.lastScanStamp() - feed.firstScanStamp());
 
   nlohmann::json j;
   j["mode"] = toString(ec_cfg.kinematic.mode);
@@ -273,10 +246,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   }
   std::vector<std::string> warnings = pre_warnings;
   warnings.insert(warnings.end(), stats.warnings.begin(), stats.warnings.end());
-  warnings.insert(warnings.end(), imu_units.warnings().begin(), imu_units.warnings().end());
-  for (const std::string& w : {imu_jumps.warning(), leg_jumps.warning(), scan_jumps.warning()}) {
-    if (!w.empty()) warnings.push_back(w);
-  }
+  for (const std::string& w : feed.warnings()) warnings.push_back(w);
   if (ec_cfg.kinematic.mode != FusionMode::kOff && !d.kinematic_lane_active) {
     warnings.push_back("no usable leg odometry on '" + req.config.topics.leg_odometry +
                        "': the kinematic lane was inactive and the run is the baseline");

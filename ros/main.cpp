@@ -1,6 +1,6 @@
 // legslam_node: online SLAM on a live robot (or `rosbag play`). Topics and parameters come from a legslam
 // config, as for `legslam run`; outputs are written to --out on `rosservice call /legslam/save` and at
-// shutdown (Ctrl-C, SIGTERM, or the master going away).
+// shutdown (Ctrl-C, SIGTERM, or `rosnode kill`).
 #include <ros/callback_queue.h>
 #include <ros/ros.h>
 
@@ -51,8 +51,12 @@ int main(int argc, char** argv) {
     ros_node::OnlineSlam slam(nh, private_nh, options);
     ros::CallbackQueue* queue = ros::getGlobalCallbackQueue();
     while (ros::ok() && !g_stop) queue->callAvailable(ros::WallDuration(0.05));
-    slam.shutdown();  // outputs are written even when the master has gone
+    slam.shutdown();  // the final optimization and the outputs
     ros::shutdown();
+    if (!slam.error().empty()) {
+      std::fprintf(stderr, "legslam_node: error: %s\n", slam.error().c_str());
+      return 1;
+    }
   } catch (const Error& e) {
     std::fprintf(stderr, "legslam_node: error: %s\n", e.what());
     return 1;

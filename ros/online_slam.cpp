@@ -73,7 +73,8 @@ sensor_msgs::PointCloud2 cloudMsg(const std::vector<Eigen::Vector4f>& points, co
 OnlineSlam::OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOptions options)
     : options_(std::move(options)),
       estimator_(options_.config.estimator),
-      inputs_(io::runInputsFor(options_.config)) {
+      inputs_(io::runInputsFor(options_.config)),
+      feed_(estimator_, options_.config, inputs_) {
   std::error_code ec;
   std::filesystem::create_directories(options_.out_dir, ec);
   if (!std::filesystem::is_directory(options_.out_dir)) {
@@ -99,9 +100,11 @@ OnlineSlam::OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOpt
   tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 100);
   save_service_ = private_nh.advertiseService("save", &OnlineSlam::onSave, this);
   if (!options_.quiet) {
+    const std::string legs =
+        inputs_.fk ? "FK from " + t.joint_states : (t.leg_odometry.empty() ? "(none)" : t.leg_odometry);
     ROS_INFO("legslam: mode %s; lidar %s, imu %s, leg odometry %s; outputs to %s",
              toString(options_.config.estimator.kinematic.mode), t.lidar.c_str(), t.imu.c_str(),
-             inputs_.fk ? ("FK from " + t.joint_states).c_str() : (t.leg_odometry.empty() ? "(none)" : t.leg_odometry.c_str()),
+             legs.c_str(),
              options_.out_dir.c_str());
   }
 }
@@ -114,6 +117,13 @@ double OnlineSlam::stamp(const ros::Time& header, const std::string& topic) {
 }
 
 void OnlineSlam::dropped(const std::string& topic) { ++dropped_messages_[topic]; }
+
+void OnlineSlam::fail(const std::string& what) {
+  if (!error_.empty()) return;
+  error_ = what;
+  ROS_FATAL("legslam: %s; shutting down (outputs are written)", what.c_str());
+  ros::requestShutdown();
+}
 
 void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
   if (finished_) return;
@@ -129,7 +139,7 @@ void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     return;
   }
   ++scans_;
-  publish(estimator_.addScan(scan));
+  publish(feed_.addScan(scan));
 }
 
 void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
@@ -137,8 +147,11 @@ void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
   const std::optional<ImuSample> s = io::imuFromMsg(*msg, stamp(msg->header.stamp, inputs_.topics.imu));
   if (!s) return dropped(inputs_.topics.imu);
   ++imu_;
-  estimator_.addImu(*s);
-  if (inputs_.fk) inputs_.fk->addImu(*s);
+  try {
+    feed_.addImu(*s);
+  } catch (const Error& e) {
+    fail(e.what());
+  }
 }
 
 void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
@@ -147,7 +160,7 @@ void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
   const std::optional<LegOdometry> o = io::legOdometryFromMsg(*msg, stamp(msg->header.stamp, topic));
   if (!o) return dropped(topic);
   ++leg_odometry_;
-  estimator_.addLegOdometry(*o);
+  feed_.addLegOdometry(*o);
 }
 
 void OnlineSlam::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
@@ -156,10 +169,7 @@ void OnlineSlam::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
   const std::optional<JointState> j = io::jointStateFromMsg(*msg, stamp(msg->header.stamp, topic), nullptr);
   if (!j) return dropped(topic);
   ++joint_states_;
-  if (auto o = inputs_.fk->addJointState(*j)) {
-    ++leg_odometry_;
-    estimator_.addLegOdometry(*o);
-  }
+  feed_.addJointState(*j);
 }
 
 void OnlineSlam::onFootContacts(const sensor_msgs::JointState::ConstPtr& msg) {
@@ -167,11 +177,10 @@ void OnlineSlam::onFootContacts(const sensor_msgs::JointState::ConstPtr& msg) {
   const std::string& topic = inputs_.topics.foot_contacts;
   const std::optional<JointState> j = io::jointStateFromMsg(*msg, stamp(msg->header.stamp, topic), nullptr);
   if (!j) return dropped(topic);
-  inputs_.fk->addFootContacts(*j);
+  feed_.addFootContacts(*j);
 }
 
 void OnlineSlam::publish(const std::vector<ScanResult>& results) {
-  if (inputs_.fk && options_.config.robot.estimator_imu_bias) inputs_.fk->setImuBias(estimator_.currentBias());
   bool new_keyframe = false;
   for (const ScanResult& r : results) {
     nav_msgs::Odometry odom;
@@ -251,7 +260,8 @@ std::string OnlineSlam::writeOutputs(bool final) {
   j["ground_truth"] = nullptr;
   j["config"] = options_.config.source;
   j["source"] = "legslam_node";
-  j["completed"] = final;  // a save on request is a snapshot of a run still going
+  j["completed"] = final && error_.empty();  // a save on request is a snapshot of a run still going
+  if (!error_.empty()) j["error"] = error_;
   j["counts"] = {{"scans", d.scans},
                  {"keyframes", d.keyframes},
                  {"factors", d.factors},
@@ -268,11 +278,12 @@ std::string OnlineSlam::writeOutputs(bool final) {
                       {"leg_odometry_missing", d.leg_odometry_missing},
                       {"kinematic_lane_active", d.kinematic_lane_active},
                       {"warnings", d.warnings}};
+  j["warnings"] = feed_.warnings();
   if (trajectory.size() >= 2) {
     try {
       j["metrics"] = io::metricsToJson(eval::evaluateWithoutGroundTruth(trajectory));
     } catch (const Error& e) {
-      j["warnings"] = {std::string("metrics not computed: ") + e.what()};
+      j["warnings"].push_back(std::string("metrics not computed: ") + e.what());
     }
   }
   j["diverged"] = std::any_of(trajectory.begin(), trajectory.end(),
@@ -289,6 +300,11 @@ std::string OnlineSlam::writeOutputs(bool final) {
 void OnlineSlam::shutdown() {
   if (finished_) return;
   finished_ = true;
+  try {
+    publish(feed_.flush());
+  } catch (const Error& e) {
+    fail(e.what());
+  }
   publish(estimator_.finish());
   const std::string account = writeOutputs(true);
   if (!options_.quiet) std::fprintf(stderr, "legslam_node: %s\n", account.c_str());

@@ -17,6 +17,7 @@
 
 #include "legslam/core/estimator/estimator.hpp"
 #include "legslam/io/config_loader.hpp"
+#include "legslam/io/estimator_feed.hpp"
 #include "legslam/io/run_setup.hpp"
 
 namespace legslam::ros_node {
@@ -40,6 +41,8 @@ class OnlineSlam {
   void shutdown();
 
   const EstimatorDiagnostics& diagnostics() const { return estimator_.diagnostics(); }
+  /// The input error that ended the run (empty: none).
+  const std::string& error() const { return error_; }
 
  private:
   void onScan(const sensor_msgs::PointCloud2::ConstPtr& msg);
@@ -54,16 +57,20 @@ class OnlineSlam {
   std::string writeOutputs(bool final);
   double stamp(const ros::Time& header, const std::string& topic);
   void dropped(const std::string& topic);
+  /// An input error the run cannot go on from (an accelerometer in g): logged, and the node shuts down.
+  void fail(const std::string& what);
 
   NodeOptions options_;
   Estimator estimator_;
   io::RunInputs inputs_;
+  io::EstimatorFeed feed_;  ///< the checks and FK between messages and the estimator, as for a bag
   std::vector<ros::Subscriber> subscribers_;
   ros::Publisher odometry_pub_, path_pub_, cloud_pub_, tf_pub_;
   ros::ServiceServer save_service_;
   std::optional<ScanResult> last_published_;
   size_t scans_ = 0, imu_ = 0, leg_odometry_ = 0, joint_states_ = 0, dropped_points_ = 0;
   std::map<std::string, size_t> dropped_messages_, zero_stamps_;  ///< per topic
+  std::string error_;  ///< the input error that ended the run, if any
   bool finished_ = false;
 };
 

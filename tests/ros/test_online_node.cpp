@@ -303,3 +303,24 @@ TEST_F(OnlineNode, PublishesPathAndRegisteredCloudPerKeyframe) {
 }
 
 }  // namespace
+
+namespace {
+TEST(OnlineNodeInput, BadConfigIsOneLineNamingTheKeyAndExitOne) {
+  // Checked before the node talks to any master: no roscore needed.
+  const fs::path dir = fs::temp_directory_path() / ("legslam_ros_bad_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "bad.yaml") << "imu:\n  max_gap: -1\n";
+  const std::string cmd = std::string(LEGSLAM_NODE_BINARY) + " --config " + (dir / "bad.yaml").string() +
+                          " --out " + (dir / "out").string() + " 2> " + (dir / "err").string();
+  const int status = std::system(cmd.c_str());
+  EXPECT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  std::ifstream in(dir / "err");
+  std::string line, rest;
+  std::getline(in, line);
+  EXPECT_NE(line.find("imu.max_gap"), std::string::npos) << line;
+  EXPECT_NE(line.find("bad.yaml"), std::string::npos) << line;
+  EXPECT_FALSE(std::getline(in, rest)) << "more than one line: " << rest;
+  fs::remove_all(dir);
+}
+}  // namespace
