@@ -3,8 +3,10 @@
 
 #include <algorithm>
 #include <random>
+#include <thread>
 
 #include "legslam/core/lidar/local_map.hpp"
+#include "legslam/core/lidar/plane_fit.hpp"
 
 namespace legslam {
 namespace {
@@ -57,6 +59,65 @@ TEST(LocalMap, EmptyAndSmallMaps) {
   moved.knnPlanes(Eigen::Vector3f(0.1f, 0, 0), 1, &nb);
   ASSERT_EQ(nb.count, 1);
   EXPECT_EQ(nb.index[0], 1u);
+}
+
+}  // namespace
+}  // namespace legslam
+
+namespace legslam {
+namespace {
+
+// A floor and two walls with a little noise: most points get a valid surfel, corners do not.
+std::vector<Eigen::Vector3f> roomPoints(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.f, 10.f);
+  std::normal_distribution<float> noise(0.f, 0.01f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < n; ++i) {
+    const float a = u(rng), b = u(rng) * 0.3f;
+    switch (i % 3) {
+      case 0: pts.emplace_back(u(rng), a, noise(rng)); break;
+      case 1: pts.emplace_back(noise(rng), a, b); break;
+      default: pts.emplace_back(a, noise(rng), b); break;
+    }
+  }
+  return pts;
+}
+
+TEST(LocalMap, LazySurfelsEqualTheEagerFitInAnyOrderAndFromManyThreads) {
+  const std::vector<Eigen::Vector3f> planes = roomPoints(6000, 5);
+  const PlaneFitConfig fit;
+  LocalMap eager;
+  eager.build({}, planes);
+  eager.computePlaneSurfels(5, 1.0, fit);
+  ASSERT_EQ(eager.fittedSurfels(), planes.size());
+
+  LocalMap lazy;
+  lazy.build({}, planes);
+  lazy.usePlaneSurfels(5, 1.0, fit);
+  EXPECT_EQ(lazy.fittedSurfels(), 0u);
+  // Reverse order on two threads at once, each point asked for by both.
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t) {
+    threads.emplace_back([&lazy, n = planes.size()] {
+      for (size_t i = n; i-- > 0;) lazy.planeSurfel(static_cast<uint32_t>(i));
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(lazy.fittedSurfels(), planes.size());  // each fitted once
+  size_t valid = 0;
+  for (uint32_t i = 0; i < planes.size(); ++i) {
+    const PlaneSurfel &a = eager.planeSurfel(i), &b = lazy.planeSurfel(i);
+    ASSERT_EQ(a.valid, b.valid) << i;
+    EXPECT_EQ(a.centroid, b.centroid) << i;
+    EXPECT_EQ(a.normal, b.normal) << i;
+    valid += a.valid;
+  }
+  EXPECT_GT(valid, planes.size() / 2);
+  // A rebuild forgets the fits but keeps surfels on.
+  lazy.build({}, roomPoints(100, 6));
+  EXPECT_TRUE(lazy.hasPlaneSurfels());
+  EXPECT_EQ(lazy.fittedSurfels(), 0u);
 }
 
 }  // namespace

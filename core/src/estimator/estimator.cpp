@@ -12,6 +12,7 @@
 #include "legslam/core/kinematic/leg_odometry_buffer.hpp"
 #include "legslam/core/lidar/deskew.hpp"
 #include "legslam/core/lidar/local_map.hpp"
+#include "legslam/core/lidar/voxel_submap.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
 
 namespace legslam {
@@ -74,7 +75,9 @@ struct Estimator::Impl {
         T_imu_base(c.extrinsics.base_imu.inverse()),
         T_base_lidar(c.extrinsics.base_lidar),
         T_lidar_base(c.extrinsics.base_lidar.inverse()),
-        T_imu_lidar(c.extrinsics.base_imu.inverse() * c.extrinsics.base_lidar) {}
+        T_imu_lidar(c.extrinsics.base_imu.inverse() * c.extrinsics.base_lidar),
+        edge_submap(c.map.edge_leaf),
+        plane_submap(c.map.surf_leaf) {}
 
   EstimatorConfig config;
   FeatureExtractor extractor;
@@ -97,6 +100,7 @@ struct Estimator::Impl {
   std::vector<ScanRecord> scans;
   std::vector<ScanResult> results;
   LocalMap local_map;
+  VoxelSubmap edge_submap, plane_submap;  ///< the submap's keyframes as voxel sums (rebuildLocalMap)
   bool map_dirty = true;
   bool initialized = false;
   bool finished = false;
@@ -163,18 +167,28 @@ struct Estimator::Impl {
       }
     }
     std::sort(chosen.begin(), chosen.end());
-    std::vector<Eigen::Vector3f> edges, planes;
+    // The voxel sums follow the chosen keyframes: those that left are taken out, new ones put in, and those
+    // the smoother has moved are re-placed (the fixed-lag window's; older poses stay put until a loop closes).
+    // The centroids are those of merging and downsampling the keyframes afresh, at a fifth of the cost.
+    for (int i : plane_submap.memberIds()) {
+      if (std::binary_search(chosen.begin(), chosen.end(), i)) continue;
+      edge_submap.remove(i, keyframes[i].features.edges);
+      plane_submap.remove(i, keyframes[i].features.planes);
+    }
     for (int i : chosen) {
       const Pose3 T = smoother.pose(i) * T_base_lidar;
-      const Eigen::Matrix3f R = T.R().cast<float>();
-      const Eigen::Vector3f t = T.t.cast<float>();
-      for (const auto& p : keyframes[i].features.edges) edges.push_back(R * p + t);
-      for (const auto& p : keyframes[i].features.planes) planes.push_back(R * p + t);
+      if (plane_submap.contains(i) && plane_submap.poseOf(i).t == T.t &&
+          plane_submap.poseOf(i).q.coeffs() == T.q.coeffs()) {
+        continue;
+      }
+      edge_submap.move(i, keyframes[i].features.edges, T);
+      plane_submap.move(i, keyframes[i].features.planes, T);
     }
-    local_map.build(voxelDownsample(edges, config.map.edge_leaf), voxelDownsample(planes, config.map.surf_leaf));
-    // A submap serves every scan until the next keyframe: fitting its planes once beats a fit per feature.
-    if (config.matcher.use_map_surfels) {
-      local_map.computePlaneSurfels(config.matcher.knn, config.matcher.max_neighbor_dist, config.matcher.plane_fit);
+    local_map.build(edge_submap.centroids(), plane_submap.centroids());
+    // A submap serves every scan until the next keyframe: a plane fitted once per map point (when a match
+    // first needs it) beats a fit per feature and iteration.
+    if (config.matcher.use_map_surfels && !local_map.hasPlaneSurfels()) {
+      local_map.usePlaneSurfels(config.matcher.knn, config.matcher.max_neighbor_dist, config.matcher.plane_fit);
     }
     map_dirty = false;
   }

@@ -3,6 +3,8 @@
 #include <nanoflann.hpp>
 
 #include <algorithm>
+#include <atomic>
+#include <thread>
 
 #include "legslam/core/lidar/plane_fit.hpp"
 
@@ -56,25 +58,70 @@ void PointIndex::knn(const Eigen::Vector3f& q, int k, Neighbors* out) const {
   out->count = static_cast<int>(result.size());
 }
 
+struct LocalMap::SurfelCache {
+  int k = 5;
+  float max_sq = 1.0f;
+  PlaneFitConfig fit;
+  std::vector<PlaneSurfel> surfels;
+  // Per point: 0 not fitted, 1 being fitted by one thread, 2 fitted. Only the thread that moves a point from 0
+  // to 1 writes its surfel; readers wait for 2 (acquire), so the fits need no lock.
+  std::unique_ptr<std::atomic<uint8_t>[]> state;
+  std::atomic<size_t> fitted{0};
+
+  void reset(size_t n) {
+    surfels.assign(n, PlaneSurfel{});
+    state = std::make_unique<std::atomic<uint8_t>[]>(n);  // value-initialized: 0
+    fitted = 0;
+  }
+};
+
+LocalMap::LocalMap() = default;
+LocalMap::~LocalMap() = default;
+LocalMap::LocalMap(LocalMap&&) noexcept = default;
+LocalMap& LocalMap::operator=(LocalMap&&) noexcept = default;
+
 void LocalMap::build(std::vector<Eigen::Vector3f> edges_world, std::vector<Eigen::Vector3f> planes_world) {
   edges_.build(std::move(edges_world));
   planes_.build(std::move(planes_world));
-  surfels_.clear();
+  if (surfels_) surfels_->reset(planes_.size());
+}
+
+void LocalMap::usePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit) {
+  if (!surfels_) surfels_ = std::make_unique<SurfelCache>();
+  surfels_->k = std::clamp(knn, 3, Neighbors::kMax);
+  surfels_->max_sq = static_cast<float>(max_neighbor_dist * max_neighbor_dist);
+  surfels_->fit = fit;
+  surfels_->reset(planes_.size());
+}
+
+bool LocalMap::hasPlaneSurfels() const { return surfels_ != nullptr; }
+
+size_t LocalMap::fittedSurfels() const { return surfels_ ? surfels_->fitted.load() : 0; }
+
+const PlaneSurfel& LocalMap::planeSurfel(uint32_t i) const {
+  SurfelCache& c = *surfels_;
+  std::atomic<uint8_t>& st = c.state[i];
+  uint8_t expected = 0;
+  if (st.load(std::memory_order_acquire) == 2) return c.surfels[i];
+  if (st.compare_exchange_strong(expected, 1, std::memory_order_acq_rel)) {
+    const auto& pts = planes_.points();
+    Neighbors nb;
+    Eigen::Vector3d centroid, normal;
+    planes_.knn(pts[i], c.k, &nb);
+    if (nb.count == c.k && nb.sq_dist[c.k - 1] <= c.max_sq && fitPlane(pts, nb, c.fit, &centroid, &normal)) {
+      c.surfels[i] = {centroid.cast<float>(), normal.cast<float>(), true};
+    }
+    c.fitted.fetch_add(1, std::memory_order_relaxed);
+    st.store(2, std::memory_order_release);
+    return c.surfels[i];
+  }
+  while (st.load(std::memory_order_acquire) != 2) std::this_thread::yield();  // another thread is fitting it
+  return c.surfels[i];
 }
 
 void LocalMap::computePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit) {
-  const auto& pts = planes_.points();
-  surfels_.assign(pts.size(), PlaneSurfel{});
-  const float max_sq = static_cast<float>(max_neighbor_dist * max_neighbor_dist);
-  const int k = std::clamp(knn, 3, Neighbors::kMax);
-  Neighbors nb;
-  Eigen::Vector3d c, n;
-  for (size_t i = 0; i < pts.size(); ++i) {
-    planes_.knn(pts[i], k, &nb);
-    if (nb.count < k || nb.sq_dist[k - 1] > max_sq) continue;
-    if (!fitPlane(pts, nb, fit, &c, &n)) continue;
-    surfels_[i] = {c.cast<float>(), n.cast<float>(), true};
-  }
+  usePlaneSurfels(knn, max_neighbor_dist, fit);
+  for (uint32_t i = 0; i < planes_.size(); ++i) planeSurfel(i);
 }
 
 }  // namespace legslam

@@ -90,10 +90,10 @@ class Associator {
     const Eigen::Vector3d q = R_ * p + t_;
     Neighbors nb;
     Eigen::Vector3d c, n;
-    if (cfg_.use_map_surfels && !map_.planeSurfels().empty()) {
+    if (cfg_.use_map_surfels && map_.hasPlaneSurfels()) {
       map_.knnPlanes(q.cast<float>(), 1, &nb);
       if (nb.count < 1 || nb.sq_dist[0] > max_sq_) return false;
-      const PlaneSurfel& s = map_.planeSurfels()[nb.index[0]];
+      const PlaneSurfel& s = map_.planeSurfel(nb.index[0]);
       if (!s.valid) return false;
       c = s.centroid.cast<double>();
       n = s.normal.cast<double>();
@@ -260,7 +260,7 @@ MatchResult registerUnorganized(const std::vector<Eigen::Vector3f>& source, cons
                                 MatcherConfig config) {
   LocalMap map;
   map.build({}, voxelDownsample(target, target_leaf));
-  map.computePlaneSurfels(config.knn, config.max_neighbor_dist, config.plane_fit);
+  map.usePlaneSurfels(config.knn, config.max_neighbor_dist, config.plane_fit);
   const FeatureCloud features = planarFeaturesFromCloud(source, source_leaf);
   config.min_edges = 0;
   return ScanMatcher(config).match(features, map, initial_T_target_source);

@@ -46,7 +46,13 @@ struct PlaneSurfel {
 
 class LocalMap {
  public:
+  LocalMap();
+  ~LocalMap();
+  LocalMap(LocalMap&&) noexcept;
+  LocalMap& operator=(LocalMap&&) noexcept;
+
   /// Replaces the map's content. Points are in the world frame (downsample them before, e.g. voxelDownsample).
+  /// Plane surfels stay switched on (with the same parameters), none fitted yet.
   void build(std::vector<Eigen::Vector3f> edges_world, std::vector<Eigen::Vector3f> planes_world);
 
   size_t edgeCount() const { return edges_.size(); }
@@ -57,16 +63,24 @@ class LocalMap {
   void knnEdges(const Eigen::Vector3f& q, int k, Neighbors* out) const { edges_.knn(q, k, out); }
   void knnPlanes(const Eigen::Vector3f& q, int k, Neighbors* out) const { planes_.knn(q, k, out); }
 
-  /// Fits a plane around every plane point once (k neighbours within max_neighbor_dist). Afterwards the
-  /// matcher can use 1-NN lookups instead of a k-NN search and a fit per feature: worth it when the map is
-  /// matched against several scans before it is rebuilt (bench_lidar measures both). build() clears them.
+  /// Plane surfels: a plane fitted around a plane point from its own k nearest neighbours (within
+  /// max_neighbor_dist), so that the matcher can use a 1-NN lookup instead of a k-NN search and a fit per
+  /// feature and iteration. Each surfel is fitted the first time a match asks for it and kept until the next
+  /// build(): a submap serves ten or so scans, which touch a few thousand of its tens of thousands of points.
+  void usePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit);
+  bool hasPlaneSurfels() const;
+  /// The surfel of plane point i, fitted now if it was not yet. Thread-safe; its value does not depend on
+  /// when or in which order surfels are asked for.
+  const PlaneSurfel& planeSurfel(uint32_t i) const;
+  /// usePlaneSurfels, then every surfel fitted at once (benchmarks; the values are the lazy ones).
   void computePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit);
-  bool hasPlaneSurfels() const { return !surfels_.empty(); }
-  const std::vector<PlaneSurfel>& planeSurfels() const { return surfels_; }
+  /// Surfels fitted since the last build().
+  size_t fittedSurfels() const;
 
  private:
+  struct SurfelCache;  // parameters, surfels and their per-point fitted/fitting state (local_map.cpp)
   PointIndex edges_, planes_;
-  std::vector<PlaneSurfel> surfels_;
+  std::unique_ptr<SurfelCache> surfels_;
 };
 
 }  // namespace legslam

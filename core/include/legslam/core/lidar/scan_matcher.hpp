@@ -3,8 +3,8 @@
 // detection: directions the scene does not constrain are not updated and are reported.
 //
 // Typical use per scan: deskewScan -> FeatureExtractor::extract -> ScanMatcher::match against a LocalMap built
-// from the surrounding keyframes' world-frame features (voxelDownsample'd; call computePlaneSurfels once
-// after each rebuild when the map serves several scans) with the IMU-predicted pose as the initial guess.
+// from the surrounding keyframes' world-frame features (voxelDownsample'd; LocalMap::usePlaneSurfels once, and
+// its surfels are fitted as matches need them) with the IMU-predicted pose as the initial guess.
 // MatchResult::information is J^T W J for residuals in metres with unit sigma: divide it by the variance of
 // a residual (e.g. rmse^2, or a configured sigma^2) to weight a LiDAR odometry factor, and treat the
 // degenerate_directions as unobserved.
@@ -24,7 +24,7 @@ struct MatcherConfig {
   double max_neighbor_dist = 1.0;    ///< the k-th neighbour must be this close, m (LIO-SAM: 1 m)
   double line_eigen_ratio = 3.0;     ///< edge neighbours form a line when the largest eigenvalue is this many times the middle one
   PlaneFitConfig plane_fit;          ///< checks on the neighbours' plane fit
-  /// When the map has plane surfels (LocalMap::computePlaneSurfels), match each planar feature to the surfel of
+  /// When the map has plane surfels (LocalMap::usePlaneSurfels), match each planar feature to the surfel of
   /// its nearest map point (1-NN) instead of fitting its k neighbours (LIO-SAM's way).
   bool use_map_surfels = true;
   double robust_scale = 0.1;         ///< Cauchy kernel scale on point-to-line / point-to-plane distance, m

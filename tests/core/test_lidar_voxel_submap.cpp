@@ -1,0 +1,94 @@
+// The incrementally kept submap against the batch it replaces: voxelDownsample of the members' world points.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+#include <random>
+
+#include "legslam/core/lidar/voxel_grid.hpp"
+#include "legslam/core/lidar/voxel_submap.hpp"
+
+namespace legslam {
+namespace {
+
+std::vector<Eigen::Vector3f> cloud(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-8.f, 8.f);
+  std::vector<Eigen::Vector3f> pts(3000);
+  for (auto& p : pts) p = Eigen::Vector3f(u(rng), u(rng), 0.3f * u(rng));
+  return pts;
+}
+
+Pose3 pose(double yaw, double x, double y) {
+  return Pose3(Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())), Eigen::Vector3d(x, y, 0.1));
+}
+
+std::vector<Eigen::Vector3f> sorted(std::vector<Eigen::Vector3f> v) {
+  std::sort(v.begin(), v.end(), [](const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+    return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+  });
+  return v;
+}
+
+// What the submap must hold: the members' points at their poses, merged and voxel-downsampled.
+std::vector<Eigen::Vector3f> batch(const std::vector<std::vector<Eigen::Vector3f>>& clouds,
+                                   const std::map<int, Pose3>& members, double leaf) {
+  std::vector<Eigen::Vector3f> world;
+  for (const auto& [id, T] : members) {
+    const Eigen::Matrix3f R = T.R().cast<float>();
+    const Eigen::Vector3f t = T.t.cast<float>();
+    for (const auto& p : clouds[id]) world.push_back(R * p + t);
+  }
+  return voxelDownsample(world, leaf);
+}
+
+void expectSameCentroids(const std::vector<Eigen::Vector3f>& got, const std::vector<Eigen::Vector3f>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  const auto a = sorted(got), b = sorted(want);
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_LT((a[i] - b[i]).norm(), 1e-5f) << i;
+}
+
+TEST(VoxelSubmap, FollowsAddsMovesAndRemovesLikeTheBatchDownsample) {
+  const double leaf = 0.4;
+  std::vector<std::vector<Eigen::Vector3f>> clouds;
+  for (unsigned s = 0; s < 6; ++s) clouds.push_back(cloud(s));
+  VoxelSubmap map(leaf);
+  std::map<int, Pose3> members;
+  for (int id = 0; id < 4; ++id) {
+    members[id] = pose(0.1 * id, 1.5 * id, -0.5 * id);
+    map.add(id, clouds[id], members[id]);
+  }
+  expectSameCentroids(map.centroids(), batch(clouds, members, leaf));
+  EXPECT_EQ(map.memberIds(), (std::vector<int>{0, 1, 2, 3}));
+
+  members[2] = pose(0.25, 3.1, -0.9);  // the smoother moved it
+  map.move(2, clouds[2], members[2]);
+  map.remove(0, clouds[0]);
+  members.erase(0);
+  members[5] = pose(-0.4, -2, 2);
+  map.add(5, clouds[5], members[5]);
+  expectSameCentroids(map.centroids(), batch(clouds, members, leaf));
+  EXPECT_TRUE(map.contains(5));
+  EXPECT_FALSE(map.contains(0));
+  EXPECT_EQ(map.poseOf(2).t, members[2].t);
+
+  for (const auto& [id, T] : members) map.remove(id, clouds[id]);
+  EXPECT_TRUE(map.centroids().empty());
+  EXPECT_EQ(map.voxelCount(), 0u);
+}
+
+TEST(VoxelSubmap, SameCallsSameOrder) {
+  const auto a = cloud(1), b = cloud(2);
+  auto run = [&] {
+    VoxelSubmap m(0.2);
+    m.add(0, a, pose(0, 0, 0));
+    m.add(1, b, pose(0.3, 1, 0));
+    m.remove(0, a);
+    m.add(2, a, pose(-0.2, 0, 1));
+    return m.centroids();
+  };
+  EXPECT_EQ(run(), run());
+}
+
+}  // namespace
+}  // namespace legslam
