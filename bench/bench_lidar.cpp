@@ -11,6 +11,7 @@
 #include "legslam/core/lidar/feature_extractor.hpp"
 #include "legslam/core/lidar/scan_matcher.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
+#include "legslam/core/lidar/voxel_submap.hpp"
 
 namespace legslam {
 namespace {
@@ -100,8 +101,8 @@ void BM_FeatureExtraction(benchmark::State& state) {
 }
 BENCHMARK(BM_FeatureExtraction)->Unit(benchmark::kMillisecond);
 
-std::vector<Eigen::Vector3f> mapPoints(size_t n) {
-  std::mt19937 rng(5);
+std::vector<Eigen::Vector3f> mapPoints(size_t n, unsigned seed = 5) {
+  std::mt19937 rng(seed);
   std::uniform_real_distribution<float> u(-40.f, 40.f), h(-1.f, 5.f);
   std::vector<Eigen::Vector3f> pts(n);
   for (auto& p : pts) p = Eigen::Vector3f(u(rng), u(rng), h(rng));
@@ -249,6 +250,44 @@ void BM_ComputePlaneSurfels(benchmark::State& state) {
   state.counters["map_planes"] = double(f.map.planeCount());
 }
 BENCHMARK(BM_ComputePlaneSurfels)->Unit(benchmark::kMillisecond);
+
+// A submap of 50 keyframes' plane features (3000 points each) after one new keyframe, with the 15 keyframes
+// of the smoother's window moved: merged and downsampled afresh (0) or kept as voxel sums (1, VoxelSubmap).
+void BM_SubmapUpdate(benchmark::State& state) {
+  constexpr int kKeyframes = 50, kWindow = 15;
+  std::vector<std::vector<Eigen::Vector3f>> clouds;
+  for (int k = 0; k <= kKeyframes; ++k) clouds.push_back(mapPoints(3000, 100 + k));
+  auto pose = [](int k, double wiggle) {
+    return Pose3(Eigen::Quaterniond(Eigen::AngleAxisd(0.05 * k + wiggle, Eigen::Vector3d::UnitZ())),
+                 Eigen::Vector3d(1.0 * k, 0.1 * k + wiggle, 0.0));
+  };
+  VoxelSubmap submap(0.4);
+  for (int k = 0; k < kKeyframes; ++k) submap.add(k, clouds[k], pose(k, 0.0));
+  int round = 0;
+  for (auto _ : state) {
+    const double wiggle = 1e-3 * (++round % 7);
+    std::vector<Eigen::Vector3f> out;
+    if (state.range(0) == 0) {
+      std::vector<Eigen::Vector3f> world;
+      for (int k = 1; k <= kKeyframes; ++k) {
+        const Pose3 T = pose(k, k > kKeyframes - kWindow ? wiggle : 0.0);
+        for (const auto& p : clouds[k]) world.push_back((T * p.cast<double>()).cast<float>());
+      }
+      out = voxelDownsample(world, 0.4);
+    } else {
+      state.PauseTiming();  // put the submap back to its state before the new keyframe
+      submap.remove(kKeyframes, clouds[kKeyframes]);
+      submap.add(0, clouds[0], pose(0, 0.0));
+      state.ResumeTiming();
+      submap.remove(0, clouds[0]);
+      for (int k = kKeyframes - kWindow + 1; k < kKeyframes; ++k) submap.move(k, clouds[k], pose(k, wiggle));
+      submap.add(kKeyframes, clouds[kKeyframes], pose(kKeyframes, wiggle));
+      out = submap.centroids();
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(BM_SubmapUpdate)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 void BM_WholePipeline(benchmark::State& state) {
   const Fixture f;

@@ -237,6 +237,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositive("degeneracy_threshold", e.matcher.degeneracy_threshold);
     s.getPositiveInt("min_edges", e.matcher.min_edges);
     s.getPositiveInt("min_planes", e.matcher.min_planes);
+    s.getPositiveInt("threads", e.matcher.threads);
     s.done();
   }
   {
@@ -471,7 +472,8 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  max_neighbor_dist: " << e.matcher.max_neighbor_dist << "\n  plane_max_residual: "
     << e.matcher.plane_fit.max_residual << "\n  robust_scale: " << e.matcher.robust_scale
     << "\n  max_residual: " << e.matcher.max_residual << "\n  degeneracy_threshold: " << e.matcher.degeneracy_threshold
-    << "\n  min_edges: " << e.matcher.min_edges << "\n  min_planes: " << e.matcher.min_planes << "\n";
+    << "\n  min_edges: " << e.matcher.min_edges << "\n  min_planes: " << e.matcher.min_planes
+    << "\n  threads: " << e.matcher.threads << "\n";
   o << "keyframes:\n  distance: " << e.keyframes.distance << "\n  angle: " << e.keyframes.angle
     << "\n  max_interval: " << e.keyframes.max_interval << "\n";
   o << "mapping:\n  radius: " << e.map.radius << "\n  keyframe_density: " << e.map.keyframe_density
