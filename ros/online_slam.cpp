@@ -20,18 +20,6 @@ namespace {
 // ~100 ms; IMU and leg odometry arrive at up to 1 kHz).
 constexpr uint32_t kScanQueue = 50, kFastQueue = 5000;
 
-geometry_msgs::Pose toMsg(const Pose3& p) {
-  geometry_msgs::Pose m;
-  m.position.x = p.t.x();
-  m.position.y = p.t.y();
-  m.position.z = p.t.z();
-  m.orientation.w = p.q.w();
-  m.orientation.x = p.q.x();
-  m.orientation.y = p.q.y();
-  m.orientation.z = p.q.z();
-  return m;
-}
-
 ros::Time rosTime(double t) { return ros::Time(t); }
 
 // Points (x y z intensity) moved by T into a PointCloud2 of four float32 fields.
@@ -187,7 +175,7 @@ void OnlineSlam::publish(const std::vector<ScanResult>& results) {
     odom.header.stamp = rosTime(r.t);
     odom.header.frame_id = options_.world_frame;
     odom.child_frame_id = options_.base_frame;
-    odom.pose.pose = toMsg(r.T_world_base);
+    odom.pose.pose = io::poseToMsg(r.T_world_base);
     // Body-frame twist from the previous published pose (the estimator's velocity state is per keyframe).
     if (last_published_ && r.t > last_published_->t) {
       const double dt = r.t - last_published_->t;
@@ -226,7 +214,7 @@ void OnlineSlam::publish(const std::vector<ScanResult>& results) {
       geometry_msgs::PoseStamped ps;
       ps.header.stamp = rosTime(p.t);
       ps.header.frame_id = options_.world_frame;
-      ps.pose = toMsg(p.pose);
+      ps.pose = io::poseToMsg(p.pose);
       path.poses.push_back(ps);
     }
     path_pub_.publish(path);

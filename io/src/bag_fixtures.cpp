@@ -10,23 +10,10 @@
 #include <std_msgs/String.h>
 
 #include "legslam/core/error.hpp"
+#include "legslam/io/ros_messages.hpp"
 #include "ros_conversions.hpp"
 
 namespace legslam::io::fixtures {
-namespace {
-
-void setPose(const Pose3& p, geometry_msgs::Pose* out) {
-  out->position.x = p.t.x();
-  out->position.y = p.t.y();
-  out->position.z = p.t.z();
-  out->orientation.w = p.q.w();
-  out->orientation.x = p.q.x();
-  out->orientation.y = p.q.y();
-  out->orientation.z = p.q.z();
-}
-
-}  // namespace
-
 struct TestBagWriter::Impl {
   std::string path;
   rosbag::Bag bag;
@@ -104,7 +91,7 @@ void TestBagWriter::writeOdometry(const std::string& topic, double bag_time, con
   msg.header.stamp = ros::Time(odom.t);
   msg.header.frame_id = "odom";
   msg.child_frame_id = "base";
-  setPose(odom.pose, &msg.pose.pose);
+  msg.pose.pose = poseToMsg(odom.pose);
   msg.twist.twist.linear.x = odom.linear_velocity.x();
   msg.twist.twist.linear.y = odom.linear_velocity.y();
   msg.twist.twist.linear.z = odom.linear_velocity.z();
@@ -132,7 +119,7 @@ void TestBagWriter::writePoseStamped(const std::string& topic, double bag_time, 
   geometry_msgs::PoseStamped msg;
   msg.header.stamp = ros::Time(pose.t);
   msg.header.frame_id = "world";
-  setPose(pose.pose, &msg.pose);
+  msg.pose = poseToMsg(pose.pose);
   impl_->write(topic, bag_time, msg);
 }
 

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "legslam/core/error.hpp"
+#include "legslam/io/ros_messages.hpp"
 
 namespace legslam::io {
 namespace {
@@ -33,23 +34,6 @@ ros::Time toRosTime(double t, const std::string& what) {
     nsec -= 1e9;
   }
   return ros::Time(static_cast<uint32_t>(sec), static_cast<uint32_t>(nsec));
-}
-
-void setPose(geometry_msgs::Pose& out, const Pose3& pose) {
-  out.position.x = pose.t.x();
-  out.position.y = pose.t.y();
-  out.position.z = pose.t.z();
-  const Eigen::Quaterniond q = pose.q.normalized();
-  out.orientation.x = q.x();
-  out.orientation.y = q.y();
-  out.orientation.z = q.z();
-  out.orientation.w = q.w();
-}
-
-void setVector(geometry_msgs::Vector3& out, const Eigen::Vector3d& v) {
-  out.x = v.x();
-  out.y = v.y();
-  out.z = v.z();
 }
 
 sensor_msgs::PointField field(const std::string& name, uint32_t offset, uint8_t datatype) {
@@ -143,8 +127,8 @@ void BagWriter::writeImu(const std::string& topic, const ImuSample& sample, cons
     msg.orientation.w = 1.0;
     msg.orientation_covariance[0] = -1.0;
   }
-  setVector(msg.angular_velocity, sample.gyro);
-  setVector(msg.linear_acceleration, sample.acc);
+  msg.angular_velocity = vectorToMsg(sample.gyro);
+  msg.linear_acceleration = vectorToMsg(sample.acc);
   impl_->write(topic, rt, msg);
 }
 
@@ -187,9 +171,9 @@ void BagWriter::writeOdometry(const std::string& topic, double t, const Pose3& p
   nav_msgs::Odometry msg;
   msg.header = impl_->header(topic, t, frame_id);
   msg.child_frame_id = child_frame_id;
-  setPose(msg.pose.pose, pose);
-  setVector(msg.twist.twist.linear, lin_vel_body);
-  setVector(msg.twist.twist.angular, ang_vel_body);
+  msg.pose.pose = poseToMsg(Pose3(pose.q.normalized(), pose.t));
+  msg.twist.twist.linear = vectorToMsg(lin_vel_body);
+  msg.twist.twist.angular = vectorToMsg(ang_vel_body);
   for (int r = 0; r < 6; ++r) {
     for (int c = 0; c < 6; ++c) {
       msg.pose.covariance[6 * r + c] = cov ? (*cov)(r, c) : 0.0;
@@ -215,7 +199,7 @@ void BagWriter::writePoseStamped(const std::string& topic, double t, const Pose3
   const ros::Time rt = impl_->recordTime(topic, t);
   geometry_msgs::PoseStamped msg;
   msg.header = impl_->header(topic, t, frame_id);
-  setPose(msg.pose, pose);
+  msg.pose = poseToMsg(Pose3(pose.q.normalized(), pose.t));
   impl_->write(topic, rt, msg);
 }
 

@@ -28,6 +28,26 @@ double stampOr(const ros::Time& stamp, double fallback, bool* used_fallback) {
   return zero ? fallback : stamp.toSec();
 }
 
+geometry_msgs::Pose poseToMsg(const Pose3& pose) {
+  geometry_msgs::Pose m;
+  m.position.x = pose.t.x();
+  m.position.y = pose.t.y();
+  m.position.z = pose.t.z();
+  m.orientation.w = pose.q.w();
+  m.orientation.x = pose.q.x();
+  m.orientation.y = pose.q.y();
+  m.orientation.z = pose.q.z();
+  return m;
+}
+
+geometry_msgs::Vector3 vectorToMsg(const Eigen::Vector3d& v) {
+  geometry_msgs::Vector3 m;
+  m.x = v.x();
+  m.y = v.y();
+  m.z = v.z();
+  return m;
+}
+
 std::optional<Pose3> poseFromMsg(const geometry_msgs::Pose& p) {
   const auto& q = p.orientation;
   if (!finiteVec3(p.position) || !finite3(q.x, q.y, q.z) || !std::isfinite(q.w)) return std::nullopt;

@@ -21,6 +21,10 @@ namespace legslam::io {
 /// as some drivers leave it; *used_fallback tells which.
 double stampOr(const ros::Time& stamp, double fallback, bool* used_fallback);
 
+/// legslam -> ROS: the pose and vector fields of the messages legslam writes (bags, the online node).
+geometry_msgs::Pose poseToMsg(const Pose3& pose);
+geometry_msgs::Vector3 vectorToMsg(const Eigen::Vector3d& v);
+
 /// Pose of a geometry_msgs/Pose; nullopt when non-finite or the quaternion is far from unit length.
 std::optional<Pose3> poseFromMsg(const geometry_msgs::Pose& p);
 
