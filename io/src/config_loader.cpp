@@ -238,6 +238,8 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositiveInt("min_edges", e.matcher.min_edges);
     s.getPositiveInt("min_planes", e.matcher.min_planes);
     s.getPositiveInt("threads", e.matcher.threads);
+    s.getPositive("confirm_factor", e.matcher.confirm_factor);
+    if (e.matcher.confirm_factor < 1.0) s.fail("confirm_factor", "expected a number >= 1");
     s.done();
   }
   {
@@ -473,7 +475,7 @@ std::string dumpConfig(const RunConfig& c) {
     << e.matcher.plane_fit.max_residual << "\n  robust_scale: " << e.matcher.robust_scale
     << "\n  max_residual: " << e.matcher.max_residual << "\n  degeneracy_threshold: " << e.matcher.degeneracy_threshold
     << "\n  min_edges: " << e.matcher.min_edges << "\n  min_planes: " << e.matcher.min_planes
-    << "\n  threads: " << e.matcher.threads << "\n";
+    << "\n  threads: " << e.matcher.threads << "\n  confirm_factor: " << e.matcher.confirm_factor << "\n";
   o << "keyframes:\n  distance: " << e.keyframes.distance << "\n  angle: " << e.keyframes.angle
     << "\n  max_interval: " << e.keyframes.max_interval << "\n";
   o << "mapping:\n  radius: " << e.map.radius << "\n  keyframe_density: " << e.map.keyframe_density

@@ -237,7 +237,10 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
       }
       if (!xi.allFinite()) break;
       T = T.retract(xi);
-      const bool small = xi.head<3>().norm() < config_.convergence_rot && xi.tail<3>().norm() < config_.convergence_trans;
+      // The first step after a fresh search confirms convergence with the looser confirm_factor tolerance.
+      const double tol = step == 0 ? config_.confirm_factor : 1.0;
+      const bool small = xi.head<3>().norm() < tol * config_.convergence_rot &&
+                         xi.tail<3>().norm() < tol * config_.convergence_trans;
       if (small) {
         // Converged when a fresh search did not move the pose; otherwise search again.
         res.converged = step == 0;

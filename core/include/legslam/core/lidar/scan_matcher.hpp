@@ -39,6 +39,11 @@ struct MatcherConfig {
   int min_matches = 50;              ///< fewer valid correspondences than this: the match is not ok (LIO-SAM: 50)
   double convergence_rot = 0.05 * 3.14159265358979323846 / 180.0;  ///< stop when the update rotates less, rad (0.05 deg)
   double convergence_trans = 0.0005;  ///< and translates less, m (0.05 cm)
+  /// A fresh neighbour search confirms convergence when its first step is below this many times the two
+  /// tolerances above (1 = as tight as the steps between searches). 4 saves a third of the searches; on the
+  /// full simulated loops (factory 706 m, cocopark 606 m, modes off and parallel) ATE moved by -10 % to +3 %
+  /// and dz by under 5 mm, while the runs got 11-45 % faster (docs/performance.md).
+  double confirm_factor = 4.0;
   /// Threads for the neighbour search (TBB); 1 = serial. Results do not depend on it (bench_lidar measures
   /// what it pays).
   int threads = 1;
