@@ -100,6 +100,7 @@ std::vector<Run> loadDirectory(const fs::path& dir) {
 }
 
 std::string datasetName(const std::string& bag) {
+  if (bag.empty() || bag.front() == '(') return "online";  // legslam_node writes "(online: MASTER_URI)"
   const fs::path p(bag);
   return p.stem() == "data" ? p.parent_path().filename().string() : p.stem().string();
 }

@@ -82,6 +82,7 @@ OnlineSlam::OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOpt
       subscribers_.push_back(nh.subscribe(t.foot_contacts, kFastQueue, &OnlineSlam::onFootContacts, this, hints));
     }
   }
+  if (!t.gnss.empty()) subscribers_.push_back(nh.subscribe(t.gnss, kScanQueue, &OnlineSlam::onGnss, this, hints));
   odometry_pub_ = private_nh.advertise<nav_msgs::Odometry>("odometry", 100);
   path_pub_ = private_nh.advertise<nav_msgs::Path>("path", 2, true);
   cloud_pub_ = private_nh.advertise<sensor_msgs::PointCloud2>("cloud_registered", 5);
@@ -166,6 +167,14 @@ void OnlineSlam::onFootContacts(const sensor_msgs::JointState::ConstPtr& msg) {
   const std::optional<JointState> j = io::jointStateFromMsg(*msg, stamp(msg->header.stamp, topic), nullptr);
   if (!j) return dropped(topic);
   feed_.addFootContacts(*j);
+}
+
+void OnlineSlam::onGnss(const sensor_msgs::NavSatFix::ConstPtr& msg) {
+  if (finished_) return;
+  const GnssFix f = io::gnssFromMsg(*msg, stamp(msg->header.stamp, inputs_.topics.gnss));
+  ++gnss_;
+  if (auto p = enu_.convert(f, options_.config.estimator.gnss.default_sigma)) estimator_.addGnss(*p);
+  else ++gnss_no_fix_;
 }
 
 void OnlineSlam::publish(const std::vector<ScanResult>& results) {
@@ -257,6 +266,8 @@ std::string OnlineSlam::writeOutputs(bool final) {
                  {"imu", imu_},
                  {"leg_odometry", leg_odometry_},
                  {"joint_states", joint_states_},
+                 {"gnss", gnss_},
+                 {"gnss_no_fix", gnss_no_fix_},
                  {"map_points", map_points}};
   j["diagnostics"] = {{"dropped_points", dropped_points_},
                       {"dropped_messages", dropped_messages_},

@@ -7,6 +7,7 @@
 
 #include <nav_msgs/Odometry.h>
 #include <sensor_msgs/Imu.h>
+#include <sensor_msgs/NavSatFix.h>
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_srvs/Trigger.h>
@@ -18,6 +19,7 @@
 #include "legslam/core/estimator/estimator.hpp"
 #include "legslam/io/config_loader.hpp"
 #include "legslam/io/estimator_feed.hpp"
+#include "legslam/io/gnss.hpp"
 #include "legslam/io/run_setup.hpp"
 
 namespace legslam::ros_node {
@@ -50,6 +52,7 @@ class OnlineSlam {
   void onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg);
   void onJointState(const sensor_msgs::JointState::ConstPtr& msg);
   void onFootContacts(const sensor_msgs::JointState::ConstPtr& msg);
+  void onGnss(const sensor_msgs::NavSatFix::ConstPtr& msg);
   bool onSave(std_srvs::Trigger::Request& request, std_srvs::Trigger::Response& response);
 
   void publish(const std::vector<ScanResult>& results);
@@ -64,11 +67,12 @@ class OnlineSlam {
   Estimator estimator_;
   io::RunInputs inputs_;
   io::EstimatorFeed feed_;  ///< the checks and FK between messages and the estimator, as for a bag
+  io::EnuConverter enu_;    ///< GNSS: the first valid fix is the ENU origin
   std::vector<ros::Subscriber> subscribers_;
   ros::Publisher odometry_pub_, path_pub_, cloud_pub_, tf_pub_;
   ros::ServiceServer save_service_;
   std::optional<ScanResult> last_published_;
-  size_t scans_ = 0, imu_ = 0, leg_odometry_ = 0, joint_states_ = 0, dropped_points_ = 0;
+  size_t scans_ = 0, imu_ = 0, leg_odometry_ = 0, joint_states_ = 0, gnss_ = 0, gnss_no_fix_ = 0, dropped_points_ = 0;
   std::map<std::string, size_t> dropped_messages_, zero_stamps_;  ///< per topic
   std::string error_;  ///< the input error that ended the run, if any
   bool finished_ = false;
