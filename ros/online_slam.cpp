@@ -92,8 +92,7 @@ OnlineSlam::OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOpt
     const std::string legs =
         inputs_.fk ? "FK from " + t.joint_states : (t.leg_odometry.empty() ? "(none)" : t.leg_odometry);
     ROS_INFO("legslam: mode %s; lidar %s, imu %s, leg odometry %s; outputs to %s",
-             toString(options_.config.estimator.kinematic.mode), t.lidar.c_str(), t.imu.c_str(),
-             legs.c_str(),
+             toString(options_.config.estimator.kinematic.mode), t.lidar.c_str(), t.imu.c_str(), legs.c_str(),
              options_.out_dir.c_str());
   }
 }
