@@ -42,6 +42,7 @@ nlohmann::json compareModes(const CompareOptions& o, std::string* markdown) {
     req.ground_truth_file = o.ground_truth;
     req.quiet = o.quiet;
     req.write_map = !o.no_map;
+    req.threads = o.threads;
     req.label = dataset + " " + mode;
     nlohmann::json s;
     try {

@@ -41,6 +41,7 @@ int runRun(const RunOptions& o) {
   req.write_map = !o.no_map;
   req.map_leaf = o.map_leaf;
   req.write_keyframe_clouds = o.keyframe_clouds;
+  req.threads = o.threads;
   req.label = "run " + std::string(toString(req.config.estimator.kinematic.mode));
   const nlohmann::json s = runPipeline(req);
   if (!o.quiet) {

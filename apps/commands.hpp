@@ -39,6 +39,7 @@ struct RunOptions {
   bool loop_closure = false;   ///< --loop-closure: switch loop closure on
   double map_leaf = 0.0;       ///< --map-leaf: map.pcd voxel, m (0: the config's)
   bool keyframe_clouds = false;  ///< --keyframe-clouds
+  int threads = 1;               ///< --threads (RunRequest::threads)
   bool quiet = false;
   bool no_map = false;
 };
@@ -50,6 +51,7 @@ struct CompareOptions {
   std::vector<std::string> modes;  ///< default off, serial, parallel
   std::vector<std::string> overrides;
   bool loop_closure = false;
+  int threads = 1;  ///< --threads, per run (the modes run one after the other)
   bool quiet = false;
   bool no_map = false;
 };

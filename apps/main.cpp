@@ -55,6 +55,10 @@ int main(int argc, char** argv) {
         ->check(CLI::PositiveNumber);
     cmd->add_flag("--keyframe-clouds", opts->keyframe_clouds,
                   "also write keyframe_clouds/NNNNNN.pcd (LiDAR frame) and keyframe_clouds/poses.tum (T_world_lidar)");
+    cmd->add_option("--threads,-j", opts->threads,
+                    "threads: 2 or more read the bag on its own thread and search neighbours on that many "
+                    "(same result)")
+        ->check(CLI::Range(1, 64));
     cmd->add_flag("--quiet,-q", opts->quiet, "no progress or summary output");
     cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
     cmd->callback([opts, &exit_code] { exit_code = runRun(*opts); });
@@ -71,6 +75,8 @@ int main(int argc, char** argv) {
     cmd->add_option("--coupling-frame", opts->coupling_frame, "body or world");
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
     cmd->add_flag("--loop-closure", opts->loop_closure, "close loops in every mode (the paper's table has it off)");
+    cmd->add_option("--threads,-j", opts->threads, "threads per run (as for legslam run; same result)")
+        ->check(CLI::Range(1, 64));
     cmd->add_flag("--quiet,-q", opts->quiet, "no progress output");
     cmd->add_flag("--no-map", opts->no_map, "do not write map.pcd");
     cmd->callback([opts, &exit_code] { exit_code = runCompare(*opts); });

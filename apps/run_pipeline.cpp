@@ -88,7 +88,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
   fs::create_directories(req.out_dir, ec);
   if (ec || !fs::is_directory(req.out_dir)) throw Error(req.out_dir + ": cannot create output directory");
 
-  const EstimatorConfig& ec_cfg = req.config.estimator;
+  EstimatorConfig ec_cfg = req.config.estimator;
+  ec_cfg.matcher.threads = std::max(ec_cfg.matcher.threads, req.threads);
   Estimator estimator(ec_cfg);
   // The topics to read, and the FK leg odometry from raw joints when the config asks for it (io/run_setup.hpp).
   io::RunInputs inputs = io::runInputsFor(req.config);
@@ -143,7 +144,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   io::BagReadStats stats;
   std::optional<Error> read_error;
   try {
-    stats = io::readBag(req.bag, topics, sink);
+    stats = req.threads > 1 ? io::readBagAhead(req.bag, topics, sink) : io::readBag(req.bag, topics, sink);
     feed.flush();
   } catch (const Error& e) {
     read_error = e;
@@ -187,6 +188,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
                  {"wall_s", wall_s},
                  {"data_s", data_s},
                  {"realtime_factor", wall_s > 0 ? data_s / wall_s : 0.0},
+                 {"threads", req.threads},
                  {"stages_total_ms",
                   {{"deskew", d.deskew_ms},
                    {"features", d.features_ms},

@@ -21,6 +21,10 @@ struct RunRequest {
   double map_leaf = 0.0;              ///< voxel of map.pcd, m; 0: the config's map.map_leaf
   bool write_keyframe_clouds = false; ///< also DIR/keyframe_clouds/NNNNNN.pcd and their poses
   std::string label;  ///< shown in progress lines
+  /// Threads of the run: 1 = all on this one; more: the bag is read and decoded on its own thread and the
+  /// scan matcher's neighbour search uses this many (matcher.threads, when the config asks for fewer).
+  /// The result is the same for any count.
+  int threads = 1;
 };
 
 /// Runs the estimator over the bag and writes the outputs of DESIGN.md's output contract. Returns the summary

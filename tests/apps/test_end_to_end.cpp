@@ -270,6 +270,21 @@ TEST_F(EndToEnd, ReportDrawsTheRunsAndTabulatesTheirSummaries) {
   EXPECT_FALSE(fs::exists(dir_ / "report_bad" / "index.html"));
 }
 
+TEST_F(EndToEnd, TwoThreadsSameAnswer) {
+  // --threads 2: the bag read ahead on a second thread, the neighbour search on two; the same trajectory.
+  run("parallel");
+  const auto a = legslam::io::readTum((dir_ / "run_parallel" / "trajectory.tum").string());
+  const auto s = run("parallel", "--threads 2");
+  EXPECT_EQ(s["timing"]["threads"], 2);
+  const fs::path dir = dir_ / ("run_parallel_" + std::to_string(std::hash<std::string>{}("--threads 2")));
+  const auto b = legslam::io::readTum((dir / "trajectory.tum").string());
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].pose.t, b[i].pose.t) << i;
+    EXPECT_EQ(a[i].pose.q.coeffs(), b[i].pose.q.coeffs()) << i;
+  }
+}
+
 double metric(const nlohmann::json& s, const char* key) { return s["metrics"][key].get<double>(); }
 
 /// A simulated bag of its own in a temporary directory (removed at the end), for tests that need other

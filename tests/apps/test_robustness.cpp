@@ -190,10 +190,10 @@ class Robustness : public ::testing::Test {
   }
   /// Writes `variant` as a bag and runs it.
   static RunOutcome runVariant(const std::string& name, const Recording& variant,
-                               CloudLayout layout = CloudLayout::kVelodyne) {
+                               CloudLayout layout = CloudLayout::kVelodyne, const std::string& extra = "") {
     const std::string bag = (dir_ / (name + ".bag")).string();
     writeBag(bag, variant, layout);
-    RunOutcome o = run(bag, name);
+    RunOutcome o = run(bag, name, extra);
     fs::remove(bag);
     return o;
   }
@@ -406,6 +406,19 @@ TEST_F(Robustness, AccelerometerInGIsAnErrorNamingTheTopic) {
   EXPECT_HAS(o.err, "accelerometer looks like g, expected m/s^2");
   ASSERT_TRUE(o.summary.is_object());  // outputs written, marked incomplete
   EXPECT_FALSE(o.summary["completed"].get<bool>());
+}
+
+TEST_F(Robustness, AnErrorWhileReadingAheadOnASecondThreadIsTheSameOneLine) {
+  // --threads 2 reads the bag on its own thread: the IMU check's error still ends the run the same way.
+  Recording v = rec_;
+  for (ImuSample& s : v.imu) s.acc /= 9.80665;
+  const RunOutcome o = runVariant("imu_in_g_threads", v, CloudLayout::kVelodyne, "--threads 2");
+  EXPECT_EQ(o.exit_code, 1);
+  EXPECT_EQ(lineCount(o.err), 1u) << o.err;
+  EXPECT_HAS(o.err, "accelerometer looks like g, expected m/s^2");
+  ASSERT_TRUE(o.summary.is_object());
+  EXPECT_FALSE(o.summary["completed"].get<bool>());
+  EXPECT_EQ(o.summary["timing"]["threads"], 2);
 }
 
 TEST_F(Robustness, GyroscopeInDegreesPerSecondIsReported) {

@@ -63,6 +63,13 @@ struct BagReadStats {
 /// topic absent from the bag, a topic whose type is not one of the accepted types for that role.
 BagReadStats readBag(const std::string& path, const BagTopics& topics, const MeasurementSink& sink);
 
+/// readBag with the reading and decoding on a second thread (at most queue_items messages ahead) and the sink
+/// called on this one, in the same order with the same values: a run gets the same result, sooner on two
+/// cores. The reader stops early when on_progress returns false; errors are readBag's (a sink's own
+/// exception first).
+BagReadStats readBagAhead(const std::string& path, const BagTopics& topics, const MeasurementSink& sink,
+                          size_t queue_items = 512);
+
 /// Reads one pose topic (geometry_msgs/PoseStamped, geometry_msgs/PoseWithCovarianceStamped or
 /// nav_msgs/Odometry) fully, using header stamps, sorted by stamp (stable). Non-finite poses are skipped.
 /// Throws legslam::Error for the cases readBag throws for, and for a topic without messages.
