@@ -19,6 +19,11 @@ target_compile_options(legslam_warnings INTERFACE -Wall -Wextra)
 if(LEGSLAM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # Under ASan, Eigen stops trusting malloc's 16-byte alignment and offsets its blocks by hand, while the
+  # prebuilt Ceres (libceres.a, no ASan) frees Eigen memory the plain way: the two disagree on who owns which
+  # pointer (ASan: "attempting free on address which was not malloc()-ed" inside Ceres' sparse Cholesky).
+  # glibc's and ASan's malloc both align to 16 bytes on x86-64, so telling Eigen so is true and consistent.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
