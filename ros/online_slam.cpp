@@ -116,6 +116,13 @@ void OnlineSlam::fail(const std::string& what) {
 void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
   if (finished_) return;
   const std::string& topic = inputs_.topics.lidar;
+  // A gap in the publisher's sequence numbers: scans were dropped before reaching the node, usually because it
+  // fell behind the data and the subscriber queue overflowed. Counted and said once.
+  if (last_scan_seq_ && msg->header.seq > *last_scan_seq_ + 1) {
+    if (scans_lost_ == 0) ROS_WARN("legslam: scans lost on %s (the node is slower than the data?)", topic.c_str());
+    scans_lost_ += msg->header.seq - *last_scan_seq_ - 1;
+  }
+  last_scan_seq_ = msg->header.seq;
   Scan scan;
   try {
     size_t dropped_points = 0;
@@ -269,6 +276,7 @@ std::string OnlineSlam::writeOutputs(bool final) {
                  {"gnss_no_fix", gnss_no_fix_},
                  {"map_points", map_points}};
   j["diagnostics"] = {{"dropped_points", dropped_points_},
+                      {"scans_lost", scans_lost_},
                       {"dropped_messages", dropped_messages_},
                       {"zero_stamps", zero_stamps_},
                       {"scans_waiting_for_imu", d.scans_waiting_for_imu},
@@ -277,6 +285,10 @@ std::string OnlineSlam::writeOutputs(bool final) {
                       {"kinematic_lane_active", d.kinematic_lane_active},
                       {"warnings", d.warnings}};
   j["warnings"] = feed_.warnings();
+  if (scans_lost_ > 0) {
+    j["warnings"].push_back(std::to_string(scans_lost_) + " scan(s) on " + inputs_.topics.lidar +
+                            " lost before reaching the node (it fell behind the data: fewer scans were matched)");
+  }
   if (trajectory.size() >= 2) {
     try {
       j["metrics"] = io::metricsToJson(eval::evaluateWithoutGroundTruth(trajectory));

@@ -72,6 +72,8 @@ class OnlineSlam {
   ros::Publisher odometry_pub_, path_pub_, cloud_pub_, tf_pub_;
   ros::ServiceServer save_service_;
   std::optional<ScanResult> last_published_;
+  std::optional<uint32_t> last_scan_seq_;  ///< header.seq of the last scan: gaps are scans dropped on the way
+  size_t scans_lost_ = 0;                  ///< (the subscriber queue overflows when the node is slower than the data)
   size_t scans_ = 0, imu_ = 0, leg_odometry_ = 0, joint_states_ = 0, gnss_ = 0, gnss_no_fix_ = 0, dropped_points_ = 0;
   std::map<std::string, size_t> dropped_messages_, zero_stamps_;  ///< per topic
   std::string error_;  ///< the input error that ended the run, if any

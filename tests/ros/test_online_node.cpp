@@ -269,6 +269,7 @@ TEST_F(OnlineNode, SavedTrajectoryAtShutdownMatchesOfflineRun) {
   EXPECT_TRUE(s["completed"].get<bool>());
   EXPECT_EQ(s["mode"], "parallel");
   EXPECT_TRUE(s["diagnostics"]["kinematic_lane_active"].get<bool>());
+  EXPECT_EQ(s["diagnostics"]["scans_lost"], 0);
   const nlohmann::json offline = readJson(dir_ / "offline" / "summary.json");
   EXPECT_EQ(s["counts"]["keyframes"], offline["counts"]["keyframes"]);
   const legslam::Trajectory a = legslam::io::readTum((dir_ / "online" / "trajectory.tum").string());
