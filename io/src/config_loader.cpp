@@ -240,6 +240,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositiveInt("threads", e.matcher.threads);
     s.getPositive("confirm_factor", e.matcher.confirm_factor);
     if (e.matcher.confirm_factor < 1.0) s.fail("confirm_factor", "expected a number >= 1");
+    s.get("reuse_neighbours", e.matcher.reuse_neighbours);
     s.done();
   }
   {
@@ -475,7 +476,8 @@ std::string dumpConfig(const RunConfig& c) {
     << e.matcher.plane_fit.max_residual << "\n  robust_scale: " << e.matcher.robust_scale
     << "\n  max_residual: " << e.matcher.max_residual << "\n  degeneracy_threshold: " << e.matcher.degeneracy_threshold
     << "\n  min_edges: " << e.matcher.min_edges << "\n  min_planes: " << e.matcher.min_planes
-    << "\n  threads: " << e.matcher.threads << "\n  confirm_factor: " << e.matcher.confirm_factor << "\n";
+    << "\n  threads: " << e.matcher.threads << "\n  confirm_factor: " << e.matcher.confirm_factor
+    << "\n  reuse_neighbours: " << (e.matcher.reuse_neighbours ? "true" : "false") << "\n";
   o << "keyframes:\n  distance: " << e.keyframes.distance << "\n  angle: " << e.keyframes.angle
     << "\n  max_interval: " << e.keyframes.max_interval << "\n";
   o << "mapping:\n  radius: " << e.map.radius << "\n  keyframe_density: " << e.map.keyframe_density

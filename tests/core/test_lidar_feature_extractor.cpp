@@ -1,6 +1,9 @@
 // LOAM-style feature extraction on a synthetic range image: a box in a room, scanned by a 16-ring sensor.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <random>
+
 #include "core/test_lidar_scene.hpp"
 #include "legslam/core/lidar/feature_extractor.hpp"
 
@@ -33,6 +36,31 @@ TEST(LidarModel, RingAndColumnInvertBeamDirection) {
   }
   EXPECT_EQ(columnFromAzimuth(model, 1.f, 0.f), model.columns / 2);  // +x in the middle of the image
   EXPECT_EQ(ringFromElevation(model, 1.f, 0.f, 5.f), model.rings - 1);  // clamped
+}
+
+// The column index uses legslam's own float atan2: against the azimuth computed in double with libm, every
+// direction gets the same column except within 3e-4 columns of a column boundary (the polynomial's 3.3e-7 rad
+// is 1e-4 columns at 1800 columns; float inputs and the float scaling to columns add up to 5e-5), in all four
+// quadrants and on the axes.
+TEST(LidarModel, ColumnAgreesWithDoublePrecisionAzimuth) {
+  LidarModel model;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI), range(0.3, 120.0);
+  int checked = 0;
+  auto expect_column = [&](double x, double y) {
+    const double u = (M_PI - std::atan2(y, x)) * model.columns / (2.0 * M_PI) + 0.5;
+    if (std::abs(u - std::round(u)) < 3e-4) return;  // on a boundary: either column is right
+    const int expected = static_cast<int>(u) % model.columns;
+    EXPECT_EQ(columnFromAzimuth(model, float(x), float(y)), expected) << x << " " << y;
+    ++checked;
+  };
+  for (int i = 0; i < 200000; ++i) {
+    const double a = angle(rng), r = range(rng);
+    expect_column(r * std::cos(a), r * std::sin(a));
+  }
+  for (double x : {-3.0, 0.0, 2.0})
+    for (double y : {-1.5, 0.0, 4.0}) expect_column(x, y);
+  EXPECT_GT(checked, 199000);
 }
 
 TEST(FeatureExtractor, EdgesAtBoxCornerPlanesOnWallsAndGroundOcclusionMasked) {

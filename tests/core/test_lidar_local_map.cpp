@@ -45,6 +45,41 @@ TEST(LocalMap, KnnMatchesBruteForce) {
   }
 }
 
+// A distance bound returns the brute-force neighbours within it (inclusive), up to k: fewer when fewer are that
+// close, none when none is.
+TEST(LocalMap, BoundedKnnReturnsOnlyPointsWithinTheBound) {
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-20.f, 20.f);
+  std::vector<Eigen::Vector3f> pts(3000);
+  for (auto& p : pts) p = Eigen::Vector3f(u(rng), u(rng), 0.1f * u(rng));
+  PointIndex index;
+  index.build(pts);
+  int partial = 0, empty = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Eigen::Vector3f q(u(rng), u(rng), 0.2f * u(rng));
+    const float max_sq = 0.05f * float(trial % 40);
+    const int k = 1 + trial % 6;
+    std::vector<std::pair<float, uint32_t>> brute;
+    for (uint32_t i = 0; i < pts.size(); ++i) {
+      const float d2 = (pts[i] - q).squaredNorm();
+      if (d2 <= max_sq) brute.emplace_back(d2, i);
+    }
+    std::sort(brute.begin(), brute.end());
+    Neighbors nb;
+    index.knn(q, k, &nb, max_sq);
+    ASSERT_EQ(nb.count, std::min<int>(k, static_cast<int>(brute.size())));
+    for (int j = 0; j < nb.count; ++j) EXPECT_EQ(nb.index[j], brute[j].second);
+    partial += nb.count > 0 && nb.count < k;
+    empty += nb.count == 0;
+  }
+  EXPECT_GT(partial, 10);
+  EXPECT_GT(empty, 10);
+  // A point exactly at the bound is included.
+  Neighbors nb;
+  index.knn(pts[7] + Eigen::Vector3f(0.5f, 0, 0), 1, &nb, (Eigen::Vector3f(0.5f, 0, 0)).squaredNorm());
+  ASSERT_GE(nb.count, 1);
+}
+
 TEST(LocalMap, EmptyAndSmallMaps) {
   LocalMap map;
   map.build({}, {Eigen::Vector3f(1, 2, 3), Eigen::Vector3f(0, 0, 0)});

@@ -134,6 +134,43 @@ TEST(ScanMatcher, ParallelSearchGivesIdenticalResults) {
   EXPECT_EQ(a.information, b.information);
 }
 
+// Reusing a feature's neighbours when the pose moved too little to change them is exact: the same match,
+// bit for bit, with per-feature k-NN plane fits and with surfels, and many searches after the first skipped.
+TEST_P(RoomMatch, ReusedNeighboursGiveTheSameMatchAsFreshSearches) {
+  const bool surfels = GetParam();
+  LidarModel model;
+  const test::Scene scene = roomWithBoxes();
+  FeatureExtractor extractor(model, FeatureConfig{});
+  LocalMap map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1.5, 0.5, 0.1, 10, 1, 0)}, extractor);
+  MatcherConfig fresh;
+  fresh.reuse_neighbours = false;
+  MatcherConfig reuse;
+  reuse.reuse_neighbours = true;
+  if (surfels) map.usePlaneSurfels(reuse.knn, reuse.max_neighbor_dist, reuse.plane_fit);
+  const FeatureCloud scan = extractor.extract(test::scanScene(scene, model, poseXYZYaw(0.8, 0.3, 0.05, 5, 1, -1)));
+  // An IMU-like guess (1 cm, 0.1 deg off) and a poor one (0.3 m, 3 deg): the later searches reuse most
+  // neighbours after the first, and few when the pose travels far between searches.
+  const std::vector<Pose3> guesses = {poseXYZYaw(0.81, 0.295, 0.05, 5.1, 1, -1), poseXYZYaw(0.6, 0.5, 0.0, 2, 0, 0)};
+  for (size_t g = 0; g < guesses.size(); ++g) {
+    const Pose3& initial = guesses[g];
+    const MatchResult a = ScanMatcher(fresh).match(scan, map, initial);
+    const MatchResult b = ScanMatcher(reuse).match(scan, map, initial);
+    ASSERT_TRUE(a.ok);
+    EXPECT_EQ(a.iterations, b.iterations);
+    EXPECT_EQ(a.edge_matches, b.edge_matches);
+    EXPECT_EQ(a.plane_matches, b.plane_matches);
+    EXPECT_EQ(a.pose.t, b.pose.t);
+    EXPECT_EQ(a.pose.q.coeffs(), b.pose.q.coeffs());
+    EXPECT_EQ(a.information, b.information);
+    EXPECT_EQ(a.searches_reused, 0);
+    const int features = static_cast<int>(scan.edges.size() + scan.planes.size());
+    EXPECT_GE(b.searches, features);  // the first association searches every feature
+    if (g == 0) EXPECT_GT(b.searches_reused, features / 3) << "searches " << b.searches;
+    std::cout << (surfels ? "surfels" : "plane fits") << ": " << b.searches << " searches, " << b.searches_reused
+              << " reused over " << b.iterations << " iterations\n";
+  }
+}
+
 TEST(ScanMatcher, GradientMatchesNumericDifferentiationOfTheRobustCost) {
   LidarModel model;
   const test::Scene scene = roomWithBoxes();

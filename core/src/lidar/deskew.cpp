@@ -39,7 +39,7 @@ void deskewScan(Scan& scan, const std::function<Pose3(double dt)>& T_ref_at, con
   const double fine_step = step / kSub;
   for (auto& p : scan.points) {
     const double u = span > 0 ? (double(p.time) - double(t_min)) / fine_step : 0.0;
-    const int i = std::clamp(static_cast<int>(std::floor(u)), 0, fine_count - 2);
+    const int i = std::clamp(static_cast<int>(u), 0, fine_count - 2);  // u >= 0: truncation is floor
     const float a = static_cast<float>(std::clamp(u - i, 0.0, 1.0));
     const Eigen::Vector3f x(p.x, p.y, p.z);
     const Eigen::Vector3f q0 = R[i] * x + t[i];

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
+#include <limits>
 #include <thread>
 
 #include "legslam/core/lidar/plane_fit.hpp"
@@ -47,13 +49,17 @@ void PointIndex::build(std::vector<Eigen::Vector3f> points) {
   tree_->kd = std::make_unique<KdTree>(3, tree_->adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
 }
 
-void PointIndex::knn(const Eigen::Vector3f& q, int k, Neighbors* out) const {
+void PointIndex::knn(const Eigen::Vector3f& q, int k, Neighbors* out, float max_sq_dist) const {
   out->count = 0;
   if (!tree_ || !tree_->kd) return;
   k = std::clamp(k, 0, Neighbors::kMax);
   if (k == 0) return;
   nanoflann::KNNResultSet<float, uint32_t, uint32_t> result(static_cast<uint32_t>(k));
   result.init(out->index.data(), out->sq_dist.data());
+  // The result set's worst distance starts as the bound (nanoflann keeps it in the last slot until k points
+  // are found); nanoflann accepts only points strictly closer, so the bound is nudged up to include it.
+  if (max_sq_dist < std::numeric_limits<float>::infinity())
+    out->sq_dist[static_cast<size_t>(k - 1)] = std::nextafter(max_sq_dist, std::numeric_limits<float>::infinity());
   tree_->kd->findNeighbors(result, q.data(), nanoflann::SearchParams());
   out->count = static_cast<int>(result.size());
 }
@@ -107,7 +113,7 @@ const PlaneSurfel& LocalMap::planeSurfel(uint32_t i) const {
     const auto& pts = planes_.points();
     Neighbors nb;
     Eigen::Vector3d centroid, normal;
-    planes_.knn(pts[i], c.k, &nb);
+    planes_.knn(pts[i], c.k, &nb, c.max_sq);
     if (nb.count == c.k && nb.sq_dist[c.k - 1] <= c.max_sq && fitPlane(pts, nb, c.fit, &centroid, &normal)) {
       c.surfels[i] = {centroid.cast<float>(), normal.cast<float>(), true};
     }

@@ -50,8 +50,82 @@ struct Correspondence {
   bool edge;
 };
 
+// What a feature's last neighbour search found, so that the search at the next, nearby pose can be skipped
+// when it would provably return the same neighbours. The k neighbours' indices live in a flat array beside it.
+struct NeighbourMemo {
+  Eigen::Vector3f query{Eigen::Vector3f::Zero()};  // where it was searched (world frame)
+  float bound = 0;  // distance from there to the nearest map point that is not among the k (or the search radius)
+  int count = 0;    // k when an answer is remembered, 0 when not
+  int searched = 0, reused = 0;  // this feature's searches made and skipped (summed for MatchResult)
+};
+
+// The memos of one scan's features over the searches of one match() call.
+struct SearchMemory {
+  int k = 0;
+  std::vector<NeighbourMemo> memo;
+  std::vector<uint32_t> slots;  // k indices per feature
+
+  void reset(size_t features, int k_neighbours) {
+    k = k_neighbours;
+    memo.assign(features, NeighbourMemo{});
+    slots.assign(features * static_cast<size_t>(k), 0);
+  }
+};
+
+// Squared distance as nanoflann's L2_Simple_Adaptor computes it (float, x then y then z), so that reused
+// neighbours are ordered and range-checked exactly as a fresh search would do it.
+inline float squaredDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  const float dx = a.x() - b.x(), dy = a.y() - b.y(), dz = a.z() - b.z();
+  float r = dx * dx;
+  r += dy * dy;
+  r += dz * dz;
+  return r;
+}
+
+// The k nearest map points within the search radius, as search(q, k, nb, max_sq) returns them. With a memo:
+// when every remembered neighbour lies within (bound - delta) of q, delta being how far the query moved since
+// the memo's search, no other map point can be nearer (triangle inequality: any other point was at least
+// `bound` from the old query, so at least bound - delta from the new one), and the remembered set is returned,
+// sorted by distance, without searching. A fresh search asks for k + 1 neighbours to learn the bound.
+template <class Search>
+void nearestWithMemo(const Search& search, const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q, int k,
+                     float max_sq, Neighbors* nb, NeighbourMemo* memo, uint32_t* slots) {
+  constexpr float kMargin = 1e-4f;  // m: far above float rounding of distances at map coordinates
+  if (memo != nullptr && memo->count == k) {
+    const float limit = memo->bound - (q - memo->query).norm() - kMargin;
+    bool holds = limit > 0;
+    for (int j = 0; holds && j < k; ++j) {
+      nb->index[j] = slots[j];
+      nb->sq_dist[j] = squaredDistance(q, pts[slots[j]]);
+      holds = nb->sq_dist[j] <= limit * limit;
+    }
+    if (holds) {
+      for (int j = 1; j < k; ++j) {  // insertion sort by distance, as the search's result set keeps them
+        for (int i = j; i > 0 && nb->sq_dist[i - 1] > nb->sq_dist[i]; --i) {
+          std::swap(nb->sq_dist[i - 1], nb->sq_dist[i]);
+          std::swap(nb->index[i - 1], nb->index[i]);
+        }
+      }
+      nb->count = k;
+      ++memo->reused;
+      return;
+    }
+  }
+  const bool remember = memo != nullptr && k < Neighbors::kMax;
+  search(q, remember ? k + 1 : k, nb, max_sq);
+  if (!remember) return;
+  ++memo->searched;
+  memo->count = 0;
+  if (nb->count < k) return;
+  memo->query = q;
+  memo->count = k;
+  memo->bound = nb->count > k ? std::sqrt(nb->sq_dist[k]) : std::sqrt(max_sq);
+  std::copy(nb->index.begin(), nb->index.begin() + k, slots);
+  nb->count = k;
+}
+
 // Neighbour search for single features at pose T: the LOAM / LIO-SAM line and plane tests on the k nearest
-// map points. Thread-safe (const map, no shared state).
+// map points. Thread-safe (const map; each feature writes only its own memo).
 class Associator {
  public:
   Associator(const LocalMap& map, const Pose3& T, const MatcherConfig& cfg)
@@ -64,12 +138,14 @@ class Associator {
 
   bool edgesUsable() const { return map_.edgeCount() >= static_cast<size_t>(k_); }
   bool planesUsable() const { return map_.planeCount() >= static_cast<size_t>(k_); }
+  int neighbours() const { return k_; }
 
-  bool edge(const Eigen::Vector3f& pf, Correspondence* out) const {
+  bool edge(const Eigen::Vector3f& pf, Correspondence* out, NeighbourMemo* memo, uint32_t* slots) const {
     const Eigen::Vector3d p = pf.cast<double>();
     const Eigen::Vector3d q = R_ * p + t_;
     Neighbors nb;
-    map_.knnEdges(q.cast<float>(), k_, &nb);
+    const auto search = [this](const Eigen::Vector3f& x, int k, Neighbors* n, float r2) { map_.knnEdges(x, k, n, r2); };
+    nearestWithMemo(search, map_.edges(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
     if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
     Eigen::Vector3d mean;
     Eigen::Matrix3d cov;
@@ -85,20 +161,21 @@ class Associator {
     return true;
   }
 
-  bool plane(const Eigen::Vector3f& pf, Correspondence* out) const {
+  bool plane(const Eigen::Vector3f& pf, Correspondence* out, NeighbourMemo* memo, uint32_t* slots) const {
     const Eigen::Vector3d p = pf.cast<double>();
     const Eigen::Vector3d q = R_ * p + t_;
     Neighbors nb;
     Eigen::Vector3d c, n;
+    const auto search = [this](const Eigen::Vector3f& x, int k, Neighbors* m, float r2) { map_.knnPlanes(x, k, m, r2); };
     if (cfg_.use_map_surfels && map_.hasPlaneSurfels()) {
-      map_.knnPlanes(q.cast<float>(), 1, &nb);
+      nearestWithMemo(search, map_.planes(), q.cast<float>(), 1, max_sq_, &nb, memo, slots);
       if (nb.count < 1 || nb.sq_dist[0] > max_sq_) return false;
       const PlaneSurfel& s = map_.planeSurfel(nb.index[0]);
       if (!s.valid) return false;
       c = s.centroid.cast<double>();
       n = s.normal.cast<double>();
     } else {
-      map_.knnPlanes(q.cast<float>(), k_, &nb);
+      nearestWithMemo(search, map_.planes(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
       if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
       if (!fitPlane(map_.planes(), nb, cfg_.plane_fit, &c, &n)) return false;
     }
@@ -117,13 +194,18 @@ class Associator {
 };
 
 // All correspondences at pose T, edges first, each group in feature order (also when searched in parallel).
+// memory (optional) carries each feature's last search from one call to the next within a match.
 std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
-                                      const MatcherConfig& cfg) {
+                                      const MatcherConfig& cfg, SearchMemory* memory = nullptr) {
   const Associator assoc(map, T, cfg);
   const size_t ne = assoc.edgesUsable() ? scan.edges.size() : 0;
   const size_t np = assoc.planesUsable() ? scan.planes.size() : 0;
+  const size_t ns = scan.edges.size();  // memo slots: edges first, then planes (fixed whatever is usable)
   auto one = [&](size_t i, Correspondence* c) {
-    return i < ne ? assoc.edge(scan.edges[i], c) : assoc.plane(scan.planes[i - ne], c);
+    const size_t slot = i < ne ? i : ns + (i - ne);
+    NeighbourMemo* memo = memory ? &memory->memo[slot] : nullptr;
+    uint32_t* slots = memory ? &memory->slots[slot * static_cast<size_t>(memory->k)] : nullptr;
+    return i < ne ? assoc.edge(scan.edges[i], c, memo, slots) : assoc.plane(scan.planes[i - ne], c, memo, slots);
   };
   std::vector<Correspondence> out;
   if (cfg.threads <= 1) {
@@ -195,10 +277,13 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
 
   Pose3 T = initial;
   NormalEquations ne;
+  SearchMemory memory;
+  if (config_.reuse_neighbours) memory.reset(scan.edges.size() + scan.planes.size(), std::min(config_.knn, Neighbors::kMax));
   const int max_steps = std::max(1, config_.max_iterations);
   const int steps_per_association = std::max(1, config_.steps_per_association);
   while (res.iterations < max_steps && !res.converged) {
-    const std::vector<Correspondence> corrs = associate(scan, map, T, config_);
+    const std::vector<Correspondence> corrs =
+        associate(scan, map, T, config_, config_.reuse_neighbours ? &memory : nullptr);
     if (static_cast<int>(corrs.size()) < config_.min_matches) {
       res.pose = T;
       res.edge_matches = res.plane_matches = 0;
@@ -248,6 +333,10 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
       }
     }
     if (res.degenerate_count == 6) break;
+  }
+  for (const NeighbourMemo& m : memory.memo) {
+    res.searches += m.searched;
+    res.searches_reused += m.reused;
   }
   res.pose = T;
   res.edge_matches = ne.edges;

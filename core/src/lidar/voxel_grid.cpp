@@ -7,15 +7,6 @@
 
 namespace legslam {
 
-uint64_t voxelKey(const Eigen::Vector3f& p, float inv_leaf) {
-  constexpr int64_t kOffset = 1 << 20;
-  constexpr uint64_t kMask = (1u << 21) - 1;
-  const auto ix = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.x() * inv_leaf)) + kOffset) & kMask;
-  const auto iy = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.y() * inv_leaf)) + kOffset) & kMask;
-  const auto iz = static_cast<uint64_t>(static_cast<int64_t>(std::floor(p.z() * inv_leaf)) + kOffset) & kMask;
-  return (ix << 42) | (iy << 21) | iz;
-}
-
 namespace {
 /// Centroid of each voxel (over all N coordinates of the point; the first three pick the voxel).
 template <int N>

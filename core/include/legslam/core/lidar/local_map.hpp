@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -25,8 +26,11 @@ class PointIndex {
   PointIndex& operator=(PointIndex&&) noexcept;
 
   void build(std::vector<Eigen::Vector3f> points);
-  /// k <= Neighbors::kMax nearest points to q. Thread-safe (const).
-  void knn(const Eigen::Vector3f& q, int k, Neighbors* out) const;
+  /// k <= Neighbors::kMax nearest points to q, only those within max_sq_dist (squared distance, inclusive):
+  /// out->count < k when fewer lie that close. The bound prunes the tree search, and callers that reject
+  /// neighbours beyond a distance anyway get the same answer faster. Thread-safe (const).
+  void knn(const Eigen::Vector3f& q, int k, Neighbors* out,
+           float max_sq_dist = std::numeric_limits<float>::infinity()) const;
   const std::vector<Eigen::Vector3f>& points() const;
   size_t size() const { return points().size(); }
 
@@ -60,8 +64,14 @@ class LocalMap {
   const std::vector<Eigen::Vector3f>& edges() const { return edges_.points(); }
   const std::vector<Eigen::Vector3f>& planes() const { return planes_.points(); }
 
-  void knnEdges(const Eigen::Vector3f& q, int k, Neighbors* out) const { edges_.knn(q, k, out); }
-  void knnPlanes(const Eigen::Vector3f& q, int k, Neighbors* out) const { planes_.knn(q, k, out); }
+  void knnEdges(const Eigen::Vector3f& q, int k, Neighbors* out,
+                float max_sq_dist = std::numeric_limits<float>::infinity()) const {
+    edges_.knn(q, k, out, max_sq_dist);
+  }
+  void knnPlanes(const Eigen::Vector3f& q, int k, Neighbors* out,
+                 float max_sq_dist = std::numeric_limits<float>::infinity()) const {
+    planes_.knn(q, k, out, max_sq_dist);
+  }
 
   /// Plane surfels: a plane fitted around a plane point from its own k nearest neighbours (within
   /// max_neighbor_dist), so that the matcher can use a 1-NN lookup instead of a k-NN search and a fit per

@@ -44,6 +44,10 @@ struct MatcherConfig {
   /// full simulated loops (factory 706 m, cocopark 606 m, modes off and parallel) ATE moved by -10 % to +3 %
   /// and dz by under 5 mm, while the runs got 11-45 % faster (docs/performance.md).
   double confirm_factor = 4.0;
+  /// Skip a feature's neighbour search when the pose moved so little since its last search in the same match
+  /// that the same neighbours are provably still the nearest (kept within a margin below the distance of the
+  /// next nearest point). Exact: the result is the same as with fresh searches; it only saves time.
+  bool reuse_neighbours = true;
   /// Threads for the neighbour search (TBB); 1 = serial. Results do not depend on it (bench_lidar measures
   /// what it pays).
   int threads = 1;
@@ -61,6 +65,8 @@ struct MatchResult {
   /// J^T W J at the solution (last linearization), [rot; trans] tangent on the right, residuals in m, unit sigma
   Matrix6d information = Matrix6d::Zero();
   double rmse = 0;  ///< weighted RMS point-to-feature distance at the solution, m
+  /// Per-feature neighbour searches made and skipped (MatcherConfig::reuse_neighbours), over all iterations.
+  int searches = 0, searches_reused = 0;
   bool ok = false;  ///< enough features and matches
 };
 
