@@ -46,15 +46,23 @@ class BagWalker {
     throw Error("bag file '" + path_ + "' is corrupt at byte " + std::to_string(at) + ": " + what);
   }
 
+  // Reads through a window of kWindow bytes: consecutive small records (headers, IMU messages) come from
+  // one read, while the data of large messages (point clouds) that the walk skips is never read, so checking
+  // a bag of clouds reads a few percent of its bytes.
   void readAt(uint64_t pos, void* out, size_t n, const char* what) const {
     if (pos > size_ || n > size_ - pos) truncated(pos, what);
-    if (pos >= cache_pos_ && pos - cache_pos_ <= cache_.size() && n <= cache_.size() - (pos - cache_pos_)) {
-      std::memcpy(out, cache_.data() + (pos - cache_pos_), n);
-      return;
+    if (pos < cache_pos_ || pos - cache_pos_ > cache_.size() || n > cache_.size() - (pos - cache_pos_)) {
+      constexpr size_t kWindow = 16 * 1024;
+      cache_.resize(static_cast<size_t>(std::min<uint64_t>(std::max(n, kWindow), size_ - pos)));
+      cache_pos_ = pos;
+      if (fseeko(file_, static_cast<off_t>(pos), SEEK_SET) != 0 ||
+          std::fread(cache_.data(), 1, cache_.size(), file_) != cache_.size()) {
+        cache_.clear();
+        throw Error("bag file '" + path_ + "': read error at byte " + std::to_string(pos) + ": " +
+                    std::strerror(errno));
+      }
     }
-    if (fseeko(file_, static_cast<off_t>(pos), SEEK_SET) != 0 || std::fread(out, 1, n, file_) != n)
-      throw Error("bag file '" + path_ + "': read error at byte " + std::to_string(pos) + ": " +
-                  std::strerror(errno));
+    std::memcpy(out, cache_.data() + (pos - cache_pos_), n);
   }
   uint32_t readU32(uint64_t pos, const char* what) const {
     uint8_t b[4];
@@ -175,11 +183,6 @@ class BagWalker {
             if (chunk_size != r.data_len)
               corrupt(pos, "uncompressed chunk of " + std::to_string(r.data_len) + " bytes declares size " +
                                std::to_string(chunk_size));
-            // One read per chunk; its records are then parsed from memory.
-            std::vector<uint8_t> chunk(r.data_len);
-            readAt(r.data_pos, chunk.data(), chunk.size(), "chunk");
-            cache_.swap(chunk);
-            cache_pos_ = r.data_pos;
             uint64_t inner = r.data_pos;
             while (inner < r.end()) {
               const Record m = readRecord(inner, r.end(), "chunk");
@@ -192,7 +195,6 @@ class BagWalker {
               }
               inner = m.end();
             }
-            cache_.clear();
           } else if (chunk_size == 0 && r.data_len > 0) {
             corrupt(pos, "compressed chunk declares an uncompressed size of 0");
           }
@@ -255,8 +257,8 @@ class BagWalker {
   std::string path_;
   std::FILE* file_;
   uint64_t size_;
-  std::vector<uint8_t> cache_;  // the chunk being walked
-  uint64_t cache_pos_ = 0;
+  mutable std::vector<uint8_t> cache_;  // the read window (readAt)
+  mutable uint64_t cache_pos_ = 0;
 };
 
 }  // namespace

@@ -509,9 +509,10 @@ TEST_F(Robustness, FailedScanMatchingIsAnEpisodeAndTheRunKeepsGoing) {
 // --- interruption ------------------------------------------------------------------------------------
 
 TEST_F(Robustness, SigintWritesWhatItHasAndExitsIncomplete) {
-  // A longer bag, so that one second of running is well before the end.
+  // A longer bag, so that 1.5 s of running is well before the end: 90 s of data take 4-5 s at the ~20x real
+  // time of one thread (a 40 s bag was done before the signal once the run got faster).
   const fs::path sim = dir_ / "sim_long";
-  ASSERT_EQ(std::system((std::string(LEGSLAM_BINARY) + " sim --world factory --seed 4 --length-m 50 --duration-s 40 -q --out " +
+  ASSERT_EQ(std::system((std::string(LEGSLAM_BINARY) + " sim --world factory --seed 4 --length-m 50 --duration-s 90 -q --out " +
                          sim.string()).c_str()),
             0);
   const fs::path out = dir_ / "out_sigint";
@@ -539,7 +540,7 @@ TEST_F(Robustness, SigintWritesWhatItHasAndExitsIncomplete) {
   const Trajectory traj = readTum((out / "trajectory.tum").string());
   EXPECT_GT(traj.size(), 5u);
   EXPECT_EQ(traj.size(), s["counts"]["scans"].get<size_t>());
-  EXPECT_LT(traj.back().t - traj.front().t, 35.0) << "the run must have stopped early";
+  EXPECT_LT(traj.back().t - traj.front().t, 80.0) << "the run must have stopped early";
   fs::remove_all(sim);
 }
 
