@@ -24,6 +24,8 @@ if(LEGSLAM_SANITIZE)
   # pointer (ASan: "attempting free on address which was not malloc()-ed" inside Ceres' sparse Cholesky).
   # glibc's and ASan's malloc both align to 16 bytes on x86-64, so telling Eigen so is true and consistent.
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  # Tests that run in real time (the ROS node against rosbag play) slow their clock down by this much.
+  add_compile_definitions(LEGSLAM_SANITIZED_BUILD=1)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -190,8 +190,15 @@ class OnlineNode : public ::testing::Test {
     spinner_->start();
 
     // Only the topics the node reads: --wait-for-subscribers waits for a subscriber on every played topic.
+    // Twice real time, or a fifth of it in a sanitizer build, whose node is about five times slower and
+    // would otherwise lose scans (which the test rightly counts as a failure).
+#ifdef LEGSLAM_SANITIZED_BUILD
+    const std::string rate = "0.4";
+#else
+    const std::string rate = "2";
+#endif
     const auto& t = config.topics;
-    Process play({"rosbag", "play", "--quiet", "--wait-for-subscribers", "--delay", "1", "--rate", "2",
+    Process play({"rosbag", "play", "--quiet", "--wait-for-subscribers", "--delay", "1", "--rate", rate,
                   sim + "/data.bag", "--topics", t.lidar, t.imu, t.leg_odometry},
                  dir_ / "play.log");
     ASSERT_TRUE(play.wait(240.0)) << "rosbag play did not end";

@@ -18,16 +18,19 @@ using NormalEquations = MatchLinearization;
 
 // Accumulates one residual block r (rows x 1) with Jacobian J (rows x 6) under the Cauchy kernel: the IRLS
 // weight w = rho'(d^2) = 1 / (1 + d^2 / s^2) makes g the exact gradient of the robust cost.
+// full: also the cost and the unweighted J^T J, which the matcher needs only at its first step.
 template <int Rows>
 inline void accumulate(const Eigen::Matrix<double, Rows, 6>& J, const Eigen::Matrix<double, Rows, 1>& r,
-                       double inv_scale2, NormalEquations* ne) {
+                       double inv_scale2, bool full, NormalEquations* ne) {
   const double d2 = r.squaredNorm();
   const double w = 1.0 / (1.0 + d2 * inv_scale2);
   const Matrix6d JtJ = J.transpose() * J;
   ne->H.noalias() += w * JtJ;
-  ne->H_geometric += JtJ;
   ne->g.noalias() += w * J.transpose() * r;
-  ne->cost += 0.5 / inv_scale2 * std::log1p(d2 * inv_scale2);
+  if (full) {
+    ne->H_geometric += JtJ;
+    ne->cost += 0.5 / inv_scale2 * std::log1p(d2 * inv_scale2);
+  }
   ne->weighted_sq += w * d2;
   ne->weight_sum += w;
 }
@@ -234,7 +237,9 @@ std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& 
 
 // Normal equations of the robust point-to-line / point-to-plane cost over fixed correspondences at pose T,
 // with respect to the right perturbation T * Exp([phi; rho]): d(T p)/d[phi; rho] = [-R hat(p), R].
-NormalEquations evaluate(const std::vector<Correspondence>& corrs, const Pose3& T, const MatcherConfig& cfg) {
+// full = false leaves cost and H_geometric at zero (see accumulate).
+NormalEquations evaluate(const std::vector<Correspondence>& corrs, const Pose3& T, const MatcherConfig& cfg,
+                         bool full = true) {
   NormalEquations ne;
   const Eigen::Matrix3d R = T.R();
   const double inv_scale2 = 1.0 / (cfg.robust_scale * cfg.robust_scale);
@@ -246,13 +251,13 @@ NormalEquations evaluate(const std::vector<Correspondence>& corrs, const Pose3& 
       Eigen::Matrix<double, 3, 6> J;
       J.leftCols<3>() = P * dq_dphi;
       J.rightCols<3>() = P * R;
-      accumulate<3>(J, P * (q - c.c), inv_scale2, &ne);
+      accumulate<3>(J, P * (q - c.c), inv_scale2, full, &ne);
       ++ne.edges;
     } else {
       Eigen::Matrix<double, 1, 6> J;
       J.leftCols<3>() = c.d.transpose() * dq_dphi;
       J.rightCols<3>() = c.d.transpose() * R;
-      accumulate<1>(J, Eigen::Matrix<double, 1, 1>(c.d.dot(q - c.c)), inv_scale2, &ne);
+      accumulate<1>(J, Eigen::Matrix<double, 1, 1>(c.d.dot(q - c.c)), inv_scale2, full, &ne);
       ++ne.planes;
     }
   }
@@ -291,7 +296,7 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
       return res;  // not ok: too few correspondences
     }
     for (int step = 0; step < steps_per_association && res.iterations < max_steps; ++step) {
-      ne = evaluate(corrs, T, config_);
+      ne = evaluate(corrs, T, config_, res.iterations == 0);
       if (res.iterations == 0) {
         // Degeneracy from the first linearization (as in LIO-SAM): weakly constrained eigen-directions are
         // frozen for the whole solve, so the initial guess (the prior) keeps them. The unweighted J^T J

@@ -19,17 +19,26 @@ std::vector<Eigen::Matrix<float, N, 1>> voxelAverage(const std::vector<Eigen::Ma
   std::vector<uint32_t> count;
   sum.reserve(pts.size() / 2 + 16);
   count.reserve(pts.size() / 2 + 16);
+  // Consecutive points of a scan (neighbouring columns of a ring) mostly share a voxel: the last voxel is
+  // checked before the hash map.
+  uint64_t last_key = 0;
+  uint32_t last_slot = UINT32_MAX;
   for (const auto& p : pts) {
     if (!p.allFinite()) continue;
     const Eigen::Vector3f xyz = p.template head<3>();
-    auto [it, inserted] = slot_of.try_emplace(voxelKey(xyz, inv_leaf), static_cast<uint32_t>(sum.size()));
-    if (inserted) {
-      sum.push_back(p.template cast<double>());
-      count.push_back(1);
-    } else {
-      sum[it->second] += p.template cast<double>();
-      ++count[it->second];
+    const uint64_t key = voxelKey(xyz, inv_leaf);
+    if (last_slot == UINT32_MAX || key != last_key) {
+      auto [it, inserted] = slot_of.try_emplace(key, static_cast<uint32_t>(sum.size()));
+      last_key = key;
+      last_slot = it->second;
+      if (inserted) {
+        sum.push_back(p.template cast<double>());
+        count.push_back(1);
+        continue;
+      }
     }
+    sum[last_slot] += p.template cast<double>();
+    ++count[last_slot];
   }
   std::vector<Eigen::Matrix<float, N, 1>> out(sum.size());
   for (size_t i = 0; i < sum.size(); ++i) out[i] = (sum[i] / count[i]).template cast<float>();
