@@ -134,9 +134,8 @@ TEST(ScanMatcher, ParallelSearchGivesIdenticalResults) {
   EXPECT_EQ(a.information, b.information);
 }
 
-// Reusing a feature's neighbours when the pose moved too little to change them, and taking a plane feature's
-// nearest map point from its voxel when the surfel's neighbourhood proves it, are exact: the same match, bit
-// for bit, with per-feature k-NN plane fits and with surfels, and many searches skipped.
+// Reusing a feature's neighbours when the pose moved too little to change them is exact: the same match,
+// bit for bit, with per-feature k-NN plane fits and with surfels, and many searches after the first skipped.
 TEST_P(RoomMatch, ReusedNeighboursGiveTheSameMatchAsFreshSearches) {
   const bool surfels = GetParam();
   LidarModel model;
@@ -147,12 +146,7 @@ TEST_P(RoomMatch, ReusedNeighboursGiveTheSameMatchAsFreshSearches) {
   fresh.reuse_neighbours = false;
   MatcherConfig reuse;
   reuse.reuse_neighbours = true;
-  // With surfels, the fast side also proves nearest plane points from the map's voxels (the plane leaf 0.4).
-  LocalMap fast_map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1.5, 0.5, 0.1, 10, 1, 0)}, extractor);
-  if (surfels) {
-    map.usePlaneSurfels(reuse.knn, reuse.max_neighbor_dist, reuse.plane_fit);
-    fast_map.usePlaneSurfels(reuse.knn, reuse.max_neighbor_dist, reuse.plane_fit, 0.4);
-  }
+  if (surfels) map.usePlaneSurfels(reuse.knn, reuse.max_neighbor_dist, reuse.plane_fit);
   const FeatureCloud scan = extractor.extract(test::scanScene(scene, model, poseXYZYaw(0.8, 0.3, 0.05, 5, 1, -1)));
   // An IMU-like guess (1 cm, 0.1 deg off) and a poor one (0.3 m, 3 deg): the later searches reuse most
   // neighbours after the first, and few when the pose travels far between searches.
@@ -160,7 +154,7 @@ TEST_P(RoomMatch, ReusedNeighboursGiveTheSameMatchAsFreshSearches) {
   for (size_t g = 0; g < guesses.size(); ++g) {
     const Pose3& initial = guesses[g];
     const MatchResult a = ScanMatcher(fresh).match(scan, map, initial);
-    const MatchResult b = ScanMatcher(reuse).match(scan, fast_map, initial);
+    const MatchResult b = ScanMatcher(reuse).match(scan, map, initial);
     ASSERT_TRUE(a.ok);
     EXPECT_EQ(a.iterations, b.iterations);
     EXPECT_EQ(a.edge_matches, b.edge_matches);
@@ -169,18 +163,11 @@ TEST_P(RoomMatch, ReusedNeighboursGiveTheSameMatchAsFreshSearches) {
     EXPECT_EQ(a.pose.q.coeffs(), b.pose.q.coeffs());
     EXPECT_EQ(a.information, b.information);
     EXPECT_EQ(a.searches_reused, 0);
-    EXPECT_EQ(a.searches_proven, 0);
-    if (surfels) {
-      EXPECT_GT(b.searches_proven, static_cast<int>(scan.planes.size()) / 4);
-    }
     const int features = static_cast<int>(scan.edges.size() + scan.planes.size());
-    EXPECT_GE(b.searches + b.searches_proven, features);  // the first association: every feature
-    if (g == 0) {
-      EXPECT_GT(b.searches_reused, features / 3) << "searches " << b.searches;
-    }
+    EXPECT_GE(b.searches, features);  // the first association searches every feature
+    if (g == 0) EXPECT_GT(b.searches_reused, features / 3) << "searches " << b.searches;
     std::cout << (surfels ? "surfels" : "plane fits") << ": " << b.searches << " searches, " << b.searches_reused
-              << " reused, " << b.searches_proven << " proven from the voxels, over " << b.iterations
-              << " iterations\n";
+              << " reused over " << b.iterations << " iterations\n";
   }
 }
 

@@ -188,10 +188,7 @@ struct Estimator::Impl {
     // A submap serves every scan until the next keyframe: a plane fitted once per map point (when a match
     // first needs it) beats a fit per feature and iteration.
     if (config.matcher.use_map_surfels && !local_map.hasPlaneSurfels()) {
-      // Hashed by the submap's voxels too: the plane point in a feature's voxel is often provably its nearest
-      // one, which spares the kd-tree search (the same answer).
-      local_map.usePlaneSurfels(config.matcher.knn, config.matcher.max_neighbor_dist, config.matcher.plane_fit,
-                                config.map.surf_leaf);
+      local_map.usePlaneSurfels(config.matcher.knn, config.matcher.max_neighbor_dist, config.matcher.plane_fit);
     }
     map_dirty = false;
   }

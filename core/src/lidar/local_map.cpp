@@ -8,10 +8,7 @@
 #include <limits>
 #include <thread>
 
-#include <tsl/robin_map.h>
-
 #include "legslam/core/lidar/plane_fit.hpp"
-#include "legslam/core/lidar/voxel_grid.hpp"
 
 namespace legslam {
 
@@ -76,19 +73,11 @@ struct LocalMap::SurfelCache {
   // to 1 writes its surfel; readers wait for 2 (acquire), so the fits need no lock.
   std::unique_ptr<std::atomic<uint8_t>[]> state;
   std::atomic<size_t> fitted{0};
-  float inv_cell = 0.f;  // > 0: plane points hashed by voxel (planeCandidate)
-  tsl::robin_map<uint64_t, uint32_t, VoxelKeyHash> by_voxel;
 
-  void reset(const std::vector<Eigen::Vector3f>& points) {
-    const size_t n = points.size();
+  void reset(size_t n) {
     surfels.assign(n, PlaneSurfel{});
     state = std::make_unique<std::atomic<uint8_t>[]>(n);  // value-initialized: 0
     fitted = 0;
-    by_voxel.clear();
-    if (inv_cell > 0.f) {
-      by_voxel.reserve(n);
-      for (uint32_t i = 0; i < n; ++i) by_voxel.try_emplace(voxelKey(points[i], inv_cell), i);
-    }
   }
 };
 
@@ -100,22 +89,15 @@ LocalMap& LocalMap::operator=(LocalMap&&) noexcept = default;
 void LocalMap::build(std::vector<Eigen::Vector3f> edges_world, std::vector<Eigen::Vector3f> planes_world) {
   edges_.build(std::move(edges_world));
   planes_.build(std::move(planes_world));
-  if (surfels_) surfels_->reset(planes_.points());
+  if (surfels_) surfels_->reset(planes_.size());
 }
 
-void LocalMap::usePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit, double lookup_cell) {
+void LocalMap::usePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit) {
   if (!surfels_) surfels_ = std::make_unique<SurfelCache>();
   surfels_->k = std::clamp(knn, 3, Neighbors::kMax);
   surfels_->max_sq = static_cast<float>(max_neighbor_dist * max_neighbor_dist);
   surfels_->fit = fit;
-  surfels_->inv_cell = lookup_cell > 0 ? static_cast<float>(1.0 / lookup_cell) : 0.f;
-  surfels_->reset(planes_.points());
-}
-
-int64_t LocalMap::planeCandidate(const Eigen::Vector3f& q) const {
-  if (!surfels_ || surfels_->inv_cell <= 0.f || !q.allFinite()) return -1;
-  const auto it = surfels_->by_voxel.find(voxelKey(q, surfels_->inv_cell));
-  return it == surfels_->by_voxel.end() ? -1 : static_cast<int64_t>(it->second);
+  surfels_->reset(planes_.size());
 }
 
 bool LocalMap::hasPlaneSurfels() const { return surfels_ != nullptr; }
@@ -132,20 +114,8 @@ const PlaneSurfel& LocalMap::planeSurfel(uint32_t i) const {
     Neighbors nb;
     Eigen::Vector3d centroid, normal;
     planes_.knn(pts[i], c.k, &nb, c.max_sq);
-    // The neighbourhood, for proving a nearest neighbour without a search: the listed points, and a bound on
-    // all others (the next neighbour's distance; the k-th when all k are listed; the limit when fewer than k
-    // lay within it).
-    PlaneSurfel& s = c.surfels[i];
-    const int listed = std::min<int>(nb.count, static_cast<int>(s.near.size()));
-    s.near_count = static_cast<uint8_t>(listed);
-    std::copy(nb.index.begin(), nb.index.begin() + listed, s.near.begin());
-    if (listed < nb.count) s.reach = std::sqrt(nb.sq_dist[static_cast<size_t>(listed)]);
-    else if (nb.count == c.k) s.reach = std::sqrt(nb.sq_dist[static_cast<size_t>(c.k - 1)]);
-    else s.reach = std::sqrt(c.max_sq);
     if (nb.count == c.k && nb.sq_dist[c.k - 1] <= c.max_sq && fitPlane(pts, nb, c.fit, &centroid, &normal)) {
-      c.surfels[i].centroid = centroid.cast<float>();
-      c.surfels[i].normal = normal.cast<float>();
-      c.surfels[i].valid = true;
+      c.surfels[i] = {centroid.cast<float>(), normal.cast<float>(), true};
     }
     c.fitted.fetch_add(1, std::memory_order_relaxed);
     st.store(2, std::memory_order_release);

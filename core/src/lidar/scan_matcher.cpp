@@ -7,7 +7,6 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
 #include "legslam/core/lidar/voxel_grid.hpp"
 
@@ -60,8 +59,7 @@ struct NeighbourMemo {
   Eigen::Vector3f query{Eigen::Vector3f::Zero()};  // where it was searched (world frame)
   float bound = 0;  // distance from there to the nearest map point that is not among the k (or the search radius)
   int count = 0;    // k when an answer is remembered, 0 when not
-  int searched = 0, reused = 0, proven = 0;  // this feature's searches made, skipped by the memo, skipped by
-                                            // a proven candidate (summed for MatchResult)
+  int searched = 0, reused = 0;  // this feature's searches made and skipped (summed for MatchResult)
 };
 
 // The memos of one scan's features over the searches of one match() call.
@@ -92,52 +90,10 @@ inline float squaredDistance(const Eigen::Vector3f& a, const Eigen::Vector3f& b)
 // the memo's search, no other map point can be nearer (triangle inequality: any other point was at least
 // `bound` from the old query, so at least bound - delta from the new one), and the remembered set is returned,
 // sorted by distance, without searching. A fresh search asks for k + 1 neighbours to learn the bound.
-constexpr float kMargin = 1e-4f;  // m: far above float rounding of distances at map coordinates
-
-// No shortcut: always search.
-struct NoShortcut {
-  bool operator()(const Eigen::Vector3f&, Neighbors*, float*) const { return false; }
-};
-
-// q's nearest plane point without a search: the plane point m in q's voxel lists its own nearest points
-// (PlaneSurfel::near, m first) and a bound `reach` on all others. Every unlisted point is at least
-// reach - |q - m| from q (triangle inequality), so when the nearest listed point is closer than that, it is
-// q's nearest plane point. Sets nb as a 1-NN search would, and `bound` to a lower bound on the distance of
-// every other point (for the memo).
-struct VoxelCandidate {
-  const LocalMap& map;
-  bool operator()(const Eigen::Vector3f& q, Neighbors* nb, float* bound) const {
-    const int64_t m = map.planeCandidate(q);
-    if (m < 0) return false;
-    const PlaneSurfel& s = map.planeSurfel(static_cast<uint32_t>(m));
-    if (s.near_count == 0) return false;
-    const auto& pts = map.planes();
-    float best = std::numeric_limits<float>::infinity(), second = best;
-    uint32_t best_index = 0;
-    for (int j = 0; j < s.near_count; ++j) {
-      const float d2 = squaredDistance(q, pts[s.near[static_cast<size_t>(j)]]);
-      if (d2 < best) {
-        second = best;
-        best = d2;
-        best_index = s.near[static_cast<size_t>(j)];
-      } else if (d2 < second) {
-        second = d2;
-      }
-    }
-    const float others = s.reach - std::sqrt(squaredDistance(q, pts[static_cast<size_t>(m)]));
-    if (!(std::sqrt(best) + kMargin < others)) return false;
-    nb->count = 1;
-    nb->index[0] = best_index;
-    nb->sq_dist[0] = best;
-    *bound = std::min(std::sqrt(second), others);
-    return true;
-  }
-};
-
-template <class Search, class Shortcut = NoShortcut>
+template <class Search>
 void nearestWithMemo(const Search& search, const std::vector<Eigen::Vector3f>& pts, const Eigen::Vector3f& q, int k,
-                     float max_sq, Neighbors* nb, NeighbourMemo* memo, uint32_t* slots,
-                     const Shortcut& shortcut = Shortcut()) {
+                     float max_sq, Neighbors* nb, NeighbourMemo* memo, uint32_t* slots) {
+  constexpr float kMargin = 1e-4f;  // m: far above float rounding of distances at map coordinates
   if (memo != nullptr && memo->count == k) {
     const float limit = memo->bound - (q - memo->query).norm() - kMargin;
     bool holds = limit > 0;
@@ -157,17 +113,6 @@ void nearestWithMemo(const Search& search, const std::vector<Eigen::Vector3f>& p
       ++memo->reused;
       return;
     }
-  }
-  float proven_bound = 0.f;
-  if (k == 1 && shortcut(q, nb, &proven_bound)) {
-    if (memo != nullptr) {
-      memo->query = q;
-      memo->count = 1;
-      memo->bound = proven_bound;
-      slots[0] = nb->index[0];
-      ++memo->proven;
-    }
-    return;
   }
   const bool remember = memo != nullptr && k < Neighbors::kMax;
   search(q, remember ? k + 1 : k, nb, max_sq);
@@ -226,7 +171,7 @@ class Associator {
     Eigen::Vector3d c, n;
     const auto search = [this](const Eigen::Vector3f& x, int k, Neighbors* m, float r2) { map_.knnPlanes(x, k, m, r2); };
     if (cfg_.use_map_surfels && map_.hasPlaneSurfels()) {
-      nearestWithMemo(search, map_.planes(), q.cast<float>(), 1, max_sq_, &nb, memo, slots, VoxelCandidate{map_});
+      nearestWithMemo(search, map_.planes(), q.cast<float>(), 1, max_sq_, &nb, memo, slots);
       if (nb.count < 1 || nb.sq_dist[0] > max_sq_) return false;
       const PlaneSurfel& s = map_.planeSurfel(nb.index[0]);
       if (!s.valid) return false;
@@ -397,7 +342,6 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
   for (const NeighbourMemo& m : memory.memo) {
     res.searches += m.searched;
     res.searches_reused += m.reused;
-    res.searches_proven += m.proven;
   }
   res.pose = T;
   res.edge_matches = ne.edges;

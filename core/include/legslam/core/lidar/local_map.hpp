@@ -45,11 +45,6 @@ struct PlaneFitConfig;
 struct PlaneSurfel {
   Eigen::Vector3f centroid{Eigen::Vector3f::Zero()};
   Eigen::Vector3f normal{Eigen::Vector3f::Zero()};
-  /// The point's nearest plane points, itself first, and `reach`: every plane point not listed is at least
-  /// this far from it. Lets a query near the point find its nearest plane point among these few, provably.
-  std::array<uint32_t, 5> near{};
-  uint8_t near_count = 0;
-  float reach = 0.f;
   bool valid = false;  ///< the neighbourhood passed the plane checks
 };
 
@@ -82,13 +77,8 @@ class LocalMap {
   /// max_neighbor_dist), so that the matcher can use a 1-NN lookup instead of a k-NN search and a fit per
   /// feature and iteration. Each surfel is fitted the first time a match asks for it and kept until the next
   /// build(): a submap serves ten or so scans, which touch a few thousand of its tens of thousands of points.
-  /// lookup_cell > 0 also keeps, from each build() on, a hash of the plane points by voxel of that edge (the
-  /// submap's leaf), for planeCandidate().
-  void usePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit, double lookup_cell = 0.0);
+  void usePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit);
   bool hasPlaneSurfels() const;
-  /// A plane point in the voxel of q (the first one built there), or -1: a cheap guess of q's nearest plane
-  /// point, which PlaneSurfel::isolation can prove right. Needs usePlaneSurfels with a lookup cell.
-  int64_t planeCandidate(const Eigen::Vector3f& q) const;
   /// The surfel of plane point i, fitted now if it was not yet. Thread-safe; its value does not depend on
   /// when or in which order surfels are asked for.
   const PlaneSurfel& planeSurfel(uint32_t i) const;

@@ -65,10 +65,8 @@ struct MatchResult {
   /// J^T W J at the solution (last linearization), [rot; trans] tangent on the right, residuals in m, unit sigma
   Matrix6d information = Matrix6d::Zero();
   double rmse = 0;  ///< weighted RMS point-to-feature distance at the solution, m
-  /// Per-feature neighbour searches over all iterations: made, skipped by reusing the last search's answer
-  /// (MatcherConfig::reuse_neighbours), skipped because the plane point in the feature's voxel was proven
-  /// nearest (LocalMap::usePlaneSurfels with a lookup cell).
-  int searches = 0, searches_reused = 0, searches_proven = 0;
+  /// Per-feature neighbour searches made and skipped (MatcherConfig::reuse_neighbours), over all iterations.
+  int searches = 0, searches_reused = 0;
   bool ok = false;  ///< enough features and matches
 };
 
