@@ -165,7 +165,9 @@ TEST_P(RoomMatch, ReusedNeighboursGiveTheSameMatchAsFreshSearches) {
     EXPECT_EQ(a.searches_reused, 0);
     const int features = static_cast<int>(scan.edges.size() + scan.planes.size());
     EXPECT_GE(b.searches, features);  // the first association searches every feature
-    if (g == 0) EXPECT_GT(b.searches_reused, features / 3) << "searches " << b.searches;
+    if (g == 0) {
+      EXPECT_GT(b.searches_reused, features / 3) << "searches " << b.searches;
+    }
     std::cout << (surfels ? "surfels" : "plane fits") << ": " << b.searches << " searches, " << b.searches_reused
               << " reused over " << b.iterations << " iterations\n";
   }
