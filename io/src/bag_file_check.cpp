@@ -51,6 +51,7 @@ class BagWalker {
   // a bag of clouds reads a few percent of its bytes.
   void readAt(uint64_t pos, void* out, size_t n, const char* what) const {
     if (pos > size_ || n > size_ - pos) truncated(pos, what);
+    if (n == 0) return;  // (an empty header or data block; memcpy must not see a null buffer)
     if (pos < cache_pos_ || pos - cache_pos_ > cache_.size() || n > cache_.size() - (pos - cache_pos_)) {
       constexpr size_t kWindow = 16 * 1024;
       cache_.resize(static_cast<size_t>(std::min<uint64_t>(std::max(n, kWindow), size_ - pos)));

@@ -39,14 +39,20 @@ double rotationErrorDeg(const Pose3& a, const Pose3& b) {
 
 // Both plane-matching modes: a plane fit of each feature's k neighbours (LIO-SAM), and 1-NN to precomputed
 // map surfels.
-class RoomMatch : public ::testing::TestWithParam<bool> {};
+// The room with boxes, its feature extractor, and a map from two keyframes in it.
+class RoomMatch : public ::testing::TestWithParam<bool> {
+ protected:
+  LocalMap roomMap() const {
+    return buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1.5, 0.5, 0.1, 10, 1, 0)}, extractor);
+  }
+  LidarModel model;
+  const test::Scene scene = roomWithBoxes();
+  FeatureExtractor extractor{model, FeatureConfig{}};
+};
 
 TEST_P(RoomMatch, RecoversOffsetInRoomWithBoxes) {
   const bool surfels = GetParam();
-  LidarModel model;
-  const test::Scene scene = roomWithBoxes();
-  FeatureExtractor extractor(model, FeatureConfig{});
-  LocalMap map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1.5, 0.5, 0.1, 10, 1, 0)}, extractor);
+  LocalMap map = roomMap();
   ASSERT_GT(map.edgeCount(), 50u);
   ASSERT_GT(map.planeCount(), 1000u);
   const MatcherConfig cfg;
@@ -138,10 +144,7 @@ TEST(ScanMatcher, ParallelSearchGivesIdenticalResults) {
 // bit for bit, with per-feature k-NN plane fits and with surfels, and many searches after the first skipped.
 TEST_P(RoomMatch, ReusedNeighboursGiveTheSameMatchAsFreshSearches) {
   const bool surfels = GetParam();
-  LidarModel model;
-  const test::Scene scene = roomWithBoxes();
-  FeatureExtractor extractor(model, FeatureConfig{});
-  LocalMap map = buildMap(scene, model, {poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1.5, 0.5, 0.1, 10, 1, 0)}, extractor);
+  LocalMap map = roomMap();
   MatcherConfig fresh;
   fresh.reuse_neighbours = false;
   MatcherConfig reuse;

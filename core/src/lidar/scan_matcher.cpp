@@ -141,7 +141,6 @@ class Associator {
 
   bool edgesUsable() const { return map_.edgeCount() >= static_cast<size_t>(k_); }
   bool planesUsable() const { return map_.planeCount() >= static_cast<size_t>(k_); }
-  int neighbours() const { return k_; }
 
   bool edge(const Eigen::Vector3f& pf, Correspondence* out, NeighbourMemo* memo, uint32_t* slots) const {
     const Eigen::Vector3d p = pf.cast<double>();
@@ -283,7 +282,8 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
   Pose3 T = initial;
   NormalEquations ne;
   SearchMemory memory;
-  if (config_.reuse_neighbours) memory.reset(scan.edges.size() + scan.planes.size(), std::min(config_.knn, Neighbors::kMax));
+  if (config_.reuse_neighbours)
+    memory.reset(scan.edges.size() + scan.planes.size(), std::min(config_.knn, Neighbors::kMax));
   const int max_steps = std::max(1, config_.max_iterations);
   const int steps_per_association = std::max(1, config_.steps_per_association);
   while (res.iterations < max_steps && !res.converged) {

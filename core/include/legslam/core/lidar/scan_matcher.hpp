@@ -65,7 +65,8 @@ struct MatchResult {
   /// J^T W J at the solution (last linearization), [rot; trans] tangent on the right, residuals in m, unit sigma
   Matrix6d information = Matrix6d::Zero();
   double rmse = 0;  ///< weighted RMS point-to-feature distance at the solution, m
-  /// Per-feature neighbour searches made and skipped (MatcherConfig::reuse_neighbours), over all iterations.
+  /// Per-feature neighbour searches made and skipped over all iterations, counted while
+  /// MatcherConfig::reuse_neighbours is on (0 otherwise).
   int searches = 0, searches_reused = 0;
   bool ok = false;  ///< enough features and matches
 };
