@@ -1,6 +1,9 @@
 // `legslam sim`: runs the simulator and prints a short summary.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 
 #include "commands.hpp"
 #include "legslam/core/error.hpp"
@@ -9,6 +12,31 @@
 namespace legslam::apps {
 
 std::string simHelpFooter() { return sim::describeDefaults(); }
+
+namespace {
+
+/// "START:DURATION[:SECTOR_DEG]" -> LidarOcclusion; the simulator checks the ranges.
+sim::LidarOcclusion parseOcclusion(const std::string& text) {
+  std::vector<double> values;
+  for (size_t pos = 0;;) {
+    const size_t end = text.find(':', pos);
+    const std::string part = text.substr(pos, end == std::string::npos ? std::string::npos : end - pos);
+    char* rest = nullptr;
+    const double v = std::strtod(part.c_str(), &rest);
+    values.push_back(!part.empty() && *rest == '\0' && std::isfinite(v) ? v : std::nan(""));
+    if (end == std::string::npos) break;
+    pos = end + 1;
+  }
+  if (values.size() < 2 || values.size() > 3 || std::any_of(values.begin(), values.end(), [](double v) { return std::isnan(v); }))
+    throw Error("--occlude '" + text + "': expected START:DURATION[:SECTOR_DEG] in s, s and deg (e.g. 20:5)");
+  sim::LidarOcclusion o;
+  o.start_s = values[0];
+  o.duration_s = values[1];
+  if (values.size() == 3) o.open_sector_deg = values[2];
+  return o;
+}
+
+}  // namespace
 
 int runSim(const SimOptions& o) {
   if (!std::isfinite(o.length_m) || o.length_m < 0.0)
@@ -24,6 +52,7 @@ int runSim(const SimOptions& o) {
   c.duration_s = o.duration_s;
   c.lz4 = o.lz4;
   c.leg.slip_rate_per_min = o.slip_rate_per_min;
+  for (const std::string& text : o.occlusions) c.occlusions.push_back(parseOcclusion(text));
   if (o.no_errors) c = sim::withoutErrors(c);
   c.gnss.enabled = o.gnss;
   const sim::SimResult r = sim::simulate(c, o.out);

@@ -65,6 +65,7 @@ struct SimOptions {
   double length_m = 0.0;      ///< 0 = the world's full loop
   double duration_s = 0.0;    ///< 0 = the whole loop
   double slip_rate_per_min = 0.0;
+  std::vector<std::string> occlusions;  ///< START:DURATION[:SECTOR_DEG] each
   bool gnss = false;          ///< also write a noisy GNSS topic (/gnss/fix)
   bool no_errors = false;     ///< switch every simulated error source off (ideal sensors)
   bool lz4 = false;           ///< LZ4-compressed bag chunks

@@ -135,6 +135,10 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cmd->add_option("--slip-rate", opts->slip_rate_per_min, "foot slips per minute (default off)")
         ->capture_default_str();
+    cmd->add_option("--occlude", opts->occlusions,
+                    "START:DURATION[:SECTOR_DEG]: block the LiDAR's view for DURATION s from START s, leaving only the "
+                    "returns within a SECTOR_DEG-wide sector ahead (default 10); repeatable")
+        ->take_all();
     cmd->add_flag("--no-errors", opts->no_errors, "ideal sensors: every simulated error source off");
     cmd->add_flag("--gnss", opts->gnss, "also write /gnss/fix (sensor_msgs/NavSatFix, 5 Hz, 0.3 m / 0.6 m noise)");
     cmd->add_flag("--lz4", opts->lz4, "LZ4-compress the bag chunks (~12 % smaller, ~15 % slower)");

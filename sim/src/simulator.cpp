@@ -60,6 +60,20 @@ void validate(const SimConfig& c) {
     throw Error("length_m: expected >= 0 (0 = the world's full loop), got " + fmt(c.world.length_m));
   for (const Eigen::Vector3d* e : {&c.extrinsics.lidar_rpy_error_deg, &c.extrinsics.imu_rpy_error_deg})
     if (e->cwiseAbs().maxCoeff() > 10.0) throw Error("extrinsics: mounting rotation errors must stay below 10 deg");
+  for (const LidarOcclusion& o : c.occlusions)
+    if (!(o.start_s >= 0.0 && o.duration_s > 0.0 && std::isfinite(o.start_s + o.duration_s) &&
+          o.open_sector_deg >= 0.0 && o.open_sector_deg <= 360.0))
+      throw Error("occlusions: expected start >= 0 s, duration > 0 s and an open sector in [0, 360] deg, got start " +
+                  fmt(o.start_s) + " duration " + fmt(o.duration_s) + " sector " + fmt(o.open_sector_deg));
+}
+
+/// Removes the returns an occlusion blocks (LidarOcclusion); t = true time at the start of the sweep.
+void applyOcclusions(const std::vector<LidarOcclusion>& occlusions, double t, Scan& scan) {
+  for (const LidarOcclusion& o : occlusions) {
+    if (t < o.start_s || t >= o.start_s + o.duration_s) continue;
+    const double half = 0.5 * o.open_sector_deg * kDeg;
+    std::erase_if(scan.points, [half](const LidarPoint& p) { return std::abs(std::atan2(double{p.y}, double{p.x})) > half; });
+  }
 }
 
 }  // namespace
@@ -338,6 +352,7 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
         pending.pop_front();
         launch_ahead();
         scan.stamp = t0 + t + config.lidar_time_offset_s;
+        applyOcclusions(config.occlusions, t, scan);
         bag.writeScan(config.topics.lidar, scan, frame_lidar, sweep);
         ++result.scans;
         result.lidar_points += scan.points.size();

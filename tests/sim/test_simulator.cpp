@@ -239,6 +239,30 @@ TEST(Simulator, SameSeedSameBytesOtherSeedOtherBytes) {
   for (const auto& d : {a, b, c}) fs::remove_all(d);
 }
 
+TEST(Simulator, OcclusionLeavesOnlyTheOpenSector) {
+  const fs::path dir = tempDir("occlusion");
+  SimConfig cfg = shortRun(3.0);
+  cfg.occlusions.push_back({0.95, 1.0, 20.0});  // scans 10..19 (starting at 1.0 .. 1.9 s) see only +-10 deg ahead
+  const SimResult r = simulate(cfg, dir.string());
+  std::vector<Scan> scans;
+  io::MeasurementSink sink;
+  sink.on_scan = [&](const Scan& s) { scans.push_back(s); };
+  io::readBag(r.bag_path, io::BagTopics{"/points_raw", "/imu/data", "", "", "", "", ""}, sink);
+  ASSERT_EQ(scans.size(), 30u);
+  auto occluded = [](size_t i) { return i >= 10 && i < 20; };
+  double clear_points = 0;
+  for (size_t i = 0; i < scans.size(); ++i)
+    if (!occluded(i)) clear_points += static_cast<double>(scans[i].points.size()) / 20.0;
+  EXPECT_GT(clear_points, 5000.0);
+  for (size_t i = 10; i < 20; ++i) {
+    // About 20/360 of a full sweep's returns (the factory's walls surround the sensor), and none outside it.
+    EXPECT_GT(static_cast<double>(scans[i].points.size()), 0.02 * clear_points) << i;
+    EXPECT_LT(static_cast<double>(scans[i].points.size()), 0.12 * clear_points) << i;
+    for (const LidarPoint& p : scans[i].points) ASSERT_LE(std::abs(std::atan2(p.y, p.x)), 10.0 * M_PI / 180 + 1e-6) << i;
+  }
+  fs::remove_all(dir);
+}
+
 TEST(Simulator, BadParametersNameTheField) {
   const fs::path dir = tempDir("bad");
   SimConfig c = shortRun();
@@ -252,6 +276,14 @@ TEST(Simulator, BadParametersNameTheField) {
   c = shortRun();
   c.duration_s = -3;
   EXPECT_THROW(simulate(c, dir.string()), Error);
+  c = shortRun();
+  c.occlusions.push_back({1.0, 0.0, 10.0});
+  try {
+    simulate(c, dir.string());
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("occlusions"), std::string::npos) << e.what();
+  }
   c = shortRun();
   c.leg.scale_error = 2.0;
   try {
@@ -327,6 +359,11 @@ TEST(Simulator, CliReportsBadWorldAndParametersOnOneLine) {
   EXPECT_NE(err.find("length"), std::string::npos) << err;
   EXPECT_EQ(runCli("--world factory --duration-s -1 --out " + out.string(), err), 1);
   EXPECT_NE(err.find("duration"), std::string::npos) << err;
+  EXPECT_EQ(runCli("--world factory --occlude 20 --out " + out.string(), err), 1);
+  EXPECT_NE(err.find("--occlude '20'"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
+  EXPECT_EQ(runCli("--world factory --occlude 20:x --out " + out.string(), err), 1);
+  EXPECT_NE(err.find("START:DURATION"), std::string::npos) << err;
   // A short valid run succeeds and writes the three outputs.
   EXPECT_EQ(runCli("--world cocopark --length-m 60 --duration-s 1.5 --quiet --out " + out.string(), err), 0) << err;
   for (const char* f : {"data.bag", "ground_truth.tum", "config.yaml"}) EXPECT_TRUE(fs::exists(out / f)) << f;

@@ -14,6 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "legslam/sim/imu_sim.hpp"
 #include "legslam/sim/leg_sim.hpp"
@@ -55,6 +56,16 @@ struct SimExtrinsics {
   Eigen::Vector3d imu_rpy_error_deg{0.05, 0.05, 0.0};       ///< 0.07 deg
 };
 
+/// A stretch during which the LiDAR's view is blocked (a person or a door right in front of the sensor, a
+/// tarp over it): every scan that starts inside [start_s, start_s + duration_s) keeps only the returns within
+/// +-open_sector_deg / 2 of the sensor's x axis. Such scans have too few features to match, the way an
+/// estimator meets them on a real robot; the estimator must carry on without them.
+struct LidarOcclusion {
+  double start_s = 0.0;            ///< s after the start of the run
+  double duration_s = 0.0;         ///< s
+  double open_sector_deg = 10.0;   ///< azimuth width still seen, deg (0 = nothing)
+};
+
 struct SimConfig {
   WorldConfig world;                  ///< name, seed, length_m
   uint64_t seed = 1;                  ///< sensor noise seeds derive from it (world.seed is separate)
@@ -69,6 +80,7 @@ struct SimConfig {
   double ground_truth_rate_hz = 100.0;
   SimTopics topics;
   GnssSimConfig gnss;
+  std::vector<LidarOcclusion> occlusions;  ///< none by default
   bool lz4 = false;                   ///< LZ4 bag chunks: point clouds shrink only ~12 % for ~15 % more CPU
   std::string urdf_path;              ///< robot.urdf path written into config.yaml; empty = "robot.urdf" (DIR/robot.urdf)
 };
