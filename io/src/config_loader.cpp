@@ -264,6 +264,10 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     Section s = top.child("lidar_odometry");
     s.getVector<6>("sigmas", e.lidar_odometry.sigmas, true);
     s.getPositive("degenerate_inflation", e.lidar_odometry.degenerate_inflation);
+    s.get("max_degenerate_directions", e.lidar_odometry.max_degenerate_directions);
+    if (e.lidar_odometry.max_degenerate_directions < 0 || e.lidar_odometry.max_degenerate_directions > 6) {
+      s.fail("max_degenerate_directions", "expected an integer in [0, 6]");
+    }
     s.getPositive("max_speed", e.lidar_odometry.max_speed);
     s.getPositive("max_correction", e.lidar_odometry.max_correction);
     s.done();
@@ -485,6 +489,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  surf_leaf: " << e.map.surf_leaf << "\n  map_leaf: " << e.map.map_leaf << "\n";
   o << "lidar_odometry:\n  sigmas: " << listOf(e.lidar_odometry.sigmas)
     << "\n  degenerate_inflation: " << e.lidar_odometry.degenerate_inflation
+    << "\n  max_degenerate_directions: " << e.lidar_odometry.max_degenerate_directions
     << "\n  max_speed: " << e.lidar_odometry.max_speed << "\n  max_correction: " << e.lidar_odometry.max_correction
     << "\n";
   o << "gnss:\n  max_covariance: " << e.gnss.max_covariance << "\n  min_distance: " << e.gnss.min_distance

@@ -335,6 +335,30 @@ TEST(EndToEndGnss, GnssFactorsRemoveHorizontalDrift) {
   EXPECT_LT(metric(with_z, "dz"), metric(without, "dz") - 0.2);
 }
 
+TEST(EndToEndOcclusion, ParallelCompletesTheLoopThroughAnOccludedStretch) {
+  // 50 m factory loop whose LiDAR sees only a 10 deg sector ahead for 5 s (scans 20-25 s after the start):
+  // ~50 scans cannot be matched, the estimator carries on with IMU and leg odometry and re-registers when the
+  // view clears. Measured: parallel ATE 0.024 m (0.020 m on the same loop unoccluded), largest error 0.10 m,
+  // max |dz| 0.073 m; off ATE 0.052 m. Accepting the two narrow-sector matches (degenerate in 3 directions)
+  // anchors the first keyframe after the stretch to a predicted pose: largest error 0.83 m.
+  const SimulatedSequence seq("occluded", "--world factory --seed 7 --length-m 50 --occlude 20:5");
+  ASSERT_TRUE(seq.ok());
+  const auto parallel = seq.run("parallel", "--mode parallel");
+  const auto off = seq.run("off", "--mode off");
+  const auto lax = seq.run("lax", "--mode parallel --set lidar_odometry.max_degenerate_directions=6");
+  for (const auto* s : {&parallel, &off}) {
+    EXPECT_TRUE((*s)["completed"].get<bool>());
+    EXPECT_FALSE((*s)["diverged"].get<bool>());
+    EXPECT_GE((*s)["diagnostics"]["failed_matches"].get<int>(), 45);
+    EXPECT_GE((*s)["diagnostics"]["divergence_episodes"].get<int>(), 1);
+  }
+  EXPECT_LT(metric(parallel, "ate_rmse"), 0.05);
+  EXPECT_LT(metric(parallel, "ate_max"), 0.25);
+  EXPECT_LT(metric(parallel, "max_abs_dz"), 0.12);
+  EXPECT_LT(metric(off, "ate_rmse"), 0.1);
+  EXPECT_LT(metric(parallel, "ate_max"), 0.5 * metric(lax, "ate_max"));
+}
+
 TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // 100 m factory loop with 12 foot slips per minute, leg odometry from raw joints (kinematic.source joints),
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its

@@ -66,6 +66,9 @@ TEST(ConfigLoader, ErrorsNameTheKey) {
   EXPECT_NE(errorOf("bogus_section: {}").find("bogus_section"), std::string::npos);
   EXPECT_NE(errorOf("[1, 2").find("not valid YAML"), std::string::npos);
   EXPECT_NE(errorOf("lidar: {vertical_fov_deg: [10, -10]}").find("min < max"), std::string::npos);
+  EXPECT_NE(errorOf("lidar_odometry: {max_degenerate_directions: 7}").find("lidar_odometry.max_degenerate_directions"),
+            std::string::npos);
+  EXPECT_NE(errorOf("lidar_odometry: {max_degenerate_directions: 1.5}").find("integer"), std::string::npos);
 }
 
 TEST(ConfigLoader, MissingFileNamesIt) {

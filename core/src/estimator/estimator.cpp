@@ -56,6 +56,7 @@ struct Estimator::Impl {
     std::vector<Eigen::Vector4f> cloud;  ///< downsampled deskewed cloud, lidar frame
     std::optional<Pose3> leg_pose;      ///< interpolated T_odom_base at t
     int leg_segment = -1;
+    bool registered = true;             ///< its scan was matched to the map (otherwise its pose is predicted)
   };
   struct ScanRecord {
     double t;
@@ -107,6 +108,13 @@ struct Estimator::Impl {
   double last_t = 0;
   Pose3 last_pose;  ///< T_world_base of the last processed scan
   size_t consecutive_failures = 0;
+  // The last scan and keyframe registered to the map (accepted match). After scans that could not be matched
+  // (an occluded or feature-poor stretch), the speed guard measures from the last registered scan, and the
+  // LiDAR factor of the next registered keyframe links it to the last registered keyframe: the keyframes in
+  // between hold only IMU (and kinematic) factors, their poses were predicted, not measured.
+  double registered_t = 0;
+  Pose3 registered_pose;
+  int registered_keyframe = -1;
   // Kinematic lane: T_world_odom (yaw + translation) and the odometry segment it was computed for.
   bool odom_aligned = false;
   Pose3 T_world_odom;
@@ -156,6 +164,7 @@ struct Estimator::Impl {
     tsl::robin_map<uint64_t, int, VoxelKeyHash> by_cell;  // newest keyframe per density cell
     std::vector<int> chosen;
     for (int i = static_cast<int>(keyframes.size()) - 1; i >= 0; --i) {
+      if (!keyframes[i].registered) continue;  // a predicted pose would smear its features into the map
       const Pose3 x = smoother.pose(i);
       if (newest - keyframes[i].t <= config.map.recent_time) {
         chosen.push_back(i);
@@ -252,8 +261,9 @@ struct Estimator::Impl {
     addKinematic(k);
     initialized = true;
     map_dirty = true;
-    last_pose = x0_level;
-    last_t = scan.stamp;
+    last_pose = registered_pose = x0_level;
+    last_t = registered_t = scan.stamp;
+    registered_keyframe = k;
     ScanResult r;
     r.t = scan.stamp;
     r.T_world_base = x0_level;
@@ -391,14 +401,16 @@ struct Estimator::Impl {
     diag.matching_ms += msSince(t0);
     Pose3 pose = guess;
     bool accepted = false;
-    if (m.ok) {
+    const bool usable = m.ok && m.degenerate_count <= config.lidar_odometry.max_degenerate_directions;
+    if (usable) {
       const Pose3 matched = m.pose * T_lidar_base;
       const double correction = (matched.t - guess.t).norm();
-      const double dt = std::max(1e-3, scan.stamp - last_t);
-      const double speed = (matched.t - last_pose.t).norm() / dt;
+      const double dt = std::max(1e-3, scan.stamp - registered_t);
+      const double speed = (matched.t - registered_pose.t).norm() / dt;
       if (correction <= config.lidar_odometry.max_correction && speed <= config.lidar_odometry.max_speed) {
         pose = matched;
         accepted = true;
+        registered_t = scan.stamp;
       } else {
         ++diag.rejected_matches;
       }
@@ -435,11 +447,14 @@ struct Estimator::Impl {
       if (accepted) {
         Vector6d sigmas = config.lidar_odometry.sigmas;
         if (m.degenerate) sigmas *= config.lidar_odometry.degenerate_inflation;
-        smoother.addLidarOdometry(K, k, xK.inverse() * pose, sigmas);
+        const int from = registered_keyframe;  // K itself unless K's scan was not matched
+        smoother.addLidarOdometry(from, k, smoother.pose(from).inverse() * pose, sigmas);
+        registered_keyframe = k;
       }
       smoother.addImu(K, k, preint, T_base_imu);
       Keyframe kf;
       kf.t = scan.stamp;
+      kf.registered = accepted;
       kf.features = features;
       kf.cloud = mapCloud(scan);
       keyframes.push_back(std::move(kf));
@@ -461,6 +476,7 @@ struct Estimator::Impl {
     }
     last_pose = pose;
     last_t = scan.stamp;
+    if (accepted) registered_pose = pose;
     r.T_world_base = pose;
     r.process_ms = msSince(start);
     recordScan(r);

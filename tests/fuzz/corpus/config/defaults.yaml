@@ -64,6 +64,7 @@ mapping:
 lidar_odometry:
   sigmas: [0.002, 0.002, 0.002, 0.02, 0.02, 0.02]
   degenerate_inflation: 10
+  max_degenerate_directions: 2
   max_speed: 5
   max_correction: 1
 smoother:

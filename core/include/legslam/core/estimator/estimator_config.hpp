@@ -58,6 +58,10 @@ struct LidarOdometryConfig {
   /// sigmas of the LiDAR-odometry between factor [rot rad x3; trans m x3]
   Vector6d sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.02, 0.02, 0.02).finished();
   double degenerate_inflation = 10.0;  ///< sigma factor when the scan match was degenerate
+  /// a match degenerate in more directions than this (of 6) is not used: the pose stays the IMU prediction.
+  /// Such a match (a narrow view of one wall) fixes too little; accepting it would anchor the next keyframe's
+  /// LiDAR factor to a pose that was mostly predicted.
+  int max_degenerate_directions = 2;
   double max_speed = 5.0;              ///< m/s, a match implying more than this is rejected (divergence guard)
   double max_correction = 1.0;         ///< m, a match moving the pose further than this from the IMU guess is rejected
 };
