@@ -9,7 +9,8 @@ namespace {
 
 Eigen::Vector2d leftOf(const Eigen::Vector2d& d) { return {-d.y(), d.x()}; }
 
-void appendLine(std::vector<Eigen::Vector2d>& out, const Eigen::Vector2d& to, double step) {
+/// `to` is taken by value: it may be an element of `out`, which the push_backs reallocate.
+void appendLine(std::vector<Eigen::Vector2d>& out, const Eigen::Vector2d to, double step) {
   const Eigen::Vector2d from = out.back();
   const int n = std::max(1, static_cast<int>(std::ceil((to - from).norm() / step)));
   for (int k = 1; k <= n; ++k) out.push_back(from + (to - from) * (static_cast<double>(k) / n));
