@@ -527,7 +527,11 @@ TEST_F(Robustness, SigintWritesWhatItHasAndExitsIncomplete) {
             "--quiet", static_cast<char*>(nullptr));
     ::_exit(127);
   }
+#ifdef LEGSLAM_SANITIZED_BUILD
+  std::this_thread::sleep_for(std::chrono::milliseconds(8000));  // the ASan binary is ~5x slower to get going
+#else
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+#endif
   ASSERT_EQ(::kill(pid, SIGINT), 0);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
@@ -538,7 +542,7 @@ TEST_F(Robustness, SigintWritesWhatItHasAndExitsIncomplete) {
   EXPECT_FALSE(s["completed"].get<bool>());
   EXPECT_FALSE(s["diverged"].get<bool>());
   const Trajectory traj = readTum((out / "trajectory.tum").string());
-  EXPECT_GT(traj.size(), 5u);
+  ASSERT_GT(traj.size(), 5u);
   EXPECT_EQ(traj.size(), s["counts"]["scans"].get<size_t>());
   EXPECT_LT(traj.back().t - traj.front().t, 80.0) << "the run must have stopped early";
   fs::remove_all(sim);
