@@ -254,7 +254,8 @@ TEST(Simulator, OcclusionLeavesOnlyTheOpenSector) {
   for (size_t i = 0; i < scans.size(); ++i)
     if (!occluded(i)) clear_points += static_cast<double>(scans[i].points.size()) / 20.0;
   EXPECT_GT(clear_points, 5000.0);
-  for (size_t i = 10; i < 20; ++i) {
+  for (size_t i = 0; i < scans.size(); ++i) {
+    if (!occluded(i)) continue;
     // About 20/360 of a full sweep's returns (the factory's walls surround the sensor), and none outside it.
     EXPECT_GT(static_cast<double>(scans[i].points.size()), 0.02 * clear_points) << i;
     EXPECT_LT(static_cast<double>(scans[i].points.size()), 0.12 * clear_points) << i;
@@ -263,35 +264,30 @@ TEST(Simulator, OcclusionLeavesOnlyTheOpenSector) {
   fs::remove_all(dir);
 }
 
+/// The message of the Error that simulate() throws for c ("" when it does not throw).
+std::string simulateError(const SimConfig& c, const fs::path& dir) {
+  try {
+    simulate(c, dir.string());
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(Simulator, BadParametersNameTheField) {
   const fs::path dir = tempDir("bad");
   SimConfig c = shortRun();
   c.world.name = "moon";
-  try {
-    simulate(c, dir.string());
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("moon"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(simulateError(c, dir).find("moon"), std::string::npos);
   c = shortRun();
   c.duration_s = -3;
   EXPECT_THROW(simulate(c, dir.string()), Error);
   c = shortRun();
   c.occlusions.push_back({1.0, 0.0, 10.0});
-  try {
-    simulate(c, dir.string());
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("occlusions"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(simulateError(c, dir).find("occlusions"), std::string::npos);
   c = shortRun();
   c.leg.scale_error = 2.0;
-  try {
-    simulate(c, dir.string());
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("scale_error"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(simulateError(c, dir).find("scale_error"), std::string::npos);
   fs::remove_all(dir);
 }
 

@@ -410,7 +410,6 @@ struct Estimator::Impl {
       if (correction <= config.lidar_odometry.max_correction && speed <= config.lidar_odometry.max_speed) {
         pose = matched;
         accepted = true;
-        registered_t = scan.stamp;
       } else {
         ++diag.rejected_matches;
       }
@@ -476,7 +475,10 @@ struct Estimator::Impl {
     }
     last_pose = pose;
     last_t = scan.stamp;
-    if (accepted) registered_pose = pose;
+    if (accepted) {
+      registered_t = scan.stamp;
+      registered_pose = pose;
+    }
     r.T_world_base = pose;
     r.process_ms = msSince(start);
     recordScan(r);
