@@ -158,21 +158,23 @@ void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
   feed_.addLegOdometry(*o);
 }
 
+std::optional<JointState> OnlineSlam::jointsFrom(const sensor_msgs::JointState& msg, const std::string& topic) {
+  std::optional<JointState> j = io::jointStateFromMsg(msg, stamp(msg.header.stamp, topic), nullptr);
+  if (!j) dropped(topic);
+  return j;
+}
+
 void OnlineSlam::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
   if (finished_) return;
-  const std::string& topic = inputs_.topics.joint_states;
-  const std::optional<JointState> j = io::jointStateFromMsg(*msg, stamp(msg->header.stamp, topic), nullptr);
-  if (!j) return dropped(topic);
+  const std::optional<JointState> j = jointsFrom(*msg, inputs_.topics.joint_states);
+  if (!j) return;
   ++joint_states_;
   feed_.addJointState(*j);
 }
 
 void OnlineSlam::onFootContacts(const sensor_msgs::JointState::ConstPtr& msg) {
   if (finished_) return;
-  const std::string& topic = inputs_.topics.foot_contacts;
-  const std::optional<JointState> j = io::jointStateFromMsg(*msg, stamp(msg->header.stamp, topic), nullptr);
-  if (!j) return dropped(topic);
-  feed_.addFootContacts(*j);
+  if (const std::optional<JointState> j = jointsFrom(*msg, inputs_.topics.foot_contacts)) feed_.addFootContacts(*j);
 }
 
 void OnlineSlam::onGnss(const sensor_msgs::NavSatFix::ConstPtr& msg) {

@@ -60,6 +60,8 @@ class OnlineSlam {
   std::string writeOutputs(bool final);
   double stamp(const ros::Time& header, const std::string& topic);
   void dropped(const std::string& topic);
+  /// The message as a JointState (joints or foot contacts), or nullopt counted as dropped on `topic`.
+  std::optional<JointState> jointsFrom(const sensor_msgs::JointState& msg, const std::string& topic);
   /// An input error the run cannot go on from (an accelerometer in g): logged, and the node shuts down.
   void fail(const std::string& what);
 

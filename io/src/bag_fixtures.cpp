@@ -68,12 +68,8 @@ void TestBagWriter::writeImu(const std::string& topic, double bag_time, const Im
   sensor_msgs::Imu msg;
   msg.header.stamp = ros::Time(imu.t);
   msg.header.frame_id = "imu";
-  msg.linear_acceleration.x = imu.acc.x();
-  msg.linear_acceleration.y = imu.acc.y();
-  msg.linear_acceleration.z = imu.acc.z();
-  msg.angular_velocity.x = imu.gyro.x();
-  msg.angular_velocity.y = imu.gyro.y();
-  msg.angular_velocity.z = imu.gyro.z();
+  msg.linear_acceleration = vectorToMsg(imu.acc);
+  msg.angular_velocity = vectorToMsg(imu.gyro);
   if (imu.orientation) {
     msg.orientation.w = imu.orientation->w();
     msg.orientation.x = imu.orientation->x();
@@ -92,12 +88,8 @@ void TestBagWriter::writeOdometry(const std::string& topic, double bag_time, con
   msg.header.frame_id = "odom";
   msg.child_frame_id = "base";
   msg.pose.pose = poseToMsg(odom.pose);
-  msg.twist.twist.linear.x = odom.linear_velocity.x();
-  msg.twist.twist.linear.y = odom.linear_velocity.y();
-  msg.twist.twist.linear.z = odom.linear_velocity.z();
-  msg.twist.twist.angular.x = odom.angular_velocity.x();
-  msg.twist.twist.angular.y = odom.angular_velocity.y();
-  msg.twist.twist.angular.z = odom.angular_velocity.z();
+  msg.twist.twist.linear = vectorToMsg(odom.linear_velocity);
+  msg.twist.twist.angular = vectorToMsg(odom.angular_velocity);
   if (odom.covariance)
     for (int r = 0; r < 6; ++r)
       for (int c = 0; c < 6; ++c)
