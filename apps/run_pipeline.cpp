@@ -20,6 +20,7 @@
 #include "legslam/io/estimator_feed.hpp"
 #include "legslam/io/metrics_json.hpp"
 #include "legslam/io/run_setup.hpp"
+#include "legslam/io/summary_json.hpp"
 #include "legslam/io/trajectory_io.hpp"
 
 namespace legslam::apps {
@@ -206,23 +207,9 @@ nlohmann::json runPipeline(const RunRequest& req) {
     j["timing"]["backend_by_graph_size"] = growth;
   }
   j["memory"] = {{"peak_rss_mb", peakRssMb()}};
-  j["diagnostics"] = {{"degenerate_scans", d.degenerate_scans},
-                      {"failed_matches", d.failed_matches},
-                      {"rejected_matches", d.rejected_matches},
-                      {"divergence_episodes", d.divergence_episodes},
-                      {"scans_without_time", d.scans_without_time},
-                      {"scans_waiting_for_imu", d.scans_waiting_for_imu},
-                      {"max_pending_scans", d.max_pending_scans},
-                      {"imu_gaps", d.imu_gaps},
-                      {"imu_out_of_order", d.imu_out_of_order},
-                      {"dropped_points", stats.dropped_points},
-                      {"dropped_messages", stats.dropped_messages},
-                      {"leg_odometry_keyframes", d.leg_odometry_keyframes},
-                      {"leg_odometry_missing", d.leg_odometry_missing},
-                      {"leg_odometry_resets", d.leg_odometry_resets},
-                      {"leg_steps_without_covariance", d.leg_steps_without_covariance},
-                      {"kinematic_lane_active", d.kinematic_lane_active},
-                      {"warnings", d.warnings}};
+  j["diagnostics"] = io::estimatorDiagnosticsJson(d);
+  j["diagnostics"]["dropped_points"] = stats.dropped_points;
+  j["diagnostics"]["dropped_messages"] = stats.dropped_messages;
   if (!topics.gnss.empty()) {
     j["gnss"] = {{"fixes", stats.gnss},
                  {"no_fix", gnss_no_fix},
@@ -230,22 +217,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
                  {"factors", d.gnss_factors},
                  {"rejected_covariance", d.gnss_rejected_covariance}};
   }
-  j["loop_closure"] = {{"enabled", estimator.config().loop.enabled},
-                       {"candidates", d.loop_candidates},
-                       {"registered", d.loop_registered},
-                       {"accepted", d.loop_closures},
-                       {"rejected_fitness", d.loop_rejected_fitness},
-                       {"rejected_gate", d.loop_rejected_gate},
-                       {"rejected_ambiguous", d.loop_rejected_ambiguous}};
-  if (fk) {  // FK leg odometry
-    const KinematicOdometryStats& k = fk->stats();
-    j["kinematic_fk"] = {{"source", "joints"},
-                         {"samples", k.samples},
-                         {"slips", k.slips},
-                         {"slip_samples", k.slip_samples},
-                         {"coasting_samples", k.coasting_samples},
-                         {"contact_switches", k.contact_switches}};
-  }
+  j["loop_closure"] = io::loopClosureJson(d, estimator.config().loop.enabled);
+  if (fk) j["kinematic_fk"] = io::kinematicFkJson(fk->stats());  // FK leg odometry
   std::vector<std::string> warnings = pre_warnings;
   warnings.insert(warnings.end(), stats.warnings.begin(), stats.warnings.end());
   for (const std::string& w : feed.warnings()) warnings.push_back(w);

@@ -11,6 +11,7 @@
 #include "legslam/io/atomic_file.hpp"
 #include "legslam/io/metrics_json.hpp"
 #include "legslam/io/ros_messages.hpp"
+#include "legslam/io/summary_json.hpp"
 
 namespace legslam::ros_node {
 
@@ -277,15 +278,13 @@ std::string OnlineSlam::writeOutputs(bool final) {
                  {"gnss", gnss_},
                  {"gnss_no_fix", gnss_no_fix_},
                  {"map_points", map_points}};
-  j["diagnostics"] = {{"dropped_points", dropped_points_},
-                      {"scans_lost", scans_lost_},
-                      {"dropped_messages", dropped_messages_},
-                      {"zero_stamps", zero_stamps_},
-                      {"scans_waiting_for_imu", d.scans_waiting_for_imu},
-                      {"leg_odometry_keyframes", d.leg_odometry_keyframes},
-                      {"leg_odometry_missing", d.leg_odometry_missing},
-                      {"kinematic_lane_active", d.kinematic_lane_active},
-                      {"warnings", d.warnings}};
+  j["diagnostics"] = io::estimatorDiagnosticsJson(d);
+  j["diagnostics"]["dropped_points"] = dropped_points_;
+  j["diagnostics"]["scans_lost"] = scans_lost_;
+  j["diagnostics"]["dropped_messages"] = dropped_messages_;
+  j["diagnostics"]["zero_stamps"] = zero_stamps_;
+  j["loop_closure"] = io::loopClosureJson(d, estimator_.config().loop.enabled);
+  if (inputs_.fk) j["kinematic_fk"] = io::kinematicFkJson(inputs_.fk->stats());
   j["warnings"] = feed_.warnings();
   if (scans_lost_ > 0) {
     j["warnings"].push_back(std::to_string(scans_lost_) + " scan(s) on " + inputs_.topics.lidar +

@@ -279,6 +279,13 @@ TEST_F(OnlineNode, SavedTrajectoryAtShutdownMatchesOfflineRun) {
   EXPECT_EQ(s["diagnostics"]["scans_lost"], 0);
   const nlohmann::json offline = readJson(dir_ / "offline" / "summary.json");
   EXPECT_EQ(s["counts"]["keyframes"], offline["counts"]["keyframes"]);
+  // The estimator's own diagnostics and the loop-closure counters are written by the same code as legslam
+  // run's: the same keys, and on the same data the same match failures and divergence episodes.
+  for (const char* key : {"degenerate_scans", "failed_matches", "rejected_matches", "divergence_episodes"}) {
+    ASSERT_TRUE(s["diagnostics"].contains(key)) << key;
+    EXPECT_EQ(s["diagnostics"][key], offline["diagnostics"][key]) << key;
+  }
+  EXPECT_EQ(s["loop_closure"]["enabled"], offline["loop_closure"]["enabled"]);
   const legslam::Trajectory a = legslam::io::readTum((dir_ / "online" / "trajectory.tum").string());
   const legslam::Trajectory b = legslam::io::readTum((dir_ / "offline" / "trajectory.tum").string());
   size_t matched = 0;

@@ -1,0 +1,24 @@
+#pragma once
+// The parts of summary.json that `legslam run` and legslam_node both write, from the estimator's own
+// diagnostics, so that the two stay the same. Keys are stable (scripts read them); each caller adds its
+// input-side counters (dropped points and messages, zero stamps, ...) to the diagnostics object.
+#include <nlohmann/json.hpp>
+
+#include "legslam/core/estimator/estimator.hpp"
+#include "legslam/core/kinematic/kinematic_odometry.hpp"
+
+namespace legslam::io {
+
+/// degenerate_scans, failed_matches, rejected_matches, divergence_episodes, scans_without_time,
+/// scans_waiting_for_imu, max_pending_scans, imu_gaps, imu_out_of_order, leg_odometry_keyframes,
+/// leg_odometry_missing, leg_odometry_resets, leg_steps_without_covariance, kinematic_lane_active, warnings.
+nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d);
+
+/// enabled, candidates, registered, accepted, rejected_fitness, rejected_gate, rejected_ambiguous.
+nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled);
+
+/// The FK leg odometry's counters (kinematic.source: joints): samples, slips, slip_samples, coasting_samples,
+/// contact_switches.
+nlohmann::json kinematicFkJson(const KinematicOdometryStats& k);
+
+}  // namespace legslam::io

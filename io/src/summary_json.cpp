@@ -1,0 +1,42 @@
+#include "legslam/io/summary_json.hpp"
+
+namespace legslam::io {
+
+nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d) {
+  return {{"degenerate_scans", d.degenerate_scans},
+          {"failed_matches", d.failed_matches},
+          {"rejected_matches", d.rejected_matches},
+          {"divergence_episodes", d.divergence_episodes},
+          {"scans_without_time", d.scans_without_time},
+          {"scans_waiting_for_imu", d.scans_waiting_for_imu},
+          {"max_pending_scans", d.max_pending_scans},
+          {"imu_gaps", d.imu_gaps},
+          {"imu_out_of_order", d.imu_out_of_order},
+          {"leg_odometry_keyframes", d.leg_odometry_keyframes},
+          {"leg_odometry_missing", d.leg_odometry_missing},
+          {"leg_odometry_resets", d.leg_odometry_resets},
+          {"leg_steps_without_covariance", d.leg_steps_without_covariance},
+          {"kinematic_lane_active", d.kinematic_lane_active},
+          {"warnings", d.warnings}};
+}
+
+nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled) {
+  return {{"enabled", enabled},
+          {"candidates", d.loop_candidates},
+          {"registered", d.loop_registered},
+          {"accepted", d.loop_closures},
+          {"rejected_fitness", d.loop_rejected_fitness},
+          {"rejected_gate", d.loop_rejected_gate},
+          {"rejected_ambiguous", d.loop_rejected_ambiguous}};
+}
+
+nlohmann::json kinematicFkJson(const KinematicOdometryStats& k) {
+  return {{"source", "joints"},
+          {"samples", k.samples},
+          {"slips", k.slips},
+          {"slip_samples", k.slip_samples},
+          {"coasting_samples", k.coasting_samples},
+          {"contact_switches", k.contact_switches}};
+}
+
+}  // namespace legslam::io

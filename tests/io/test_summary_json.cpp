@@ -1,0 +1,50 @@
+// The summary.json sections legslam run and legslam_node share: every key carries its own field.
+#include <gtest/gtest.h>
+
+#include "legslam/io/summary_json.hpp"
+
+namespace legslam {
+namespace {
+
+TEST(SummaryJson, EstimatorDiagnosticsKeysCarryTheirOwnCounters) {
+  EstimatorDiagnostics d;
+  d.degenerate_scans = 1, d.failed_matches = 2, d.rejected_matches = 3, d.divergence_episodes = 4;
+  d.scans_without_time = 5, d.scans_waiting_for_imu = 6, d.max_pending_scans = 7, d.imu_gaps = 8;
+  d.imu_out_of_order = 9, d.leg_odometry_keyframes = 10, d.leg_odometry_missing = 11;
+  d.leg_odometry_resets = 12, d.leg_steps_without_covariance = 13, d.kinematic_lane_active = true;
+  d.warnings = {"w"};
+  const nlohmann::json j = io::estimatorDiagnosticsJson(d);
+  const char* keys[] = {"degenerate_scans", "failed_matches", "rejected_matches", "divergence_episodes",
+                        "scans_without_time", "scans_waiting_for_imu", "max_pending_scans", "imu_gaps",
+                        "imu_out_of_order", "leg_odometry_keyframes", "leg_odometry_missing",
+                        "leg_odometry_resets", "leg_steps_without_covariance"};
+  size_t expected = 1;
+  for (const char* key : keys) EXPECT_EQ(j.at(key).get<size_t>(), expected++) << key;
+  EXPECT_TRUE(j.at("kinematic_lane_active").get<bool>());
+  EXPECT_EQ(j.at("warnings"), nlohmann::json::array({"w"}));
+  EXPECT_EQ(j.size(), std::size(keys) + 2);
+}
+
+TEST(SummaryJson, LoopClosureAndFkCounters) {
+  EstimatorDiagnostics d;
+  d.loop_candidates = 1, d.loop_registered = 2, d.loop_closures = 3, d.loop_rejected_fitness = 4;
+  d.loop_rejected_gate = 5, d.loop_rejected_ambiguous = 6;
+  const nlohmann::json l = io::loopClosureJson(d, true);
+  EXPECT_TRUE(l.at("enabled").get<bool>());
+  size_t expected = 1;
+  for (const char* key : {"candidates", "registered", "accepted", "rejected_fitness", "rejected_gate",
+                          "rejected_ambiguous"}) {
+    EXPECT_EQ(l.at(key).get<size_t>(), expected++) << key;
+  }
+  KinematicOdometryStats k;
+  k.samples = 1, k.slips = 2, k.slip_samples = 3, k.coasting_samples = 4, k.contact_switches = 5;
+  const nlohmann::json f = io::kinematicFkJson(k);
+  EXPECT_EQ(f.at("source"), "joints");
+  expected = 1;
+  for (const char* key : {"samples", "slips", "slip_samples", "coasting_samples", "contact_switches"}) {
+    EXPECT_EQ(f.at(key).get<size_t>(), expected++) << key;
+  }
+}
+
+}  // namespace
+}  // namespace legslam
