@@ -210,13 +210,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   j["diagnostics"] = io::estimatorDiagnosticsJson(d);
   j["diagnostics"]["dropped_points"] = stats.dropped_points;
   j["diagnostics"]["dropped_messages"] = stats.dropped_messages;
-  if (!topics.gnss.empty()) {
-    j["gnss"] = {{"fixes", stats.gnss},
-                 {"no_fix", gnss_no_fix},
-                 {"aligned", d.gnss_aligned},
-                 {"factors", d.gnss_factors},
-                 {"rejected_covariance", d.gnss_rejected_covariance}};
-  }
+  if (!topics.gnss.empty()) j["gnss"] = io::gnssJson(d, stats.gnss, gnss_no_fix);
   j["loop_closure"] = io::loopClosureJson(d, estimator.config().loop.enabled);
   if (fk) j["kinematic_fk"] = io::kinematicFkJson(fk->stats());  // FK leg odometry
   std::vector<std::string> warnings = pre_warnings;

@@ -283,6 +283,7 @@ std::string OnlineSlam::writeOutputs(bool final) {
   j["diagnostics"]["scans_lost"] = scans_lost_;
   j["diagnostics"]["dropped_messages"] = dropped_messages_;
   j["diagnostics"]["zero_stamps"] = zero_stamps_;
+  if (!inputs_.topics.gnss.empty()) j["gnss"] = io::gnssJson(d, gnss_, gnss_no_fix_);
   j["loop_closure"] = io::loopClosureJson(d, estimator_.config().loop.enabled);
   if (inputs_.fk) j["kinematic_fk"] = io::kinematicFkJson(inputs_.fk->stats());
   j["warnings"] = feed_.warnings();

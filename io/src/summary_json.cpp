@@ -20,6 +20,14 @@ nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d) {
           {"warnings", d.warnings}};
 }
 
+nlohmann::json gnssJson(const EstimatorDiagnostics& d, size_t fixes, size_t no_fix) {
+  return {{"fixes", fixes},
+          {"no_fix", no_fix},
+          {"aligned", d.gnss_aligned},
+          {"factors", d.gnss_factors},
+          {"rejected_covariance", d.gnss_rejected_covariance}};
+}
+
 nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled) {
   return {{"enabled", enabled},
           {"candidates", d.loop_candidates},

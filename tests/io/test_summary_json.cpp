@@ -25,7 +25,7 @@ TEST(SummaryJson, EstimatorDiagnosticsKeysCarryTheirOwnCounters) {
   EXPECT_EQ(j.size(), std::size(keys) + 2);
 }
 
-TEST(SummaryJson, LoopClosureAndFkCounters) {
+TEST(SummaryJson, LoopClosureGnssAndFkCounters) {
   EstimatorDiagnostics d;
   d.loop_candidates = 1, d.loop_registered = 2, d.loop_closures = 3, d.loop_rejected_fitness = 4;
   d.loop_rejected_gate = 5, d.loop_rejected_ambiguous = 6;
@@ -36,6 +36,13 @@ TEST(SummaryJson, LoopClosureAndFkCounters) {
                           "rejected_ambiguous"}) {
     EXPECT_EQ(l.at(key).get<size_t>(), expected++) << key;
   }
+  d.gnss_aligned = true, d.gnss_factors = 7, d.gnss_rejected_covariance = 8;
+  const nlohmann::json g = io::gnssJson(d, 9, 10);
+  EXPECT_EQ(g.at("fixes").get<size_t>(), 9u);
+  EXPECT_EQ(g.at("no_fix").get<size_t>(), 10u);
+  EXPECT_TRUE(g.at("aligned").get<bool>());
+  EXPECT_EQ(g.at("factors").get<size_t>(), 7u);
+  EXPECT_EQ(g.at("rejected_covariance").get<size_t>(), 8u);
   KinematicOdometryStats k;
   k.samples = 1, k.slips = 2, k.slip_samples = 3, k.coasting_samples = 4, k.contact_switches = 5;
   const nlohmann::json f = io::kinematicFkJson(k);

@@ -14,6 +14,10 @@ namespace legslam::io {
 /// leg_odometry_missing, leg_odometry_resets, leg_steps_without_covariance, kinematic_lane_active, warnings.
 nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d);
 
+/// GNSS (topics.gnss set): fixes received and those without a fix, as the caller counted them; aligned,
+/// factors, rejected_covariance from the estimator.
+nlohmann::json gnssJson(const EstimatorDiagnostics& d, size_t fixes, size_t no_fix);
+
 /// enabled, candidates, registered, accepted, rejected_fitness, rejected_gate, rejected_ambiguous.
 nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled);
 
