@@ -55,6 +55,7 @@ int runSim(const SimOptions& o) {
   for (const std::string& text : o.occlusions) c.occlusions.push_back(parseOcclusion(text));
   if (o.no_errors) c = sim::withoutErrors(c);
   c.gnss.enabled = o.gnss;
+  c.controller_tilt_from_imu = o.controller_imu_tilt;
   const sim::SimResult r = sim::simulate(c, o.out);
   if (!o.quiet) {
     std::printf("legslam sim: world %s seed %llu -> %s\n", o.world.c_str(), o.seed, o.out.c_str());
@@ -64,6 +65,9 @@ int runSim(const SimOptions& o) {
                 "%zu ground truth, %zu gnss\n",
                 r.messages, r.scans, r.lidar_points, r.imu, r.leg_odometry, r.joint_states, r.foot_contacts,
                 r.ground_truth, r.gnss);
+    if (o.controller_imu_tilt)
+      std::printf("  leg odometry levelled by the IMU: attitude tilt roll %.3f deg, pitch %.3f deg\n",
+                  r.controller_tilt_rad.x() * 180.0 / M_PI, r.controller_tilt_rad.y() * 180.0 / M_PI);
     std::printf("  wall %.1f s, real-time factor %.1fx\n", r.wall_s, r.realtime_factor);
   }
   return 0;

@@ -68,6 +68,7 @@ struct SimOptions {
   std::vector<std::string> occlusions;  ///< START:DURATION[:SECTOR_DEG] each
   bool gnss = false;          ///< also write a noisy GNSS topic (/gnss/fix)
   bool no_errors = false;     ///< switch every simulated error source off (ideal sensors)
+  bool controller_imu_tilt = false;  ///< the controller odometry levels with the IMU
   bool lz4 = false;           ///< LZ4-compressed bag chunks
   bool quiet = false;
 };

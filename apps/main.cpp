@@ -140,6 +140,10 @@ int main(int argc, char** argv) {
                     "returns within a SECTOR_DEG-wide sector ahead (default 10); repeatable")
         ->take_all();
     cmd->add_flag("--no-errors", opts->no_errors, "ideal sensors: every simulated error source off");
+    cmd->add_flag("--controller-imu-tilt", opts->controller_imu_tilt,
+                  "the gait controller's leg odometry levels its attitude with the simulated IMU, as a real "
+                  "controller does: the accelerometer's turn-on bias and the IMU mounting error tilt it, and its "
+                  "elevation climbs by that tilt times the distance (default: it knows the true tilt)");
     cmd->add_flag("--gnss", opts->gnss, "also write /gnss/fix (sensor_msgs/NavSatFix, 5 Hz, 0.3 m / 0.6 m noise)");
     cmd->add_flag("--lz4", opts->lz4, "LZ4-compress the bag chunks (~12 % smaller, ~15 % slower)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no summary output");

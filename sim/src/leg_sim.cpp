@@ -117,6 +117,8 @@ LegSimulator::LegSimulator(const LegSimConfig& config, const GaitTrajectory& tra
   require(std::abs(c.scale_error) < 0.5, "scale_error", "|scale_error| < 0.5");
   require(std::abs(c.yaw_rate_bias_deg_s) < 10, "yaw_rate_bias_deg_s", "|bias| < 10 deg/s");
   require(c.step_height_sigma >= 0 && c.step_xy_sigma >= 0 && c.attitude_noise_deg >= 0, "step sigmas", ">= 0");
+  require(c.attitude_bias_rad.allFinite() && c.attitude_bias_rad.cwiseAbs().maxCoeff() < 0.1, "attitude_bias_rad",
+          "finite and below 0.1 rad per axis");
   require(c.slip_rate_per_min >= 0 && c.slip_rate_per_min <= 600, "slip_rate_per_min", "in [0, 600]");
   require(c.slip_magnitude >= 0 && c.slip_magnitude < 0.5, "slip_magnitude", "in [0, 0.5) m");
   require(c.slip_duration_s > 0 && c.slip_duration_s <= 0.5 / f, "slip_duration_s", "in (0, stance duration]");
@@ -305,6 +307,20 @@ JointState LegSimulator::contacts(double t) const {
   return js;
 }
 
+Eigen::Vector2d controllerTiltFromImu(const Eigen::Matrix3d& R_world_base, const Eigen::Matrix3d& R_base_imu_true,
+                                      const Eigen::Matrix3d& R_base_imu_nominal, const Eigen::Vector3d& acc_bias,
+                                      double gravity) {
+  // Specific force at rest points up; the filter believes it is up in the base frame through the nominal mount.
+  const Eigen::Matrix3d R_world_imu = R_world_base * R_base_imu_true;
+  const Eigen::Vector3d f_imu = R_world_imu.transpose() * Eigen::Vector3d(0, 0, gravity) + acc_bias;
+  const Eigen::Vector3d up_believed = (R_base_imu_nominal * f_imu).normalized();
+  const Eigen::Vector3d up_true = R_world_base.transpose() * Eigen::Vector3d::UnitZ();
+  // Believed attitude R E with E = I + [e]x: E^T up_true = up_believed, so e = (up_believed - up_true) x up_true.
+  const Eigen::Vector3d e = (up_believed - up_true).cross(up_true);
+  const Eigen::Vector3d e_base = e - e.dot(up_true) * up_true;  // no yaw part
+  return e_base.head<2>();
+}
+
 LegOdometry LegSimulator::odometry(double t) {
   const LegSimConfig& c = config_;
   const BodyState s = traj_.state(t);
@@ -337,20 +353,25 @@ LegOdometry LegSimulator::odometry(double t) {
     d_local += de.head<2>();
     odom_xy_ += rot2(mid_odom) * d_local;
     odom_yaw_ += dyaw_odom;
+    // The chain measures each displacement through the controller's attitude R * E(bias), so its height
+    // step gains the z of R (e x d_base) (small angles).
+    const Eigen::Vector3d e(c.attitude_bias_rad.x(), c.attitude_bias_rad.y(), 0.0);
+    const Eigen::Matrix3d R_mid = last_true_.R();
+    tilt_z_ += (R_mid * e.cross(R_mid.transpose() * (s.pose.t - last_true_.t))).z();
   }
   last_t_ = t;
   last_true_ = s.pose;
 
   double roll, pitch;
   rollPitchOf(s.pose.R(), roll, pitch);
-  roll += c.attitude_noise_deg * kDeg * normal_(rng_);
-  pitch += c.attitude_noise_deg * kDeg * normal_(rng_);
+  roll += c.attitude_bias_rad.x() + c.attitude_noise_deg * kDeg * normal_(rng_);
+  pitch += c.attitude_bias_rad.y() + c.attitude_noise_deg * kDeg * normal_(rng_);
   const Eigen::Quaterniond q = Eigen::AngleAxisd(odom_yaw_, Eigen::Vector3d::UnitZ()) *
                                Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
                                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
   LegOdometry odo;
   odo.t = t;
-  odo.pose = Pose3(q, Eigen::Vector3d(odom_xy_.x(), odom_xy_.y(), s.pose.t.z() + step_error(t).z()));
+  odo.pose = Pose3(q, Eigen::Vector3d(odom_xy_.x(), odom_xy_.y(), s.pose.t.z() + step_error(t).z() + tilt_z_));
   Eigen::Vector3d v_body = s.pose.R().transpose() * s.velocity;
   v_body.head<2>() *= 1.0 + c.scale_error;
   odo.linear_velocity = v_body;

@@ -204,7 +204,8 @@ std::string describeDefaults() {
     << "  leg odometry: " << fmt(c.leg.rate_hz) << " Hz, scale error " << fmt(c.leg.scale_error * 100)
     << " %, yaw-rate bias " << fmt(c.leg.yaw_rate_bias_deg_s) << " deg/s, per-step height error "
     << fmt(c.leg.step_height_sigma * 1e3) << " mm, per-step xy error " << fmt(c.leg.step_xy_sigma * 1e3)
-    << " mm, slips " << fmt(c.leg.slip_rate_per_min) << "/min\n"
+    << " mm, roll/pitch truth + " << fmt(c.leg.attitude_noise_deg)
+    << " deg noise (--controller-imu-tilt: levelled by the IMU), slips " << fmt(c.leg.slip_rate_per_min) << "/min\n"
     << "  motion: " << fmt(c.motion.cruise_speed) << " m/s trot at " << fmt(c.motion.gait_frequency_hz)
     << " Hz, body height " << fmt(c.motion.body_height) << " m, bounce " << fmt(c.motion.bounce_amplitude * 100)
     << " cm, roll/pitch oscillation " << fmt(c.motion.roll_amplitude_deg) << "/" << fmt(c.motion.pitch_amplitude_deg)
@@ -227,7 +228,13 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
 
   ImuSimulator imu(config.imu, T_base_imu_true, splitmix(config.seed ^ 0x1111));
   const LidarSimulator lidar(config.lidar, splitmix(config.seed ^ 0x2222));
-  LegSimulator legs(config.leg, traj, ground, splitmix(config.seed ^ 0x3333));
+  LegSimConfig leg_config = config.leg;
+  if (config.controller_tilt_from_imu) {
+    const Eigen::Matrix3d R_base_imu_nominal = quaternionFromRpy(ex.imu_rpy).toRotationMatrix();
+    leg_config.attitude_bias_rad = controllerTiltFromImu(traj.state(0.0).pose.R(), T_base_imu_true.R(),
+                                                         R_base_imu_nominal, imu.accBias(), config.imu.gravity);
+  }
+  LegSimulator legs(leg_config, traj, ground, splitmix(config.seed ^ 0x3333));
 
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -384,6 +391,7 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
   result.duration_s = T;
   result.path_length_m = traj.pathLength();
   result.loop_closure_m = (traj.pose(T).t - traj.pose(0.0).t).norm();
+  result.controller_tilt_rad = leg_config.attitude_bias_rad;
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   result.realtime_factor = result.wall_s > 0 ? T / result.wall_s : 0.0;
   return result;

@@ -286,6 +286,51 @@ TEST(LegSim, SlipsMakeTheOdometryOverReport) {
   EXPECT_NEAR(d_odom - d_true, legs.slipCount() * cfg.slip_magnitude, 0.05 * legs.slipCount() * cfg.slip_magnitude);
 }
 
+// The tilt an accelerometer-levelled controller settles to: the IMU's mounting error is taken for the base's
+// own tilt, and a horizontal accelerometer bias b reads as a tilt of b / g.
+TEST(LegSim, ControllerTiltFromImuTakesMountErrorAndBiasForTilt) {
+  const double g = 9.81, a = 0.001;
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d pitched = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d rolled = Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_LT((controllerTiltFromImu(I, pitched, I, Eigen::Vector3d::Zero(), g) - Eigen::Vector2d(0, a)).norm(), 1e-9);
+  EXPECT_LT((controllerTiltFromImu(I, rolled, I, Eigen::Vector3d::Zero(), g) - Eigen::Vector2d(a, 0)).norm(), 1e-9);
+  // A known (nominal) mount is no error, on a slope too.
+  const Eigen::Matrix3d slope_start = Eigen::AngleAxisd(0.05, Eigen::Vector3d(1, 2, 0).normalized()).toRotationMatrix();
+  EXPECT_LT(controllerTiltFromImu(slope_start, pitched, pitched, Eigen::Vector3d::Zero(), g).norm(), 1e-12);
+  // Accelerometer bias along x reads as nose-up (negative pitch), along y as positive roll.
+  const Eigen::Vector3d bias_x(0.02, 0, 0), bias_y(0, 0.02, 0);
+  EXPECT_LT((controllerTiltFromImu(I, I, I, bias_x, g) - Eigen::Vector2d(0, -0.02 / g)).norm(), 1e-7);
+  EXPECT_LT((controllerTiltFromImu(I, I, I, bias_y, g) - Eigen::Vector2d(0.02 / g, 0)).norm(), 1e-7);
+}
+
+// With a pitch error of the controller's attitude, the contact chain climbs (nose down: descends) by the error
+// times the distance walked forward, and the reported pitch carries it.
+TEST(LegSim, AttitudeBiasMakesTheContactChainClimb) {
+  const auto flat = [](double, double) { return 0.0; };
+  const GaitTrajectory traj(ovalLoop(), flat, MotionConfig{}, 0.0);
+  LegSimConfig cfg;
+  cfg.scale_error = cfg.yaw_rate_bias_deg_s = cfg.step_height_sigma = cfg.step_xy_sigma = 0.0;
+  cfg.attitude_noise_deg = 0.0;
+  cfg.attitude_bias_rad = Eigen::Vector2d(0.0, 0.002);
+  LegSimulator legs(cfg, traj, flat, 5);
+  const double dt = 1.0 / cfg.rate_hz;
+  double forward = 0.0, pitch_error = 0.0;
+  LegOdometry o = legs.odometry(0.0);
+  int n = 0;
+  for (double t = dt; t <= traj.duration(); t += dt, ++n) {
+    o = legs.odometry(t);
+    const Pose3 a = traj.pose(t - dt), b = traj.pose(t);
+    forward += (a.R().transpose() * (b.t - a.t)).x();
+    const auto pitchOf = [](const Eigen::Matrix3d& R) { return std::asin(-R(2, 0)); };  // R = Rz Ry Rx
+    pitch_error += pitchOf(o.pose.R()) - pitchOf(b.R());
+  }
+  ASSERT_GT(forward, 90.0);
+  const double dz = o.pose.t.z() - traj.pose(traj.duration()).t.z();
+  EXPECT_NEAR(dz, -0.002 * forward, 0.02 * 0.002 * forward) << "forward " << forward << " m";
+  EXPECT_NEAR(pitch_error / n, 0.002, 1e-4);
+}
+
 TEST(LegSim, BadConfigNamesTheField) {
   const GaitTrajectory traj(ovalLoop(), slope);
   LegSimConfig cfg;

@@ -11,7 +11,10 @@
 //   * elevation follows a contact chain: each new stance foothold's height is the previous one's plus the
 //     true terrain change plus N(0, step_height_sigma), so z random-walks per step, with no gravity-axis
 //     bias; each step's error is ramped in over the stance so z stays continuous;
-//   * roll/pitch come from the controller's attitude filter: truth plus small white noise;
+//   * roll/pitch come from the controller's attitude filter: truth plus small white noise, plus an optional
+//     constant body-fixed tilt (attitude_bias_rad) that the contact chain then sees: a controller levelling
+//     with a real IMU inherits the accelerometer's bias and the IMU's mounting error as such a tilt
+//     (controllerTiltFromImu), and its elevation climbs by that tilt times the distance walked;
 //   * optional slips (default off): a stance foot slides back by slip_magnitude over slip_duration_s and the
 //     odometry, which assumes stance feet fixed, over-reports the displacement by the same amount.
 #include <Eigen/Core>
@@ -65,6 +68,9 @@ struct LegSimConfig {
   double step_height_sigma = 0.004;    ///< m, contact-chain height error per step
   double step_xy_sigma = 0.003;        ///< m, horizontal foothold error per step
   double attitude_noise_deg = 0.05;    ///< white noise on the odometry's roll and pitch
+  /// rad, constant error (roll, pitch) of the controller's attitude about the base's x and y axes; the
+  /// contact chain's height steps are measured through it. Default 0: the controller knows the true tilt.
+  Eigen::Vector2d attitude_bias_rad{Eigen::Vector2d::Zero()};
   // Covariance the odometry publishes (ROS order x y z rx ry rz, diagonal sigmas).
   double cov_sigma_xy = 0.02, cov_sigma_z = 0.01, cov_sigma_rot = 0.01;
   // Slip events (off by default).
@@ -72,6 +78,14 @@ struct LegSimConfig {
   double slip_magnitude = 0.05;        ///< m a slipping stance foot slides back
   double slip_duration_s = 0.2;        ///< s a slip lasts
 };
+
+/// The (roll, pitch) error, rad, of an attitude filter that levels the base with the accelerometer of an IMU
+/// mounted at R_base_imu_true but believed at R_base_imu_nominal, whose accelerometer has the bias acc_bias
+/// (IMU frame, m/s^2), while the base stands at R_world_base: the filter takes the measured specific force for
+/// "up". This is the tilt a gait controller's odometry settles to on a real robot.
+Eigen::Vector2d controllerTiltFromImu(const Eigen::Matrix3d& R_world_base, const Eigen::Matrix3d& R_base_imu_true,
+                                      const Eigen::Matrix3d& R_base_imu_nominal, const Eigen::Vector3d& acc_bias,
+                                      double gravity);
 
 class LegSimulator {
  public:
@@ -129,6 +143,7 @@ class LegSimulator {
   double odom_yaw_ = 0.0;
   Eigen::Vector2d odom_xy_{Eigen::Vector2d::Zero()};
   double last_slip_ = 0.0;
+  double tilt_z_ = 0.0;  // elevation the attitude bias has added to the contact chain so far
 };
 
 }  // namespace legslam::sim

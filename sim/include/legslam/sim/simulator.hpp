@@ -81,6 +81,10 @@ struct SimConfig {
   SimTopics topics;
   GnssSimConfig gnss;
   std::vector<LidarOcclusion> occlusions;  ///< none by default
+  /// The gait controller's odometry levels its attitude with this run's IMU (turn-on accelerometer bias and IMU
+  /// mounting error, as a real controller would) instead of knowing the true tilt: LegSimConfig's
+  /// attitude_bias_rad is set from controllerTiltFromImu at the start pose.
+  bool controller_tilt_from_imu = false;
   bool lz4 = false;                   ///< LZ4 bag chunks: point clouds shrink only ~12 % for ~15 % more CPU
   std::string urdf_path;              ///< robot.urdf path written into config.yaml; empty = "robot.urdf" (DIR/robot.urdf)
 };
@@ -108,6 +112,7 @@ struct SimResult {
   size_t messages = 0;
   size_t lidar_points = 0;
   double loop_closure_m = 0.0;        ///< |p_end - p_start| of the true trajectory
+  Eigen::Vector2d controller_tilt_rad{Eigen::Vector2d::Zero()};  ///< the leg odometry's attitude bias (roll, pitch)
   std::string bag_path, ground_truth_path, config_path;
 };
 
