@@ -205,6 +205,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     fk.contact.break_time = fk.contact.make_time;
     s.getPositive("slip_velocity", fk.slip_velocity);
     s.getNonNegative("tilt_gain", fk.tilt_gain);
+    s.get("start_gyro_bias", fk.start_gyro_bias);
     s.get("estimator_imu_bias", c.robot.estimator_imu_bias);
     s.done();
     if (!c.robot.urdf.empty() && !source.empty()) {
@@ -468,6 +469,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  contact_break_force: " << c.robot.fk.contact.break_force
     << "\n  contact_time: " << c.robot.fk.contact.make_time << "\n  slip_velocity: " << c.robot.fk.slip_velocity
     << "\n  tilt_gain: " << c.robot.fk.tilt_gain
+    << "\n  start_gyro_bias: " << (c.robot.fk.start_gyro_bias ? "true" : "false")
     << "\n  estimator_imu_bias: " << (c.robot.estimator_imu_bias ? "true" : "false") << "\n";
   o << "features:\n  curvature_half_window: " << e.features.curvature_half_window
     << "\n  edge_threshold: " << e.features.edge_threshold << "\n  surf_threshold: " << e.features.surf_threshold

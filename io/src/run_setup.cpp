@@ -30,6 +30,8 @@ RunInputs runInputsFor(const RunConfig& config) {
   KinematicOdometryConfig fk_config = robot.fk;
   fk_config.base_imu = ec.extrinsics.base_imu;
   fk_config.gravity = ec.imu.noise.gravity;
+  // The estimator's bias replaces the standing start's: both removed would take the gyro bias out twice.
+  if (robot.estimator_imu_bias) fk_config.start_gyro_bias = false;
   in.fk.emplace(RobotModel::load(robot.urdf, robot.base_link, robot.foot_links, robot.joint_names), fk_config,
                 robot.contact_flags);
   if (robot.contact_from_effort) {

@@ -362,8 +362,8 @@ TEST(EndToEndOcclusion, ParallelCompletesTheLoopThroughAnOccludedStretch) {
 TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // 100 m factory loop with 12 foot slips per minute, leg odometry from raw joints (kinematic.source joints),
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its
-  // best attitude on a run this short). Measured: max |dz| 0.089 m with slip detection, 0.250 m without
-  // (worse than the baseline's 0.231 m).
+  // best attitude on a run this short). Measured: max |dz| 0.130 m with slip detection, 0.299 m without
+  // (worse than the baseline's 0.232 m); with the FK odometry's own gyro bias (the default) 0.248 / 0.403 m.
   const SimulatedSequence seq("slip", "--world factory --seed 3 --length-m 100 --slip-rate 12");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");

@@ -9,6 +9,7 @@
 #include "legslam/core/kinematic/contact_detector.hpp"
 #include "legslam/core/kinematic/kinematic_odometry.hpp"
 #include "legslam/core/math/so3.hpp"
+#include "legslam/sim/imu_sim.hpp"
 #include "legslam/sim/leg_sim.hpp"
 #include "legslam/sim/motion.hpp"
 
@@ -87,16 +88,18 @@ class SimLegs final : public LegKinematics {
 };
 
 struct WalkResult {
-  double max_error = 0, final_error = 0, path = 0;
+  double max_error = 0, final_error = 0, final_dz = 0, path = 0;
   KinematicOdometryStats stats;
   size_t true_slips = 0;
   int coasting = 0;
   double max_verr = 0;  ///< largest velocity disagreement of an anchoring foot, m/s
 };
 
-/// Walks the oval for `duration` s at 200 Hz: ideal IMU from the trajectory, joints and contact forces from
-/// the leg simulator; returns the FK odometry's position error against the true base.
-WalkResult walk(const sim::LegSimConfig& leg_cfg, double duration, const KinematicOdometryConfig& ko_cfg) {
+/// Walks the oval for `duration` s at 200 Hz: IMU from the trajectory (ideal but for a constant gyro bias),
+/// mounted at ko_cfg.base_imu, joints and contact forces from the leg simulator; returns the FK odometry's
+/// position error against the true base.
+WalkResult walk(const sim::LegSimConfig& leg_cfg, double duration, const KinematicOdometryConfig& ko_cfg,
+                const Eigen::Vector3d& gyro_bias = Eigen::Vector3d::Zero()) {
   const auto flat = [](double, double) { return 0.0; };
   const sim::GaitTrajectory traj(oval(), flat, sim::MotionConfig{}, duration);
   sim::LegSimulator legs(leg_cfg, traj, flat, 7);
@@ -107,10 +110,9 @@ WalkResult walk(const sim::LegSimConfig& leg_cfg, double duration, const Kinemat
   Eigen::Vector3d prev = traj.pose(0.0).t;
   for (double t = 0.0; t <= traj.duration(); t += 0.005) {
     const sim::BodyState s = traj.state(t);
-    ImuSample imu;
+    ImuSample imu = sim::idealImu(s, ko_cfg.base_imu, ko_cfg.gravity.norm());
     imu.t = t;
-    imu.acc = s.pose.R().transpose() * (s.acceleration - ko_cfg.gravity);
-    imu.gyro = s.omega;
+    imu.gyro += gyro_bias;
     odo.addImu(imu);
     const JointState contacts = legs.contacts(t);
     std::vector<FootContact> fc(sim::kLegCount);
@@ -119,6 +121,7 @@ WalkResult walk(const sim::LegSimConfig& leg_cfg, double duration, const Kinemat
     const double e = (step.odometry.pose.t - s.pose.t).norm();
     r.max_error = std::max(r.max_error, e);
     r.final_error = e;
+    r.final_dz = step.odometry.pose.t.z() - s.pose.t.z();
     r.path += (s.pose.t - prev).norm();
     prev = s.pose.t;
     r.coasting += step.coasting;
@@ -138,10 +141,43 @@ TEST(KinematicOdometry, TracksCleanTrotWithoutSlipFlags) {
               r.path, r.max_error, r.final_error, r.stats.contact_switches, r.coasting, r.max_verr);
   EXPECT_GT(r.path, 30.0);
   // Ideal joints and IMU: stance anchoring is exact; what remains is the IMU coasting through each handover
-  // (make_time + settle_time, 30 ms per step) and the attitude filter: measured 2.4 mm over 51 m. 1 cm bound.
+  // (make_time + settle_time, 30 ms per step) and the attitude filter: measured 5.3 mm over 51 m. 1 cm bound.
   EXPECT_LT(r.max_error, 0.01);
   EXPECT_EQ(r.stats.slips, 0u);
   EXPECT_GT(r.stats.contact_switches, 100u);  // the trot did step
+}
+
+// A roll/pitch gyro bias tilts the accelerometer-levelled attitude by about bias / tilt_gain, and the legs
+// then climb; learnt during the standing start (start_gyro_bias) it is removed before the walk.
+TEST(KinematicOdometry, StartGyroBiasRemovesTheTiltClimb) {
+  const Eigen::Vector3d bias(0.003, -0.003, 0.002);  // rad/s, ~1.5 sigma of the simulator's turn-on bias
+  KinematicOdometryConfig learn, no_learning;
+  learn.start_gyro_bias = true;
+  no_learning.start_gyro_bias = false;
+  const WalkResult off = walk(sim::LegSimConfig{}, 60.0, no_learning, bias);
+  const WalkResult on = walk(sim::LegSimConfig{}, 60.0, learn, bias);
+  const WalkResult clean = walk(sim::LegSimConfig{}, 60.0, learn);
+  std::printf("gyro bias: final dz %.4f m without start learning, %.4f m with; xy+z error %.3f / %.3f m\n",
+              off.final_dz, on.final_dz, off.final_error, on.final_error);
+  EXPECT_GT(std::abs(off.final_dz), 0.05);  // the bias does tilt the uncorrected odometry
+  EXPECT_LT(std::abs(on.final_dz), 0.1 * std::abs(off.final_dz));
+  EXPECT_LT(on.final_error, 0.2 * off.final_error);  // the yaw part of the bias is learnt too
+  EXPECT_LT(clean.max_error, 0.01);  // without a bias, the learning changes nothing that matters
+}
+
+// An IMU away from the base origin feels the gait's angular accelerations (alpha x r) and the centripetal
+// w x (w x r); read as tilt, the oscillation rectified into a steady sink (simulated factory loop, 5 cm lever
+// arm: 0.04 m per 100 m). Removed through the configured mount, the lever arm changes nothing.
+TEST(KinematicOdometry, ImuLeverArmDoesNotTiltTheAttitude) {
+  KinematicOdometryConfig offset;
+  offset.base_imu = Pose3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.15, 0.05, 0.2));
+  const WalkResult centred = walk(sim::LegSimConfig{}, 120.0, KinematicOdometryConfig{});
+  const WalkResult r = walk(sim::LegSimConfig{}, 120.0, offset);
+  std::printf("IMU lever arm: final dz %.4f m (at the base origin %.4f m) over %.1f m\n", r.final_dz,
+              centred.final_dz, r.path);
+  EXPECT_GT(r.path, 80.0);
+  EXPECT_LT(std::abs(r.final_dz - centred.final_dz), 0.01);
+  EXPECT_LT(r.max_error, 0.02);
 }
 
 TEST(KinematicOdometry, FlagsInjectedSlipsAndRejectsThem) {

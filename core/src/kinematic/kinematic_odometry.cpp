@@ -13,6 +13,7 @@ KinematicOdometry::KinematicOdometry(const KinematicOdometryConfig& config, size
   if (!(config.slip_velocity > 0)) throw Error("kinematic odometry: slip_velocity must be > 0");
   if (!(config.tilt_gain >= 0)) throw Error("kinematic odometry: tilt_gain must be >= 0");
   if (!(config.full_weight_force > 0)) throw Error("kinematic odometry: full_weight_force must be > 0");
+  if (!(config.start_gyro_bias_margin >= 0)) throw Error("kinematic odometry: start_gyro_bias_margin must be >= 0");
   memory_.reserve(feet);
   for (size_t i = 0; i < feet; ++i) memory_.push_back({ContactDetector(config.contact)});
 }
@@ -43,6 +44,12 @@ void KinematicOdometry::addImu(const ImuSample& s) {
       (gyro_raw - gyro_bias_).norm() < config_.static_gyro) {
     gyro_bias_ += std::min(1.0, (s.t - last_imu_t_) / config_.gyro_bias_time) * (gyro_raw - gyro_bias_);
   }
+  if (config_.start_gyro_bias && static_ && !walked_) {
+    if (start_gyro_.empty() || s.t > start_gyro_.back().t_end)
+      start_gyro_.push_back({s.t + 0.1, Eigen::Vector3d::Zero(), 0});
+    start_gyro_.back().sum += gyro_raw;
+    ++start_gyro_.back().n;
+  }
   const Eigen::Vector3d gyro = gyro_raw - gyro_bias_;
   if (!attitude_ready_) initializeAttitude(acc);
   if (std::isfinite(last_imu_t_) && s.t > last_imu_t_) {
@@ -62,9 +69,18 @@ void KinematicOdometry::addImu(const ImuSample& s) {
     q_world_base_ = (q_world_base_ * so3::expQ(w * dt)).normalized();
     variance_.tail<3>().array() += config_.sigma_rot_per_sqrt_s * config_.sigma_rot_per_sqrt_s * dt;
   }
+  // The specific force at the base origin: the IMU's lever arm r adds alpha x r + w x (w x r). Left in, the
+  // gait's pitch and roll oscillation reads as a tilt oscillation that rectifies into a steady tilt (simulated
+  // factory loop with ideal sensors, IMU 5 cm above the base: the FK lane sank 0.04 m per 100 m; 0.002 with).
+  Eigen::Vector3d acc_origin = acc;
+  const Eigen::Vector3d& r = config_.base_imu.t;
+  if (std::isfinite(last_imu_t_) && s.t > last_imu_t_) {
+    const Eigen::Vector3d alpha = (gyro - omega_base_) / (s.t - last_imu_t_);
+    acc_origin -= alpha.cross(r) + gyro.cross(gyro.cross(r));
+  }
   last_imu_t_ = s.t;
   omega_base_ = gyro;
-  acc_base_ = acc;
+  acc_base_ = acc_origin;
   have_acc_ = true;
 }
 
@@ -153,6 +169,21 @@ KinematicStep KinematicOdometry::addFeet(double t, const std::vector<FootKinemat
   if (!still) static_since_ = std::numeric_limits<double>::quiet_NaN();
   else if (std::isnan(static_since_)) static_since_ = t;
   static_ = still && t - static_since_ >= config_.static_hold_time;
+  if (static_) stood_ = true;
+  if (config_.start_gyro_bias && stood_ && !still && !walked_) {
+    // The first time the robot moves after standing: the mean gyro of the standstill, but for its end.
+    walked_ = true;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    size_t n = 0;
+    for (const GyroBin& b : start_gyro_) {
+      if (b.t_end > t - config_.start_gyro_bias_margin) break;
+      sum += b.sum;
+      n += b.n;
+    }
+    if (n > 0) gyro_bias_ = sum / static_cast<double>(n);
+    start_gyro_.clear();
+    start_gyro_.shrink_to_fit();
+  }
   Eigen::Vector3d disp;
   const Eigen::Vector3d v_before = v_world_;
   if (w_sum > 0) {

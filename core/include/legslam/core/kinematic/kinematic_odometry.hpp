@@ -4,8 +4,10 @@
 // that feed the kinematic lane exactly like the gait controller's odometry would.
 //
 //   * attitude: gyro integration with a small accelerometer tilt correction (complementary filter); the
-//     odom frame is gravity-aligned, yaw starts at 0 (or at setInitialPose); the gyro bias is learnt while
-//     the robot stands still on its stance feet (the body cannot turn then);
+//     odom frame is gravity-aligned, yaw starts at 0 (or at setInitialPose); the gyro bias is the mean gyro of
+//     the standing start (the body cannot turn while all feet stand still); the accelerometer's horizontal
+//     bias and the IMU's mounting error stay in the tilt (no IMU + legs estimator can observe them), and
+//     the contact chain climbs by that tilt times the distance walked;
 //   * position by stance-foot anchoring: a stance foot does not move in the world, so between two samples
 //     the base moves by R_prev * p_foot_prev - R * p_foot (world frame); stance feet are averaged with
 //     contact-quality weights; with no usable stance foot the base coasts on the IMU-predicted velocity;
@@ -32,7 +34,7 @@ namespace legslam {
 
 struct KinematicOdometryConfig {
   ContactDetectorConfig contact;  ///< hysteresis on foot force (or contact flags)
-  Pose3 base_imu;                 ///< T_base_imu (rotation used; the IMU lever arm is neglected)
+  Pose3 base_imu;                 ///< T_base_imu (the lever arm's accelerations are removed)
   Eigen::Vector3d gravity{0.0, 0.0, -9.80665};  ///< world frame, m/s^2
   double tilt_gain = 0.5;         ///< 1/s, accelerometer correction of roll/pitch (0 = gyro only)
   double tilt_accept = 0.15;      ///< the correction is used while | |a| / g - 1 | stays below this
@@ -42,6 +44,13 @@ struct KinematicOdometryConfig {
   double static_foot_velocity = 0.01;  ///< m/s, stance feet slower than this in the base frame mean standing
   double static_gyro = 0.05;      ///< rad/s, and the bias-corrected gyro must stay below this
   double static_hold_time = 0.5;  ///< s, standing must last this long before the bias is learnt
+  /// Take the gyro bias as the mean gyro over the standstill before the robot first walks (the usual standing
+  /// start), leaving out its last start_gyro_bias_margin s: the body starts to move before the feet do. An
+  /// unremoved roll/pitch gyro bias tilts the attitude filter by bias / tilt_gain, and the tilt turns into
+  /// elevation drift (simulated full loops, seeds 1 and 2: mean |dz| of the FK lane 2.95 m without, 1.64 m
+  /// with). A run that never stands still keeps a zero bias.
+  bool start_gyro_bias = true;
+  double start_gyro_bias_margin = 0.5;  ///< s
   double settle_time = 0.02;      ///< s after touchdown before a foot anchors the base
   double slip_velocity = 0.35;    ///< m/s, stance-foot velocity disagreement flagged as a slip
   double velocity_blend_time = 0.2;  ///< s, the IMU-propagated reference velocity follows the legs this slowly
@@ -138,6 +147,13 @@ class KinematicOdometry {
   double static_since_ = std::numeric_limits<double>::quiet_NaN();
   double last_anchor_t_ = -std::numeric_limits<double>::infinity();  ///< last sample with anchoring feet
   bool static_ = false;                                     ///< the last joint sample found the robot standing
+  bool stood_ = false, walked_ = false;  ///< start_gyro_bias: stood still / moved after standing
+  struct GyroBin {
+    double t_end;
+    Eigen::Vector3d sum;
+    size_t n;
+  };
+  std::vector<GyroBin> start_gyro_;  ///< gyro sums of the standing start in 0.1 s bins
   Eigen::Vector3d v_ref_{Eigen::Vector3d::Zero()};        ///< IMU-propagated body velocity, world
   Eigen::Vector3d a_kin_world_{Eigen::Vector3d::Zero()};  ///< filtered body acceleration, world
   Eigen::Vector3d omega_base_{Eigen::Vector3d::Zero()};
