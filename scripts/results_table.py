@@ -51,13 +51,17 @@ lines = ["# legslam results", "",
          "The FK rows replace the gait controller's odometry by legslam's own from the joint states, foot forces",
          "and the URDF (`kinematic.source: joints`); `symmetric` couples the lanes in all six axes and weights",
          "each leg step by the FK odometry's contact-quality covariance (the simulated controller reports a",
-         "constant covariance, so its symmetric row uses the configured step sigmas). On these full loops the",
-         "FK odometry's elevation drifts (its roll/pitch error turns into climb: 0.1 deg is 0.17 m per 100 m)",
-         "and the FK rows lose to the controller's odometry; the simulated controller's odometry has no tilt",
-         "error of its own, so it is the optimistic case. Symmetric fusion with the controller's odometry",
-         "improves dxy and ATE over parallel; with the FK odometry it inherits the FK odometry's yaw drift",
-         "(its gyro bias is left uncorrected by default, `robot.estimator_imu_bias`), so dxy grows. The FK",
-         "elevation on long runs is an open problem (issue 6's note has the measurements).",
+         "constant covariance, so its symmetric row uses the configured step sigmas). Read the FK rows with the",
+         "last row of each table: by default the simulated controller knows the true roll and pitch, which no",
+         "onboard estimator does. A leg odometry's roll/pitch error turns into climb (0.1 deg is 0.17 m per",
+         "100 m), and a controller levelling with the robot's IMU inherits the accelerometer's bias and the IMU's",
+         "mounting error as a tilt (`legslam sim --controller-imu-tilt`; here 0.26 deg roll, 0.19 deg pitch).",
+         "That row is the realistic controller, and the FK odometry beats it; what the FK odometry keeps is",
+         "that same IMU tilt, which neither the IMU nor the legs can observe (an outside reference can: a loop",
+         "closure, GNSS elevation, a calibrated IMU). The FK odometry's gyro bias comes from the standing start",
+         "(`robot.start_gyro_bias`); the row without it shows the gyro's share of the tilt (bias /",
+         "`robot.tilt_gain`), which on seed 1 happens to cancel part of the accelerometer's (seed 2, in",
+         "docs/config.md, does not). Symmetric fusion improves dxy and ATE over parallel with either odometry.",
          ""]
 for world in ("factory", "cocopark"):
     lines += ["## %s" % world, "", head]
@@ -75,11 +79,15 @@ for world in ("factory", "cocopark"):
         lines.append(row(label, s))
     lines.append(row("parallel, FK odometry from raw joints", load(os.path.join(world, "parallel_joints"))))
     lines.append(row("symmetric, FK odometry from raw joints", load(os.path.join(world, "symmetric_joints"))))
+    lines.append(row("parallel, FK odometry without the standing start's gyro bias",
+                     load(os.path.join(world, "parallel_joints_no_start_gyro"))))
     lines.append(row("symmetric, controller odometry", load(os.path.join(world, "symmetric_controller"))))
     lines.append(row("baseline, fixed-boundary window", load(os.path.join(world, "off_fixed_boundary"))))
     lines.append(row("parallel, fixed-boundary window", load(os.path.join(world, "parallel_fixed_boundary"))))
     lines.append(row("baseline, seed 2", load(os.path.join(world, "seed2_off"))))
     lines.append(row("parallel, seed 2", load(os.path.join(world, "seed2_parallel"))))
+    lines.append(row("parallel, controller odometry levelled by the IMU (`sim --controller-imu-tilt`)",
+                     load(os.path.join(world, "parallel_imu_tilt_controller"))))
     lines.append("")
 lines += ["## Sweeps on factory (parallel, world-frame coupling)", "", "Coupling z sigma (other sigmas as default):", "",
           head]
