@@ -376,3 +376,19 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   EXPECT_LT(metric(detect, "max_abs_dz"), metric(off, "max_abs_dz"));
   EXPECT_LT(metric(detect, "dz"), 0.1);
 }
+
+TEST(EndToEndImuTilt, FkOdometryIsAtLeastAsGoodAsAControllerLevelledByTheSameImu) {
+  // 150 m factory loop on which the gait controller's odometry levels its attitude with the robot's IMU
+  // (`sim --controller-imu-tilt`: 0.26 deg roll, 0.19 deg pitch from the accelerometer bias and the IMU
+  // mounting error), as a real controller's does. legslam's own FK odometry from the joints of the same bag
+  // must hold elevation at least as well. Measured max |dz|: FK 0.245 m, controller 0.390 m, baseline 0.564 m
+  // (seeds 2 and 3: 0.305 / 0.405 m and 0.325 / 0.353 m).
+  const SimulatedSequence seq("imu_tilt", "--world factory --seed 1 --length-m 150 --controller-imu-tilt");
+  ASSERT_TRUE(seq.ok());
+  const auto off = seq.run("off", "--mode off");
+  const auto controller = seq.run("controller", "--mode parallel");
+  const auto fk = seq.run("fk", "--mode parallel --set kinematic.source=joints");
+  EXPECT_LE(metric(fk, "max_abs_dz"), metric(controller, "max_abs_dz"));
+  EXPECT_LE(metric(fk, "dz"), metric(controller, "dz"));
+  EXPECT_LT(metric(controller, "max_abs_dz"), metric(off, "max_abs_dz"));
+}
