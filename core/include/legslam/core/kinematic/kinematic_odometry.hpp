@@ -47,7 +47,7 @@ struct KinematicOdometryConfig {
   /// Take the gyro bias as the mean gyro over the standstill before the robot first walks (the usual standing
   /// start), leaving out its last start_gyro_bias_margin s: the body starts to move before the feet do. An
   /// unremoved roll/pitch gyro bias tilts the attitude filter by bias / tilt_gain, and the tilt turns into
-  /// elevation drift (simulated full loops, seeds 1 and 2: mean |dz| of the FK lane 2.95 m without, 1.64 m
+  /// elevation drift (simulated full loops, seeds 1 and 2: mean |dz| of the FK lane 2.90 m without, 1.20 m
   /// with). A run that never stands still keeps a zero bias.
   bool start_gyro_bias = true;
   double start_gyro_bias_margin = 0.5;  ///< s
