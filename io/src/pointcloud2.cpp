@@ -22,27 +22,45 @@ T loadValue(const uint8_t* p, bool swap) {
   return v;
 }
 
-double loadAsDouble(const uint8_t* p, uint8_t datatype, bool swap) {
-  switch (datatype) {
+// Calls fn(k, value) with the field's value, as a double, in the record at each of `records`; the datatype
+// is switched on once per field, not once per point (datatypes are validated before).
+template <class T, class Fn>
+void forEachValueAs(const std::vector<const uint8_t*>& records, uint32_t offset, bool swap, Fn&& fn) {
+  for (size_t k = 0; k < records.size(); ++k) fn(k, static_cast<double>(loadValue<T>(records[k] + offset, swap)));
+}
+
+template <class Fn>
+void forEachValue(const PointFieldDesc& f, const std::vector<const uint8_t*>& records, bool swap, Fn&& fn) {
+  switch (f.datatype) {
     case kPointInt8:
-      return static_cast<double>(static_cast<int8_t>(*p));
+      return forEachValueAs<int8_t>(records, f.offset, swap, fn);
     case kPointUint8:
-      return static_cast<double>(*p);
+      return forEachValueAs<uint8_t>(records, f.offset, swap, fn);
     case kPointInt16:
-      return loadValue<int16_t>(p, swap);
+      return forEachValueAs<int16_t>(records, f.offset, swap, fn);
     case kPointUint16:
-      return loadValue<uint16_t>(p, swap);
+      return forEachValueAs<uint16_t>(records, f.offset, swap, fn);
     case kPointInt32:
-      return loadValue<int32_t>(p, swap);
+      return forEachValueAs<int32_t>(records, f.offset, swap, fn);
     case kPointUint32:
-      return loadValue<uint32_t>(p, swap);
+      return forEachValueAs<uint32_t>(records, f.offset, swap, fn);
     case kPointFloat32:
-      return loadValue<float>(p, swap);
+      return forEachValueAs<float>(records, f.offset, swap, fn);
     case kPointFloat64:
-      return loadValue<double>(p, swap);
+      return forEachValueAs<double>(records, f.offset, swap, fn);
     default:
-      return std::numeric_limits<double>::quiet_NaN();
+      return;
   }
+}
+
+// The smallest of a non-empty vector, over four interleaved chains (a single chain of minsd waits on each).
+double minimum(const std::vector<double>& v) {
+  double m[4] = {v[0], v[0], v[0], v[0]};
+  size_t i = 0;
+  for (; i + 4 <= v.size(); i += 4)
+    for (int j = 0; j < 4; ++j) m[j] = std::min(m[j], v[i + j]);
+  for (; i < v.size(); ++i) m[0] = std::min(m[0], v[i]);
+  return std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
 }
 
 bool isFloatType(uint8_t datatype) { return datatype == kPointFloat32 || datatype == kPointFloat64; }
@@ -190,71 +208,93 @@ Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t*
   Scan scan;
   scan.has_ring = fr != nullptr;
   scan.has_time = ft != nullptr;
-  scan.points.reserve(size_t{width} * height);
-  std::vector<double> abs_times;
-  if (ft) abs_times.reserve(size_t{width} * height);
-
-  // Time interpretation, decided once per cloud (see header): unit scale and absolute/relative.
-  bool time_decided = false;
-  double time_scale = 1.0;
-  bool time_absolute = false;
-
+  const size_t n = size_t{width} * height;
+  scan.points.reserve(n);
+  std::vector<const uint8_t*> records;  // where each kept point's record starts
+  records.reserve(n);
   size_t dropped = 0;
+
+  // x, y, z first: a point without finite coordinates is dropped before its other fields are read. Drivers
+  // almost always write them as float32 in the host's byte order, read here as floats directly.
+  const bool native_float_xyz =
+      !swap && fx.datatype == kPointFloat32 && fy.datatype == kPointFloat32 && fz.datatype == kPointFloat32;
   for (uint32_t row = 0; row < height; ++row) {
     const uint8_t* row_ptr = data + size_t{row} * row_step;
     for (uint32_t col = 0; col < width; ++col) {
       const uint8_t* p = row_ptr + size_t{col} * point_step;
-      const double x = loadAsDouble(p + fx.offset, fx.datatype, swap);
-      const double y = loadAsDouble(p + fy.offset, fy.datatype, swap);
-      const double z = loadAsDouble(p + fz.offset, fz.datatype, swap);
-      if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+      LidarPoint& pt = scan.points.emplace_back();  // written in place: a copy from the stack stalls on x, y, z
+      if (native_float_xyz) {
+        std::memcpy(&pt.x, p + fx.offset, sizeof(float));
+        std::memcpy(&pt.y, p + fy.offset, sizeof(float));
+        std::memcpy(&pt.z, p + fz.offset, sizeof(float));
+      } else {  // float64 values beyond the float range become infinite here, and are dropped
+        pt.x = static_cast<float>(fx.datatype == kPointFloat32 ? loadValue<float>(p + fx.offset, swap)
+                                                               : loadValue<double>(p + fx.offset, swap));
+        pt.y = static_cast<float>(fy.datatype == kPointFloat32 ? loadValue<float>(p + fy.offset, swap)
+                                                               : loadValue<double>(p + fy.offset, swap));
+        pt.z = static_cast<float>(fz.datatype == kPointFloat32 ? loadValue<float>(p + fz.offset, swap)
+                                                               : loadValue<double>(p + fz.offset, swap));
+      }
+      if (!std::isfinite(pt.x) || !std::isfinite(pt.y) || !std::isfinite(pt.z)) {
+        scan.points.pop_back();
         ++dropped;
         continue;
       }
-      LidarPoint pt;
-      pt.x = static_cast<float>(x);
-      pt.y = static_cast<float>(y);
-      pt.z = static_cast<float>(z);
-      if (!std::isfinite(pt.x) || !std::isfinite(pt.y) ||
-          !std::isfinite(pt.z)) {  // float64 beyond float range
-        ++dropped;
-        continue;
-      }
-      if (fi) {
-        const double v = loadAsDouble(p + fi->offset, fi->datatype, swap);
-        pt.intensity = std::isfinite(v) ? static_cast<float>(v) : 0.0f;
-      }
-      if (fr) {
-        const double v = loadAsDouble(p + fr->offset, fr->datatype, swap);
-        pt.ring = std::isfinite(v) ? static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0)) : 0;
-      }
-      if (ft) {
-        const double raw = loadAsDouble(p + ft->offset, ft->datatype, swap);
-        if (!std::isfinite(raw)) {
-          ++dropped;
-          continue;
-        }
-        if (!time_decided) {
-          time_decided = true;
-          const bool float_type = isFloatType(ft->datatype);
-          time_scale = float_type ? 1.0 : 1e-9;
-          if (float_type && std::abs(raw) > 1e12) time_scale = 1e-9;  // float nanoseconds (Livox)
-          time_absolute = roles.time_kind == PointTimeKind::kAbsoluteSeconds ||
-                          roles.time_kind == PointTimeKind::kAbsoluteNanoseconds ||
-                          std::abs(raw * time_scale) > 1e6;  // epoch seconds in a "relative" field
-        }
-        const double t = raw * time_scale;
-        abs_times.push_back(time_absolute ? t : header_stamp + t);
-      }
-      scan.points.push_back(pt);
+      records.push_back(p);
     }
   }
-
+  std::vector<LidarPoint>& pts = scan.points;
+  if (fi) {
+    forEachValue(*fi, records, swap, [&pts](size_t k, double v) {
+      pts[k].intensity = std::isfinite(v) ? static_cast<float>(v) : 0.0f;
+    });
+  }
+  if (fr) {
+    forEachValue(*fr, records, swap, [&pts](size_t k, double v) {
+      pts[k].ring = std::isfinite(v) ? static_cast<uint16_t>(std::clamp(v, 0.0, 65535.0)) : 0;
+    });
+  }
   scan.stamp = header_stamp;
-  if (ft && !abs_times.empty()) {
-    scan.stamp = *std::min_element(abs_times.begin(), abs_times.end());
-    for (size_t i = 0; i < scan.points.size(); ++i)
-      scan.points[i].time = static_cast<float>(abs_times[i] - scan.stamp);
+  if (ft) {
+    // The time's unit and whether it is absolute are decided on the first kept point (see the header).
+    std::vector<double> abs_times(pts.size());
+    std::vector<uint8_t> time_finite(pts.size(), 1);
+    bool time_decided = false, time_absolute = false;
+    double time_scale = 1.0;
+    size_t no_time = 0;
+    forEachValue(*ft, records, swap, [&](size_t k, double raw) {
+      if (!std::isfinite(raw)) {
+        time_finite[k] = 0;
+        ++no_time;
+        return;
+      }
+      if (!time_decided) {
+        time_decided = true;
+        const bool float_type = isFloatType(ft->datatype);
+        time_scale = float_type ? 1.0 : 1e-9;
+        if (float_type && std::abs(raw) > 1e12) time_scale = 1e-9;  // float nanoseconds (Livox)
+        time_absolute = roles.time_kind == PointTimeKind::kAbsoluteSeconds ||
+                        roles.time_kind == PointTimeKind::kAbsoluteNanoseconds ||
+                        std::abs(raw * time_scale) > 1e6;  // epoch seconds in a "relative" field
+      }
+      const double t = raw * time_scale;
+      abs_times[k] = time_absolute ? t : header_stamp + t;
+    });
+    if (no_time > 0) {  // drop the points without a time, keeping the order
+      size_t kept = 0;
+      for (size_t k = 0; k < pts.size(); ++k) {
+        if (!time_finite[k]) continue;
+        pts[kept] = pts[k];
+        abs_times[kept++] = abs_times[k];
+      }
+      pts.resize(kept);
+      abs_times.resize(kept);
+      dropped += no_time;
+    }
+    if (!pts.empty()) {
+      scan.stamp = minimum(abs_times);
+      for (size_t k = 0; k < pts.size(); ++k) pts[k].time = static_cast<float>(abs_times[k] - scan.stamp);
+    }
   }
   if (dropped_points) *dropped_points = dropped;
   return scan;
