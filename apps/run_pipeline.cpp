@@ -103,18 +103,9 @@ nlohmann::json runPipeline(const RunRequest& req) {
     topics.ground_truth.clear();
   }
 
-  // Leg odometry is optional: a configured topic that the bag lacks leaves the baseline running.
-  std::vector<std::string> pre_warnings;
-  if (!topics.leg_odometry.empty()) {
-    const io::BagSummary summary = io::summarizeBag(req.bag);
-    const bool present = std::any_of(summary.topics.begin(), summary.topics.end(),
-                                     [&](const io::TopicSummary& t) { return t.name == topics.leg_odometry; });
-    if (!present) {
-      pre_warnings.push_back(req.bag + ": leg-odometry topic '" + topics.leg_odometry +
-                             "' is not in the bag: running without the kinematic lane");
-      topics.leg_odometry.clear();
-    }
-  }
+  // Leg odometry is optional: a configured topic that the bag lacks leaves the baseline running (the bag
+  // reader skips it and says so in stats.missing_optional).
+  topics.leg_odometry_optional = true;
 
   Trajectory gt_from_bag;
   Progress progress(req.quiet, req.label.empty() ? "run" : req.label);
@@ -213,7 +204,9 @@ nlohmann::json runPipeline(const RunRequest& req) {
   if (!topics.gnss.empty()) j["gnss"] = io::gnssJson(d, stats.gnss, gnss_no_fix);
   j["loop_closure"] = io::loopClosureJson(d, estimator.config().loop.enabled);
   if (fk) j["kinematic_fk"] = io::kinematicFkJson(fk->stats());  // FK leg odometry
-  std::vector<std::string> warnings = pre_warnings;
+  std::vector<std::string> warnings;
+  for (const std::string& t : stats.missing_optional)
+    warnings.push_back(req.bag + ": leg-odometry topic '" + t + "' is not in the bag: running without the kinematic lane");
   warnings.insert(warnings.end(), stats.warnings.begin(), stats.warnings.end());
   for (const std::string& w : feed.warnings()) warnings.push_back(w);
   if (ec_cfg.kinematic.mode != FusionMode::kOff && !d.kinematic_lane_active) {

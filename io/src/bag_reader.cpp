@@ -91,12 +91,18 @@ struct OpenedBag {
   std::map<std::string, std::string> topic_types;  // bag topic name -> datatype
   std::map<std::string, std::string> topic_md5;
 
-  // Returns the bag's spelling of `topic` (leading '/' optional); throws when absent.
-  std::string resolve(const std::string& topic, const std::string& role) const {
+  // The bag's spelling of `topic` (leading '/' optional); empty when absent.
+  std::string find(const std::string& topic) const {
     for (const auto& [name, type] : topic_types)
       if (name == topic) return name;
     for (const auto& [name, type] : topic_types)
       if (stripSlash(name) == stripSlash(topic)) return name;
+    return {};
+  }
+
+  // find(), but throws when absent.
+  std::string resolve(const std::string& topic, const std::string& role) const {
+    if (std::string name = find(topic); !name.empty()) return name;
     std::string available;
     for (const auto& [name, type] : topic_types) available += (available.empty() ? "" : ", ") + name;
     throw Error("bag file '" + path + "': " + role + " topic '" + topic + "' is not in the bag (topics: " +
@@ -291,15 +297,19 @@ BagReadStats readBag(const std::string& path, const BagTopics& topics, const Mea
                                                             {Role::kFootContacts, &topics.foot_contacts},
                                                             {Role::kGroundTruth, &topics.ground_truth},
                                                             {Role::kGnss, &topics.gnss}};
+  BagReadStats stats;
   std::map<std::string, std::vector<Role>> roles_of_topic;  // one topic may serve several roles
   for (const auto& [role, name] : configured) {
     if (name->empty()) continue;
+    if (role == Role::kLegOdometry && topics.leg_odometry_optional && ob.find(*name).empty()) {
+      stats.missing_optional.push_back(*name);
+      continue;
+    }
     const std::string resolved = ob.resolve(*name, roleName(role));
     checkType(ob, resolved, role);
     roles_of_topic[resolved].push_back(role);
   }
 
-  BagReadStats stats;
   ReadContext ctx{ob, stats, {}, false};
   if (roles_of_topic.empty()) return stats;
   std::set<std::string> wanted;

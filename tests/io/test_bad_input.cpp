@@ -156,6 +156,25 @@ TEST(BadInput, ConfiguredTopicNotInBag) {
   EXPECT_HAS(m2, kRosExample);
 }
 
+TEST(BadInput, OptionalLegOdometryTopicMayBeAbsentButNotMistyped) {
+  BagTopics topics;
+  topics.ground_truth = "groundtruth";
+  topics.leg_odometry = "/leg_odom";
+  topics.leg_odometry_optional = true;
+  size_t poses = 0;
+  MeasurementSink sink;
+  sink.on_ground_truth = [&](const StampedPose&) { ++poses; };
+  const BagReadStats stats = readBag(kRosExample, topics, sink);
+  EXPECT_EQ(stats.missing_optional, std::vector<std::string>{"/leg_odom"});
+  EXPECT_EQ(stats.leg_odometry, 0u);
+  EXPECT_GT(poses, 0u);
+  // Present (the leading '/' does not matter) but of another type: still an error.
+  topics.leg_odometry = "/groundtruth";
+  const std::string m = errorOf([&] { readBag(kRosExample, topics, MeasurementSink{}); });
+  EXPECT_HAS(m, "geometry_msgs/PoseStamped");
+  EXPECT_HAS(m, "nav_msgs/Odometry");
+}
+
 TEST(BadInput, TopicWithWrongType) {
   BagTopics topics;
   topics.imu = "groundtruth";

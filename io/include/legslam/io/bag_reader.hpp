@@ -33,6 +33,9 @@ namespace legslam::io {
 /// Topic name per role; an empty name means the role is not read.
 struct BagTopics {
   std::string lidar, imu, leg_odometry, joint_states, foot_contacts, ground_truth, gnss;
+  /// A leg_odometry topic absent from the bag is skipped with a warning (BagReadStats::missing_optional)
+  /// instead of being an error: the run goes on as the baseline.
+  bool leg_odometry_optional = false;
 };
 
 /// Callbacks receiving measurements in bag (receive) time order; unset callbacks are skipped.
@@ -56,11 +59,13 @@ struct BagReadStats {
   double first_time = 0, last_time = 0;  ///< smallest / largest measurement time delivered (0 if none)
   bool stopped_early = false;            ///< on_progress returned false
   std::vector<std::string> warnings;     ///< one line per kind of problem and topic
+  std::vector<std::string> missing_optional;  ///< optional topics configured but absent (BagTopics)
 };
 
 /// Delivers the configured topics' messages in bag time order as typed measurements. Throws legslam::Error
 /// (message names file and topic) for: missing file, not a bag, truncated/corrupt bag, a configured non-empty
-/// topic absent from the bag, a topic whose type is not one of the accepted types for that role.
+/// topic absent from the bag (unless optional, see BagTopics), a topic whose type is not one of the accepted
+/// types for that role.
 BagReadStats readBag(const std::string& path, const BagTopics& topics, const MeasurementSink& sink);
 
 /// readBag with the reading and decoding on a second thread (at most queue_items messages ahead) and the sink
