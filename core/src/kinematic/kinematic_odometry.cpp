@@ -52,6 +52,10 @@ void KinematicOdometry::addImu(const ImuSample& s) {
   }
   const Eigen::Vector3d gyro = gyro_raw - gyro_bias_;
   if (!attitude_ready_) initializeAttitude(acc);
+  // The specific force at the base origin: the IMU's lever arm r adds alpha x r + w x (w x r). Left in, the
+  // gait's pitch and roll oscillation reads as a tilt oscillation that rectifies into a steady tilt (simulated
+  // factory loop with ideal sensors, IMU 5 cm above the base: the FK lane sank 0.04 m per 100 m; 0.002 with).
+  Eigen::Vector3d acc_origin = acc;
   if (std::isfinite(last_imu_t_) && s.t > last_imu_t_) {
     const double dt = s.t - last_imu_t_;
     Eigen::Vector3d w = omega_base_;
@@ -68,14 +72,8 @@ void KinematicOdometry::addImu(const ImuSample& s) {
     if (have_acc_) v_ref_ += (q_world_base_ * acc_base_ + config_.gravity) * dt;
     q_world_base_ = (q_world_base_ * so3::expQ(w * dt)).normalized();
     variance_.tail<3>().array() += config_.sigma_rot_per_sqrt_s * config_.sigma_rot_per_sqrt_s * dt;
-  }
-  // The specific force at the base origin: the IMU's lever arm r adds alpha x r + w x (w x r). Left in, the
-  // gait's pitch and roll oscillation reads as a tilt oscillation that rectifies into a steady tilt (simulated
-  // factory loop with ideal sensors, IMU 5 cm above the base: the FK lane sank 0.04 m per 100 m; 0.002 with).
-  Eigen::Vector3d acc_origin = acc;
-  const Eigen::Vector3d& r = config_.base_imu.t;
-  if (std::isfinite(last_imu_t_) && s.t > last_imu_t_) {
-    const Eigen::Vector3d alpha = (gyro - omega_base_) / (s.t - last_imu_t_);
+    const Eigen::Vector3d& r = config_.base_imu.t;
+    const Eigen::Vector3d alpha = (gyro - omega_base_) / dt;
     acc_origin -= alpha.cross(r) + gyro.cross(gyro.cross(r));
   }
   last_imu_t_ = s.t;
