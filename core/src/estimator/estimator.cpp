@@ -97,6 +97,7 @@ struct Estimator::Impl {
   Pose3 T_base_imu, T_imu_base, T_base_lidar, T_lidar_base, T_imu_lidar;
 
   std::deque<Scan> pending;
+  std::deque<double> pending_end;  // each pending scan's sweep end (stamp + sweepDuration), found once
   std::vector<Keyframe> keyframes;
   std::vector<ScanRecord> scans;
   std::vector<ScanResult> results;
@@ -121,19 +122,23 @@ struct Estimator::Impl {
   int aligned_segment = -1;
   EstimatorDiagnostics diag;
 
+  // The latest point time (over four interleaved chains: one chain of maxss waits on each step).
   static double sweepDuration(const Scan& s) {
-    float m = 0.f;
-    for (const LidarPoint& p : s.points) m = std::max(m, p.time);
-    return m;
+    float m[4] = {0.f, 0.f, 0.f, 0.f};
+    const size_t n = s.points.size();
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4)
+      for (size_t j = 0; j < 4; ++j) m[j] = std::max(m[j], s.points[i + j].time);
+    for (; i < n; ++i) m[0] = std::max(m[0], s.points[i].time);
+    return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
   }
-
-  bool imuCovers(const Scan& s) const { return imu.newestTime() >= s.stamp + sweepDuration(s); }
 
   std::vector<ScanResult> drain(bool force) {
     std::vector<ScanResult> out;
-    while (!pending.empty() && (force || imuCovers(pending.front()))) {
+    while (!pending.empty() && (force || imu.newestTime() >= pending_end.front())) {
       Scan s = std::move(pending.front());
       pending.pop_front();
+      pending_end.pop_front();
       if (auto r = process(std::move(s))) out.push_back(*r);
     }
     return out;
@@ -603,6 +608,7 @@ void Estimator::addGnss(const GnssPosition& fix) {
 }
 
 std::vector<ScanResult> Estimator::addScan(const Scan& scan) {
+  impl_->pending_end.push_back(scan.stamp + Impl::sweepDuration(scan));  // while the caller's scan is in cache
   impl_->pending.push_back(scan);
   impl_->diag.max_pending_scans = std::max(impl_->diag.max_pending_scans, impl_->pending.size());
   return impl_->drain(false);
