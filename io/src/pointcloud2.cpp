@@ -218,6 +218,12 @@ Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t*
   // almost always write them as float32 in the host's byte order, read here as floats directly.
   const bool native_float_xyz =
       !swap && fx.datatype == kPointFloat32 && fy.datatype == kPointFloat32 && fz.datatype == kPointFloat32;
+  // Any other layout: float32 or float64 (checked above) in either byte order. float64 values beyond the float
+  // range become infinite here, and the point is dropped.
+  const auto coordinate = [swap](const uint8_t* record, const PointFieldDesc& f) {
+    return static_cast<float>(f.datatype == kPointFloat32 ? loadValue<float>(record + f.offset, swap)
+                                                          : loadValue<double>(record + f.offset, swap));
+  };
   for (uint32_t row = 0; row < height; ++row) {
     const uint8_t* row_ptr = data + size_t{row} * row_step;
     for (uint32_t col = 0; col < width; ++col) {
@@ -227,13 +233,10 @@ Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t*
         std::memcpy(&pt.x, p + fx.offset, sizeof(float));
         std::memcpy(&pt.y, p + fy.offset, sizeof(float));
         std::memcpy(&pt.z, p + fz.offset, sizeof(float));
-      } else {  // float64 values beyond the float range become infinite here, and are dropped
-        pt.x = static_cast<float>(fx.datatype == kPointFloat32 ? loadValue<float>(p + fx.offset, swap)
-                                                               : loadValue<double>(p + fx.offset, swap));
-        pt.y = static_cast<float>(fy.datatype == kPointFloat32 ? loadValue<float>(p + fy.offset, swap)
-                                                               : loadValue<double>(p + fy.offset, swap));
-        pt.z = static_cast<float>(fz.datatype == kPointFloat32 ? loadValue<float>(p + fz.offset, swap)
-                                                               : loadValue<double>(p + fz.offset, swap));
+      } else {
+        pt.x = coordinate(p, fx);
+        pt.y = coordinate(p, fy);
+        pt.z = coordinate(p, fz);
       }
       if (!std::isfinite(pt.x) || !std::isfinite(pt.y) || !std::isfinite(pt.z)) {
         scan.points.pop_back();
@@ -257,14 +260,14 @@ Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t*
   scan.stamp = header_stamp;
   if (ft) {
     // The time's unit and whether it is absolute are decided on the first kept point (see the header).
+    // NaN marks a point without a finite time (a finite raw time always gives a finite absolute one).
     std::vector<double> abs_times(pts.size());
-    std::vector<uint8_t> time_finite(pts.size(), 1);
     bool time_decided = false, time_absolute = false;
     double time_scale = 1.0;
     size_t no_time = 0;
     forEachValue(*ft, records, swap, [&](size_t k, double raw) {
       if (!std::isfinite(raw)) {
-        time_finite[k] = 0;
+        abs_times[k] = std::numeric_limits<double>::quiet_NaN();
         ++no_time;
         return;
       }
@@ -283,7 +286,7 @@ Scan decodePointCloud2(const std::vector<PointFieldDesc>& fields, const uint8_t*
     if (no_time > 0) {  // drop the points without a time, keeping the order
       size_t kept = 0;
       for (size_t k = 0; k < pts.size(); ++k) {
-        if (!time_finite[k]) continue;
+        if (std::isnan(abs_times[k])) continue;
         pts[kept] = pts[k];
         abs_times[kept++] = abs_times[k];
       }
