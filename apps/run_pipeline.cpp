@@ -115,7 +115,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   io::EstimatorFeed feed(estimator, req.config, inputs);
   sink.on_imu = [&](const ImuSample& s) { feed.addImu(s); };
   sink.on_leg_odometry = [&](const LegOdometry& o) { feed.addLegOdometry(o); };
-  sink.on_scan = [&](const Scan& s) { feed.addScan(s); };
+  sink.on_scan = [&](Scan&& s) { feed.addScan(std::move(s)); };
   sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
   io::EnuConverter enu;  // GNSS: the first valid fix is the ENU origin
   size_t gnss_no_fix = 0;

@@ -135,7 +135,7 @@ void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     return;
   }
   ++scans_;
-  publish(feed_.addScan(scan));
+  publish(feed_.addScan(std::move(scan)));
 }
 
 void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {

@@ -76,7 +76,7 @@ BagReadStats readBagAhead(const std::string& path, const BagTopics& topics, cons
   std::exception_ptr reader_error;
   // The reader's sink only queues; the real sink runs below, on this thread.
   MeasurementSink producer;
-  if (sink.on_scan) producer.on_scan = [&](const Scan& s) { queue.push(s); };
+  if (sink.on_scan) producer.on_scan = [&](Scan&& s) { queue.push(std::move(s)); };
   if (sink.on_imu) producer.on_imu = [&](const ImuSample& s) { queue.push(s); };
   if (sink.on_leg_odometry) producer.on_leg_odometry = [&](const LegOdometry& o) { queue.push(o); };
   if (sink.on_joint_state) producer.on_joint_state = [&](const JointState& j) { queue.push(j); };
@@ -106,7 +106,7 @@ BagReadStats readBagAhead(const std::string& path, const BagTopics& topics, cons
       std::visit(
           [&](auto& v) {
             using T = std::decay_t<decltype(v)>;
-            if constexpr (std::is_same_v<T, Scan>) sink.on_scan(v);
+            if constexpr (std::is_same_v<T, Scan>) sink.on_scan(std::move(v));
             else if constexpr (std::is_same_v<T, ImuSample>) sink.on_imu(v);
             else if constexpr (std::is_same_v<T, LegOdometry>) sink.on_leg_odometry(v);
             else if constexpr (std::is_same_v<T, JointState>) sink.on_joint_state(v);

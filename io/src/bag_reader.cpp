@@ -342,7 +342,7 @@ BagReadStats readBag(const std::string& path, const BagTopics& topics, const Mea
             ++stats.scans;
             ctx.noteTime(scan.stamp);
             in_callback = true;
-            if (sink.on_scan) sink.on_scan(scan);
+            if (sink.on_scan) sink.on_scan(std::move(scan));
             break;
           }
           case Role::kImu: {

@@ -42,10 +42,10 @@ void EstimatorFeed::addFootContacts(const JointState& contacts) {
   if (inputs_.fk) inputs_.fk->addFootContacts(contacts);
 }
 
-void EstimatorFeed::deliverScan(const Scan& scan, std::vector<ScanResult>* out) {
+void EstimatorFeed::deliverScan(Scan&& scan, std::vector<ScanResult>* out) {
   if (first_scan_ < 0) first_scan_ = scan.stamp;
   last_scan_ = scan.stamp;
-  std::vector<ScanResult> r = estimator_.addScan(scan);
+  std::vector<ScanResult> r = estimator_.addScan(std::move(scan));
   out->insert(out->end(), r.begin(), r.end());
   // FK attitude from the estimator's bias-corrected IMU (robot.estimator_imu_bias, off by default: the
   // estimator's biases are not independent of the LiDAR lane's tilt, and feeding them made the FK
@@ -53,9 +53,10 @@ void EstimatorFeed::deliverScan(const Scan& scan, std::vector<ScanResult>* out) 
   if (inputs_.fk && fk_imu_bias_) inputs_.fk->setImuBias(estimator_.currentBias());
 }
 
-std::vector<ScanResult> EstimatorFeed::addScan(const Scan& scan) {
+std::vector<ScanResult> EstimatorFeed::addScan(Scan scan) {
   std::vector<ScanResult> out;
-  scan_jumps_.push(scan, scan.stamp, [&](const Scan& s) { deliverScan(s, &out); });
+  const double stamp = scan.stamp;
+  scan_jumps_.push(std::move(scan), stamp, [&](Scan&& s) { deliverScan(std::move(s), &out); });
   return out;
 }
 
@@ -63,7 +64,7 @@ std::vector<ScanResult> EstimatorFeed::flush() {
   std::vector<ScanResult> out;
   imu_jumps_.flush([this](const ImuSample& s) { deliverImu(s); });
   leg_jumps_.flush([this](const LegOdometry& o) { estimator_.addLegOdometry(o); });
-  scan_jumps_.flush([&](const Scan& s) { deliverScan(s, &out); });
+  scan_jumps_.flush([&](Scan&& s) { deliverScan(std::move(s), &out); });
   imu_units_.finish();
   return out;
 }

@@ -607,9 +607,9 @@ void Estimator::addGnss(const GnssPosition& fix) {
   impl_->gnss.push_back(fix);
 }
 
-std::vector<ScanResult> Estimator::addScan(const Scan& scan) {
-  impl_->pending_end.push_back(scan.stamp + Impl::sweepDuration(scan));  // while the caller's scan is in cache
-  impl_->pending.push_back(scan);
+std::vector<ScanResult> Estimator::addScan(Scan scan) {
+  impl_->pending_end.push_back(scan.stamp + Impl::sweepDuration(scan));  // while the scan is in cache
+  impl_->pending.push_back(std::move(scan));
   impl_->diag.max_pending_scans = std::max(impl_->diag.max_pending_scans, impl_->pending.size());
   return impl_->drain(false);
 }

@@ -40,7 +40,7 @@ struct BagTopics {
 
 /// Callbacks receiving measurements in bag (receive) time order; unset callbacks are skipped.
 struct MeasurementSink {
-  std::function<void(const Scan&)> on_scan;
+  std::function<void(Scan&&)> on_scan;  ///< the scan is the sink's to keep (moved out of the reader)
   std::function<void(const ImuSample&)> on_imu;
   std::function<void(const LegOdometry&)> on_leg_odometry;
   std::function<void(const JointState&)> on_joint_state;  ///< joint_states topic

@@ -23,7 +23,8 @@ class EstimatorFeed {
   void addJointState(const JointState& joints);     ///< FK only: becomes leg odometry
   void addFootContacts(const JointState& contacts); ///< FK only
   /// The scans the estimator processed because of this one (zero, one or several: scans wait for the IMU).
-  std::vector<ScanResult> addScan(const Scan& scan);
+  /// By value, as Estimator::addScan: a moved-in scan reaches the estimator's queue without a copy.
+  std::vector<ScanResult> addScan(Scan scan);
 
   /// End of data: what the guards hold is delivered, the IMU checks conclude (may throw like addImu). Call
   /// before Estimator::finish().
@@ -36,7 +37,7 @@ class EstimatorFeed {
 
  private:
   void deliverImu(const ImuSample& sample);
-  void deliverScan(const Scan& scan, std::vector<ScanResult>* out);
+  void deliverScan(Scan&& scan, std::vector<ScanResult>* out);
 
   Estimator& estimator_;
   RunInputs& inputs_;

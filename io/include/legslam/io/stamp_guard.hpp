@@ -21,12 +21,13 @@ class StampJumpGuard {
   explicit StampJumpGuard(std::string topic, double max_jump_s = 1.0)
       : topic_(std::move(topic)), max_jump_(max_jump_s) {}
 
-  /// Passes `m` (stamp t) on to deliver(m), now or after the next push (see above).
+  /// Passes `m` (stamp t) on to deliver(m), now or after the next push (see above). m is moved on (deliver
+  /// receives an rvalue), so a large message such as a scan is not copied on its way.
   template <typename Deliver>
-  void push(const Message& m, double t, Deliver&& deliver) {
+  void push(Message m, double t, Deliver&& deliver) {
     if (held_) {
       if (t >= held_t_) {
-        deliver(*held_);
+        deliver(std::move(*held_));
         last_t_ = held_t_;
       } else {
         ++dropped_;
@@ -35,11 +36,11 @@ class StampJumpGuard {
       held_.reset();
     }
     if (has_last_ && t > last_t_ + max_jump_) {
-      held_ = m;
+      held_ = std::move(m);
       held_t_ = t;
       return;
     }
-    deliver(m);
+    deliver(std::move(m));
     if (!has_last_ || t > last_t_) last_t_ = t;
     has_last_ = true;
   }
@@ -47,7 +48,7 @@ class StampJumpGuard {
   /// End of data: a message still held is delivered (nothing later contradicts it).
   template <typename Deliver>
   void flush(Deliver&& deliver) {
-    if (held_) deliver(*held_);
+    if (held_) deliver(std::move(*held_));
     held_.reset();
   }
 

@@ -75,7 +75,9 @@ class Estimator {
   /// IMU bias of the newest keyframe (zero before the first one).
   ImuBias currentBias() const;
   /// Queues a scan; it is processed once the IMU covers its sweep. Returns the results of scans processed now.
-  std::vector<ScanResult> addScan(const Scan& scan);
+  /// Taken by value: pass std::move(scan) when the caller is done with it, and the queue keeps its points
+  /// without a copy.
+  std::vector<ScanResult> addScan(Scan scan);
   /// Processes queued scans and runs the final whole-graph optimization. Call once at the end.
   std::vector<ScanResult> finish();
 
