@@ -125,6 +125,12 @@ const PlaneSurfel& LocalMap::planeSurfel(uint32_t i) const {
   return c.surfels[i];
 }
 
+void LocalMap::prefetchPlaneSurfel(uint32_t i) const {
+  if (!surfels_ || i >= surfels_->surfels.size()) return;
+  __builtin_prefetch(&surfels_->surfels[i]);
+  __builtin_prefetch(&surfels_->state[i]);
+}
+
 void LocalMap::computePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit) {
   usePlaneSurfels(knn, max_neighbor_dist, fit);
   for (uint32_t i = 0; i < planes_.size(); ++i) planeSurfel(i);

@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "legslam/core/lidar/voxel_grid.hpp"
@@ -163,30 +164,54 @@ class Associator {
     return true;
   }
 
-  bool plane(const Eigen::Vector3f& pf, Correspondence* out, NeighbourMemo* memo, uint32_t* slots) const {
+  bool surfelsUsed() const { return cfg_.use_map_surfels && map_.hasPlaneSurfels(); }
+
+  // A plane feature matched through map surfels, in two halves so that a caller can search many features
+  // first and read their surfels after (planeSurfelNear prefetches each surfel it finds).
+  struct SurfelQuery {
+    Eigen::Vector3d p, q;    // feature in the sensor and the world frame
+    uint32_t nearest = 0;    // nearest map plane point
+    bool found = false;      // one lies within the search radius
+  };
+  void planeSurfelNear(const Eigen::Vector3f& pf, SurfelQuery* sq, NeighbourMemo* memo, uint32_t* slots) const {
+    sq->p = pf.cast<double>();
+    sq->q = R_ * sq->p + t_;
+    Neighbors nb;
+    const auto search = [this](const Eigen::Vector3f& x, int k, Neighbors* m, float r2) { map_.knnPlanes(x, k, m, r2); };
+    nearestWithMemo(search, map_.planes(), sq->q.cast<float>(), 1, max_sq_, &nb, memo, slots);
+    sq->found = nb.count >= 1 && nb.sq_dist[0] <= max_sq_;
+    if (!sq->found) return;
+    sq->nearest = nb.index[0];
+    map_.prefetchPlaneSurfel(sq->nearest);
+  }
+  bool planeFromSurfel(const SurfelQuery& sq, Correspondence* out) const {
+    if (!sq.found) return false;
+    const PlaneSurfel& s = map_.planeSurfel(sq.nearest);
+    if (!s.valid) return false;
+    return planeCheck(sq.p, sq.q, s.centroid.cast<double>(), s.normal.cast<double>(), out);
+  }
+
+  // A plane feature matched without surfels: a plane fitted to its k nearest map points (LIO-SAM's way).
+  bool planeByFit(const Eigen::Vector3f& pf, Correspondence* out, NeighbourMemo* memo, uint32_t* slots) const {
     const Eigen::Vector3d p = pf.cast<double>();
     const Eigen::Vector3d q = R_ * p + t_;
     Neighbors nb;
     Eigen::Vector3d c, n;
     const auto search = [this](const Eigen::Vector3f& x, int k, Neighbors* m, float r2) { map_.knnPlanes(x, k, m, r2); };
-    if (cfg_.use_map_surfels && map_.hasPlaneSurfels()) {
-      nearestWithMemo(search, map_.planes(), q.cast<float>(), 1, max_sq_, &nb, memo, slots);
-      if (nb.count < 1 || nb.sq_dist[0] > max_sq_) return false;
-      const PlaneSurfel& s = map_.planeSurfel(nb.index[0]);
-      if (!s.valid) return false;
-      c = s.centroid.cast<double>();
-      n = s.normal.cast<double>();
-    } else {
-      nearestWithMemo(search, map_.planes(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
-      if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
-      if (!fitPlane(map_.planes(), nb, cfg_.plane_fit, &c, &n)) return false;
-    }
+    nearestWithMemo(search, map_.planes(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
+    if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
+    if (!fitPlane(map_.planes(), nb, cfg_.plane_fit, &c, &n)) return false;
+    return planeCheck(p, q, c, n, out);
+  }
+
+ private:
+  bool planeCheck(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& c,
+                  const Eigen::Vector3d& n, Correspondence* out) const {
     if (std::abs(n.dot(q - c)) > cfg_.max_residual) return false;
     *out = {p, c, n, false};
     return true;
   }
 
- private:
   const LocalMap& map_;
   const MatcherConfig& cfg_;
   Eigen::Matrix3d R_;
@@ -203,19 +228,41 @@ std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& 
   const size_t ne = assoc.edgesUsable() ? scan.edges.size() : 0;
   const size_t np = assoc.planesUsable() ? scan.planes.size() : 0;
   const size_t ns = scan.edges.size();  // memo slots: edges first, then planes (fixed whatever is usable)
-  auto one = [&](size_t i, Correspondence* c) {
-    const size_t slot = i < ne ? i : ns + (i - ne);
-    NeighbourMemo* memo = memory ? &memory->memo[slot] : nullptr;
-    uint32_t* slots = memory ? &memory->slots[slot * static_cast<size_t>(memory->k)] : nullptr;
-    return i < ne ? assoc.edge(scan.edges[i], c, memo, slots) : assoc.plane(scan.planes[i - ne], c, memo, slots);
+  const auto memo_of = [&](size_t i) { return memory ? &memory->memo[i < ne ? i : ns + (i - ne)] : nullptr; };
+  const auto slots_of = [&](size_t i) {
+    return memory ? &memory->slots[(i < ne ? i : ns + (i - ne)) * static_cast<size_t>(memory->k)] : nullptr;
+  };
+  // Features [begin, end) in order, emit(i, matched, correspondence) for each. With surfels, a block's plane
+  // features are searched first and their surfels read after, so that each surfel's load (prefetched when its
+  // map point is found) overlaps the other searches instead of stalling the feature that found it. The result
+  // is the same as one feature at a time: searches do not read surfels, and a surfel's value does not depend
+  // on when it is fitted.
+  const bool two_phase = assoc.surfelsUsed();
+  const auto run = [&](size_t begin, size_t end, auto&& emit) {
+    constexpr size_t kBlock = 32;
+    std::array<Associator::SurfelQuery, kBlock> queries;
+    Correspondence c;
+    for (size_t b = begin; b < end; b += kBlock) {
+      const size_t e = std::min(end, b + kBlock);
+      if (two_phase) {
+        for (size_t i = std::max(b, ne); i < e; ++i)
+          assoc.planeSurfelNear(scan.planes[i - ne], &queries[i - b], memo_of(i), slots_of(i));
+      }
+      for (size_t i = b; i < e; ++i) {
+        bool ok;
+        if (i < ne) ok = assoc.edge(scan.edges[i], &c, memo_of(i), slots_of(i));
+        else if (two_phase) ok = assoc.planeFromSurfel(queries[i - b], &c);
+        else ok = assoc.planeByFit(scan.planes[i - ne], &c, memo_of(i), slots_of(i));
+        emit(i, ok, c);
+      }
+    }
   };
   std::vector<Correspondence> out;
   if (cfg.threads <= 1) {
     out.reserve(ne + np);
-    Correspondence c;
-    for (size_t i = 0; i < ne + np; ++i) {
-      if (one(i, &c)) out.push_back(c);
-    }
+    run(0, ne + np, [&](size_t, bool ok, const Correspondence& c) {
+      if (ok) out.push_back(c);
+    });
     return out;
   }
   // Each feature writes its own slot, then the valid slots are compacted in order: deterministic.
@@ -224,7 +271,10 @@ std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& 
   tbb::task_arena arena(cfg.threads);
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, ne + np, 256), [&](const tbb::blocked_range<size_t>& r) {
-      for (size_t i = r.begin(); i < r.end(); ++i) valid[i] = one(i, &slots[i]);
+      run(r.begin(), r.end(), [&](size_t i, bool ok, const Correspondence& c) {
+        valid[i] = ok;
+        if (ok) slots[i] = c;
+      });
     });
   });
   out.reserve(ne + np);

@@ -82,6 +82,9 @@ class LocalMap {
   /// The surfel of plane point i, fitted now if it was not yet. Thread-safe; its value does not depend on
   /// when or in which order surfels are asked for.
   const PlaneSurfel& planeSurfel(uint32_t i) const;
+  /// Asks the CPU to load plane point i's surfel and its fitted state into cache, ahead of planeSurfel(i):
+  /// the matcher looks up surfels of scattered map points, and each lookup otherwise waits for memory.
+  void prefetchPlaneSurfel(uint32_t i) const;
   /// usePlaneSurfels, then every surfel fitted at once (benchmarks; the values are the lazy ones).
   void computePlaneSurfels(int knn, double max_neighbor_dist, const PlaneFitConfig& fit);
   /// Surfels fitted since the last build().
