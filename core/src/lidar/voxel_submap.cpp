@@ -1,70 +1,85 @@
 #include "legslam/core/lidar/voxel_submap.hpp"
 
+#include <algorithm>
+
 namespace legslam {
 
 VoxelSubmap::VoxelSubmap(double leaf) : inv_leaf_(static_cast<float>(1.0 / leaf)) {}
 
-void VoxelSubmap::accumulate(const std::vector<Eigen::Vector3f>& points, const Pose3& T, int sign) {
-  const Eigen::Matrix3f R = T.R().cast<float>();
-  const Eigen::Vector3f t = T.t.cast<float>();
-  for (const Eigen::Vector3f& local : points) {
-    const Eigen::Vector3f p = R * local + t;  // the same float operations on add and remove: the same voxel
+void VoxelSubmap::insert(const std::vector<Eigen::Vector3f>& points, Member* member) {
+  const Eigen::Matrix3f R = member->pose.R().cast<float>();
+  const Eigen::Vector3f t = member->pose.t.cast<float>();
+  member->voxel_of.assign(points.size(), kNoVoxel);
+  for (size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3f p = R * points[i] + t;  // the same float operations as in takeOut
     if (!p.allFinite()) continue;
     const uint64_t key = voxelKey(p, inv_leaf_);
-    if (sign > 0) {
-      auto [it, inserted] = slot_of_.try_emplace(key, 0u);
-      if (inserted) {
-        if (free_slots_.empty()) {
-          it.value() = static_cast<uint32_t>(voxels_.size());
-          voxels_.emplace_back();
-        } else {
-          it.value() = free_slots_.back();
-          free_slots_.pop_back();
-        }
-      }
-      Voxel& v = voxels_[it->second];
-      v.sum += p.cast<double>();
-      ++v.count;
-    } else {
-      const auto it = slot_of_.find(key);
-      if (it == slot_of_.end()) continue;  // cannot happen for points that were added
-      Voxel& v = voxels_[it->second];
-      if (--v.count == 0) {
-        v.sum.setZero();
-        free_slots_.push_back(it->second);
-        slot_of_.erase(it);
+    auto [it, inserted] = slot_of_.try_emplace(key, 0u);
+    if (inserted) {
+      if (free_slots_.empty()) {
+        it.value() = static_cast<uint32_t>(voxels_.size());
+        voxels_.emplace_back();
       } else {
-        v.sum -= p.cast<double>();
+        it.value() = free_slots_.back();
+        free_slots_.pop_back();
       }
+      voxels_[it->second].key = key;
+    }
+    Voxel& v = voxels_[it->second];
+    v.sum += p.cast<double>();
+    ++v.count;
+    member->voxel_of[i] = it->second;
+  }
+}
+
+void VoxelSubmap::takeOut(const std::vector<Eigen::Vector3f>& points, const Member& member) {
+  const Eigen::Matrix3f R = member.pose.R().cast<float>();
+  const Eigen::Vector3f t = member.pose.t.cast<float>();
+  constexpr size_t kAhead = 8;  // the voxels are scattered in memory: each is asked for a few points early
+  const size_t n = std::min(points.size(), member.voxel_of.size());
+  for (size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n && member.voxel_of[i + kAhead] != kNoVoxel)
+      __builtin_prefetch(&voxels_[member.voxel_of[i + kAhead]]);
+    const uint32_t slot = member.voxel_of[i];
+    if (slot == kNoVoxel) continue;
+    Voxel& v = voxels_[slot];
+    if (--v.count == 0) {
+      v.sum.setZero();
+      free_slots_.push_back(slot);
+      slot_of_.erase(v.key);
+    } else {
+      const Eigen::Vector3f p = R * points[i] + t;  // as in insert: the same bits are taken out
+      v.sum -= p.cast<double>();
     }
   }
 }
 
 void VoxelSubmap::add(int id, const std::vector<Eigen::Vector3f>& points, const Pose3& T) {
   if (contains(id)) remove(id, points);
-  pose_of_[id] = T;
-  accumulate(points, T, +1);
+  Member& m = members_[id];
+  m.pose = T;
+  insert(points, &m);
 }
 
 void VoxelSubmap::remove(int id, const std::vector<Eigen::Vector3f>& points) {
-  const auto it = pose_of_.find(id);
-  if (it == pose_of_.end()) return;
-  accumulate(points, it->second, -1);
-  pose_of_.erase(it);
+  const auto it = members_.find(id);
+  if (it == members_.end()) return;
+  takeOut(points, it->second);
+  members_.erase(it);
 }
 
 void VoxelSubmap::move(int id, const std::vector<Eigen::Vector3f>& points, const Pose3& T) {
-  const auto it = pose_of_.find(id);
-  if (it == pose_of_.end()) return add(id, points, T);
-  accumulate(points, it->second, -1);
-  it->second = T;
-  accumulate(points, T, +1);
+  const auto it = members_.find(id);
+  if (it == members_.end()) return add(id, points, T);
+  takeOut(points, it->second);
+  it->second.pose = T;
+  insert(points, &it->second);
 }
 
 std::vector<int> VoxelSubmap::memberIds() const {
   std::vector<int> ids;
-  ids.reserve(pose_of_.size());
-  for (const auto& [id, pose] : pose_of_) ids.push_back(id);
+  ids.reserve(members_.size());
+  for (const auto& [id, member] : members_) ids.push_back(id);
   return ids;
 }
 

@@ -23,9 +23,9 @@ class VoxelSubmap {
   void remove(int id, const std::vector<Eigen::Vector3f>& points);
   /// Re-places a member at a new pose (remove + add).
   void move(int id, const std::vector<Eigen::Vector3f>& points, const Pose3& T);
-  bool contains(int id) const { return pose_of_.count(id) > 0; }
+  bool contains(int id) const { return members_.count(id) > 0; }
   /// The pose member `id` was placed at.
-  const Pose3& poseOf(int id) const { return pose_of_.at(id); }
+  const Pose3& poseOf(int id) const { return members_.at(id).pose; }
   /// Member ids, ascending.
   std::vector<int> memberIds() const;
 
@@ -37,11 +37,20 @@ class VoxelSubmap {
   struct Voxel {
     Eigen::Vector3d sum{Eigen::Vector3d::Zero()};
     uint32_t count = 0;
+    uint64_t key = 0;  ///< its key in slot_of_
   };
-  void accumulate(const std::vector<Eigen::Vector3f>& points, const Pose3& T, int sign);
+  /// A member: its pose, and the voxel (index into voxels_) each of its points went to, so that taking it out
+  /// needs no hash lookups (kNoVoxel for a point that was not finite in the world frame).
+  struct Member {
+    Pose3 pose;
+    std::vector<uint32_t> voxel_of;
+  };
+  static constexpr uint32_t kNoVoxel = UINT32_MAX;
+  void insert(const std::vector<Eigen::Vector3f>& points, Member* member);
+  void takeOut(const std::vector<Eigen::Vector3f>& points, const Member& member);
 
   float inv_leaf_;
-  std::map<int, Pose3> pose_of_;  ///< the members and the poses they are placed at
+  std::map<int, Member> members_;  ///< the members, the poses they are placed at and their points' voxels
   tsl::robin_map<uint64_t, uint32_t, VoxelKeyHash> slot_of_;  ///< voxel key -> index into voxels_
   std::vector<Voxel> voxels_;
   std::vector<uint32_t> free_slots_;  ///< emptied voxels_ entries, reused by new voxels
