@@ -77,6 +77,41 @@ TEST(VoxelSubmap, FollowsAddsMovesAndRemovesLikeTheBatchDownsample) {
   EXPECT_EQ(map.voxelCount(), 0u);
 }
 
+// The smoother's window moves its keyframes by millimetres at every update: most points stay in their voxel
+// (which the submap reuses without a hash lookup), a few cross into a neighbour, some voxels empty and their
+// slots are reused by others. Checked against the batch after every step, with a keyframe joining and one
+// leaving in between.
+TEST(VoxelSubmap, SmallRepeatedMovesStayEqualToTheBatch) {
+  const double leaf = 0.4;
+  std::vector<std::vector<Eigen::Vector3f>> clouds;
+  for (unsigned s = 10; s < 14; ++s) clouds.push_back(cloud(s));
+  VoxelSubmap map(leaf);
+  std::map<int, Pose3> members;
+  for (int id = 0; id < 3; ++id) {
+    members[id] = pose(0.05 * id, 0.7 * id, 0.2 * id);
+    map.add(id, clouds[id], members[id]);
+  }
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> mm(-0.004, 0.004);
+  for (int step = 0; step < 12; ++step) {
+    for (auto& [id, T] : members) {
+      T = Pose3(T.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.1 * mm(rng), Eigen::Vector3d::UnitZ())),
+                T.t + Eigen::Vector3d(mm(rng), mm(rng), mm(rng)));
+      map.move(id, clouds[id], T);
+    }
+    if (step == 4) {
+      members[3] = pose(-0.1, -0.5, 0.3);
+      map.add(3, clouds[3], members[3]);
+    }
+    if (step == 8) {
+      map.remove(0, clouds[0]);
+      members.erase(0);
+    }
+    SCOPED_TRACE(step);
+    expectSameCentroids(map.centroids(), batch(clouds, members, leaf));
+  }
+}
+
 TEST(VoxelSubmap, SameCallsSameOrder) {
   const auto a = cloud(1), b = cloud(2);
   auto run = [&] {

@@ -6,14 +6,33 @@ namespace legslam {
 
 VoxelSubmap::VoxelSubmap(double leaf) : inv_leaf_(static_cast<float>(1.0 / leaf)) {}
 
-void VoxelSubmap::insert(const std::vector<Eigen::Vector3f>& points, Member* member) {
+void VoxelSubmap::insert(const std::vector<Eigen::Vector3f>& points, Member* member, bool hinted) {
   const Eigen::Matrix3f R = member->pose.R().cast<float>();
   const Eigen::Vector3f t = member->pose.t.cast<float>();
-  member->voxel_of.assign(points.size(), kNoVoxel);
+  std::vector<uint32_t>& voxel_of = member->voxel_of;
+  // hinted: voxel_of still holds where the points were before a move. A live voxel with the point's key is
+  // the one slot_of_ would give (a voxel is live, count > 0, exactly while its key maps to it), and a small
+  // move leaves most points in their voxel: those skip the hash lookup.
+  if (!hinted || voxel_of.size() != points.size()) {
+    hinted = false;
+    voxel_of.assign(points.size(), kNoVoxel);
+  }
+  constexpr size_t kAhead = 8;
   for (size_t i = 0; i < points.size(); ++i) {
+    if (hinted && i + kAhead < points.size() && voxel_of[i + kAhead] != kNoVoxel)
+      __builtin_prefetch(&voxels_[voxel_of[i + kAhead]]);
+    const uint32_t before = voxel_of[i];
+    voxel_of[i] = kNoVoxel;
     const Eigen::Vector3f p = R * points[i] + t;  // the same float operations as in takeOut
     if (!p.allFinite()) continue;
     const uint64_t key = voxelKey(p, inv_leaf_);
+    if (before != kNoVoxel && voxels_[before].count > 0 && voxels_[before].key == key) {
+      Voxel& v = voxels_[before];
+      v.sum += p.cast<double>();
+      ++v.count;
+      voxel_of[i] = before;
+      continue;
+    }
     auto [it, inserted] = slot_of_.try_emplace(key, 0u);
     if (inserted) {
       if (free_slots_.empty()) {
@@ -28,7 +47,7 @@ void VoxelSubmap::insert(const std::vector<Eigen::Vector3f>& points, Member* mem
     Voxel& v = voxels_[it->second];
     v.sum += p.cast<double>();
     ++v.count;
-    member->voxel_of[i] = it->second;
+    voxel_of[i] = it->second;
   }
 }
 
@@ -58,7 +77,7 @@ void VoxelSubmap::add(int id, const std::vector<Eigen::Vector3f>& points, const 
   if (contains(id)) remove(id, points);
   Member& m = members_[id];
   m.pose = T;
-  insert(points, &m);
+  insert(points, &m, false);
 }
 
 void VoxelSubmap::remove(int id, const std::vector<Eigen::Vector3f>& points) {
@@ -73,7 +92,7 @@ void VoxelSubmap::move(int id, const std::vector<Eigen::Vector3f>& points, const
   if (it == members_.end()) return add(id, points, T);
   takeOut(points, it->second);
   it->second.pose = T;
-  insert(points, &it->second);
+  insert(points, &it->second, true);
 }
 
 std::vector<int> VoxelSubmap::memberIds() const {

@@ -46,7 +46,7 @@ class VoxelSubmap {
     std::vector<uint32_t> voxel_of;
   };
   static constexpr uint32_t kNoVoxel = UINT32_MAX;
-  void insert(const std::vector<Eigen::Vector3f>& points, Member* member);
+  void insert(const std::vector<Eigen::Vector3f>& points, Member* member, bool hinted);
   void takeOut(const std::vector<Eigen::Vector3f>& points, const Member& member);
 
   float inv_leaf_;
