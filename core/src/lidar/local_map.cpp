@@ -127,7 +127,10 @@ const PlaneSurfel& LocalMap::planeSurfel(uint32_t i) const {
 
 void LocalMap::prefetchPlaneSurfel(uint32_t i) const {
   if (!surfels_ || i >= surfels_->surfels.size()) return;
-  __builtin_prefetch(&surfels_->surfels[i]);
+  // A surfel (28 bytes) may straddle two cache lines: its first and last byte are asked for.
+  const char* s = reinterpret_cast<const char*>(&surfels_->surfels[i]);
+  __builtin_prefetch(s);
+  __builtin_prefetch(s + sizeof(PlaneSurfel) - 1);
   __builtin_prefetch(&surfels_->state[i]);
 }
 

@@ -10,11 +10,13 @@
 namespace legslam {
 
 /// k nearest neighbours of a query: indices into the map's point array and squared distances, nearest first.
+/// Only the first `count` entries hold values: the arrays are left uninitialised, a search fills what it finds
+/// (zeroing 128 bytes for every query showed in the matcher's profile).
 struct Neighbors {
   static constexpr int kMax = 16;
   int count = 0;
-  std::array<uint32_t, kMax> index{};
-  std::array<float, kMax> sq_dist{};
+  std::array<uint32_t, kMax> index;
+  std::array<float, kMax> sq_dist;
 };
 
 /// A kd-tree over a fixed set of points.
