@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "legslam/core/error.hpp"
+#include "legslam/core/math/fold.hpp"
 
 namespace legslam::io {
 namespace {
@@ -53,14 +54,10 @@ void forEachValue(const PointFieldDesc& f, const std::vector<const uint8_t*>& re
   }
 }
 
-// The smallest of a non-empty vector, over four interleaved chains (a single chain of minsd waits on each).
+// The smallest of a non-empty vector.
 double minimum(const std::vector<double>& v) {
-  double m[4] = {v[0], v[0], v[0], v[0]};
-  size_t i = 0;
-  for (; i + 4 <= v.size(); i += 4)
-    for (int j = 0; j < 4; ++j) m[j] = std::min(m[j], v[i + j]);
-  for (; i < v.size(); ++i) m[0] = std::min(m[0], v[i]);
-  return std::min(std::min(m[0], m[1]), std::min(m[2], m[3]));
+  return fold4(
+      v.size(), v[0], [&](size_t i) { return v[i]; }, [](double a, double b) { return std::min(a, b); });
 }
 
 bool isFloatType(uint8_t datatype) { return datatype == kPointFloat32 || datatype == kPointFloat64; }

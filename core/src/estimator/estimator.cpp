@@ -14,6 +14,7 @@
 #include "legslam/core/lidar/local_map.hpp"
 #include "legslam/core/lidar/voxel_submap.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
+#include "legslam/core/math/fold.hpp"
 
 namespace legslam {
 
@@ -122,15 +123,11 @@ struct Estimator::Impl {
   int aligned_segment = -1;
   EstimatorDiagnostics diag;
 
-  // The latest point time (over four interleaved chains: one chain of maxss waits on each step).
+  // The latest point time.
   static double sweepDuration(const Scan& s) {
-    float m[4] = {0.f, 0.f, 0.f, 0.f};
-    const size_t n = s.points.size();
-    size_t i = 0;
-    for (; i + 4 <= n; i += 4)
-      for (size_t j = 0; j < 4; ++j) m[j] = std::max(m[j], s.points[i + j].time);
-    for (; i < n; ++i) m[0] = std::max(m[0], s.points[i].time);
-    return std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+    return fold4(
+        s.points.size(), 0.f, [&](size_t i) { return s.points[i].time; },
+        [](float a, float b) { return std::max(a, b); });
   }
 
   std::vector<ScanResult> drain(bool force) {

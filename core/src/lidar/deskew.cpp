@@ -2,17 +2,21 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <vector>
+
+#include "legslam/core/math/fold.hpp"
 
 namespace legslam {
 
 void deskewScan(Scan& scan, const std::function<Pose3(double dt)>& T_ref_at, const DeskewConfig& config) {
   if (!scan.has_time || scan.points.empty() || !T_ref_at) return;
-  float t_min = scan.points.front().time, t_max = t_min;
-  for (const auto& p : scan.points) {
-    t_min = std::min(t_min, p.time);
-    t_max = std::max(t_max, p.time);
-  }
+  using Span = std::pair<float, float>;  // earliest and latest point time
+  const float t0 = scan.points.front().time;
+  const auto [t_min, t_max] = fold4(
+      scan.points.size(), Span{t0, t0},
+      [&](size_t i) { return Span{scan.points[i].time, scan.points[i].time}; },
+      [](const Span& a, const Span& b) { return Span{std::min(a.first, b.first), std::max(a.second, b.second)}; });
   const double span = double(t_max) - double(t_min);
   const double spacing = config.knot_spacing > 0 ? config.knot_spacing : 0.01;
   const int intervals = std::max(1, static_cast<int>(std::ceil(span / spacing)));
