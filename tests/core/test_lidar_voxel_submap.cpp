@@ -48,17 +48,29 @@ void expectSameCentroids(const std::vector<Eigen::Vector3f>& got, const std::vec
   for (size_t i = 0; i < a.size(); ++i) EXPECT_LT((a[i] - b[i]).norm(), 1e-5f) << i;
 }
 
-TEST(VoxelSubmap, FollowsAddsMovesAndRemovesLikeTheBatchDownsample) {
-  const double leaf = 0.4;
+// Keyframe clouds cloud(first_seed), cloud(first_seed + 1), ...; the first `joined` of them added to the
+// submap at the poses pose_of(id), which `members` keeps as the batch's reference.
+struct SubmapFixture {
+  double leaf = 0.4;
   std::vector<std::vector<Eigen::Vector3f>> clouds;
-  for (unsigned s = 0; s < 6; ++s) clouds.push_back(cloud(s));
-  VoxelSubmap map(leaf);
+  VoxelSubmap map{leaf};
   std::map<int, Pose3> members;
-  for (int id = 0; id < 4; ++id) {
-    members[id] = pose(0.1 * id, 1.5 * id, -0.5 * id);
-    map.add(id, clouds[id], members[id]);
+
+  template <class PoseOf>
+  SubmapFixture(unsigned first_seed, int count, int joined, PoseOf pose_of) {
+    for (int i = 0; i < count; ++i) clouds.push_back(cloud(first_seed + static_cast<unsigned>(i)));
+    for (int id = 0; id < joined; ++id) {
+      members[id] = pose_of(id);
+      map.add(id, clouds[id], members[id]);
+    }
   }
-  expectSameCentroids(map.centroids(), batch(clouds, members, leaf));
+  void expectBatch() const { expectSameCentroids(map.centroids(), batch(clouds, members, leaf)); }
+};
+
+TEST(VoxelSubmap, FollowsAddsMovesAndRemovesLikeTheBatchDownsample) {
+  SubmapFixture f(0, 6, 4, [](int id) { return pose(0.1 * id, 1.5 * id, -0.5 * id); });
+  auto& [leaf, clouds, map, members] = f;
+  f.expectBatch();
   EXPECT_EQ(map.memberIds(), (std::vector<int>{0, 1, 2, 3}));
 
   members[2] = pose(0.25, 3.1, -0.9);  // the smoother moved it
@@ -67,7 +79,7 @@ TEST(VoxelSubmap, FollowsAddsMovesAndRemovesLikeTheBatchDownsample) {
   members.erase(0);
   members[5] = pose(-0.4, -2, 2);
   map.add(5, clouds[5], members[5]);
-  expectSameCentroids(map.centroids(), batch(clouds, members, leaf));
+  f.expectBatch();
   EXPECT_TRUE(map.contains(5));
   EXPECT_FALSE(map.contains(0));
   EXPECT_EQ(map.poseOf(2).t, members[2].t);
@@ -82,15 +94,8 @@ TEST(VoxelSubmap, FollowsAddsMovesAndRemovesLikeTheBatchDownsample) {
 // slots are reused by others. Checked against the batch after every step, with a keyframe joining and one
 // leaving in between.
 TEST(VoxelSubmap, SmallRepeatedMovesStayEqualToTheBatch) {
-  const double leaf = 0.4;
-  std::vector<std::vector<Eigen::Vector3f>> clouds;
-  for (unsigned s = 10; s < 14; ++s) clouds.push_back(cloud(s));
-  VoxelSubmap map(leaf);
-  std::map<int, Pose3> members;
-  for (int id = 0; id < 3; ++id) {
-    members[id] = pose(0.05 * id, 0.7 * id, 0.2 * id);
-    map.add(id, clouds[id], members[id]);
-  }
+  SubmapFixture f(10, 4, 3, [](int id) { return pose(0.05 * id, 0.7 * id, 0.2 * id); });
+  auto& [leaf, clouds, map, members] = f;
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> mm(-0.004, 0.004);
   for (int step = 0; step < 12; ++step) {
@@ -108,7 +113,7 @@ TEST(VoxelSubmap, SmallRepeatedMovesStayEqualToTheBatch) {
       members.erase(0);
     }
     SCOPED_TRACE(step);
-    expectSameCentroids(map.centroids(), batch(clouds, members, leaf));
+    f.expectBatch();
   }
 }
 

@@ -131,6 +131,13 @@ void nearestWithMemo(const Search& search, const std::vector<Eigen::Vector3f>& p
 // Neighbour search for single features at pose T: the LOAM / LIO-SAM line and plane tests on the k nearest
 // map points. Thread-safe (const map; each feature writes only its own memo).
 class Associator {
+  // The map's searches as nearestWithMemo calls them (defined first: their return types are deduced).
+  auto edgeSearch() const {
+    return [this](const Eigen::Vector3f& x, int k, Neighbors* n, float r2) { map_.knnEdges(x, k, n, r2); };
+  }
+  auto planeSearch() const {
+    return [this](const Eigen::Vector3f& x, int k, Neighbors* n, float r2) { map_.knnPlanes(x, k, n, r2); };
+  }
  public:
   Associator(const LocalMap& map, const Pose3& T, const MatcherConfig& cfg)
       : map_(map),
@@ -147,8 +154,7 @@ class Associator {
     const Eigen::Vector3d p = pf.cast<double>();
     const Eigen::Vector3d q = R_ * p + t_;
     Neighbors nb;
-    const auto search = [this](const Eigen::Vector3f& x, int k, Neighbors* n, float r2) { map_.knnEdges(x, k, n, r2); };
-    nearestWithMemo(search, map_.edges(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
+    nearestWithMemo(edgeSearch(), map_.edges(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
     if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
     Eigen::Vector3d mean;
     Eigen::Matrix3d cov;
@@ -177,8 +183,7 @@ class Associator {
     sq->p = pf.cast<double>();
     sq->q = R_ * sq->p + t_;
     Neighbors nb;
-    const auto search = [this](const Eigen::Vector3f& x, int k, Neighbors* m, float r2) { map_.knnPlanes(x, k, m, r2); };
-    nearestWithMemo(search, map_.planes(), sq->q.cast<float>(), 1, max_sq_, &nb, memo, slots);
+    nearestWithMemo(planeSearch(), map_.planes(), sq->q.cast<float>(), 1, max_sq_, &nb, memo, slots);
     sq->found = nb.count >= 1 && nb.sq_dist[0] <= max_sq_;
     if (!sq->found) return;
     sq->nearest = nb.index[0];
@@ -197,8 +202,7 @@ class Associator {
     const Eigen::Vector3d q = R_ * p + t_;
     Neighbors nb;
     Eigen::Vector3d c, n;
-    const auto search = [this](const Eigen::Vector3f& x, int k, Neighbors* m, float r2) { map_.knnPlanes(x, k, m, r2); };
-    nearestWithMemo(search, map_.planes(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
+    nearestWithMemo(planeSearch(), map_.planes(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
     if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
     if (!fitPlane(map_.planes(), nb, cfg_.plane_fit, &c, &n)) return false;
     return planeCheck(p, q, c, n, out);
@@ -228,9 +232,10 @@ std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& 
   const size_t ne = assoc.edgesUsable() ? scan.edges.size() : 0;
   const size_t np = assoc.planesUsable() ? scan.planes.size() : 0;
   const size_t ns = scan.edges.size();  // memo slots: edges first, then planes (fixed whatever is usable)
-  const auto memo_of = [&](size_t i) { return memory ? &memory->memo[i < ne ? i : ns + (i - ne)] : nullptr; };
+  const auto slot_of = [&](size_t i) { return i < ne ? i : ns + (i - ne); };
+  const auto memo_of = [&](size_t i) { return memory ? &memory->memo[slot_of(i)] : nullptr; };
   const auto slots_of = [&](size_t i) {
-    return memory ? &memory->slots[(i < ne ? i : ns + (i - ne)) * static_cast<size_t>(memory->k)] : nullptr;
+    return memory ? &memory->slots[slot_of(i) * static_cast<size_t>(memory->k)] : nullptr;
   };
   // Features [begin, end) in order, emit(i, matched, correspondence) for each. With surfels, a block's plane
   // features are searched first and their surfels read after, so that each surfel's load (prefetched when its
