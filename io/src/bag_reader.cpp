@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "bag_file_check.hpp"
+#include "borrowed_point_cloud.hpp"
 #include "legslam/core/error.hpp"
 #include "legslam/io/pointcloud2.hpp"
 #include "legslam/io/ros_messages.hpp"
@@ -263,11 +264,12 @@ bool convertNavSatFix(ReadContext& ctx, const rosbag::MessageInstance& m, GnssFi
   return true;
 }
 
+// Decoded straight from the bag's buffer (BorrowedPointCloud2), before the bag reads on.
 Scan convertCloud(ReadContext& ctx, const rosbag::MessageInstance& m) {
-  const auto msg = instantiateChecked<sensor_msgs::PointCloud2>(ctx.ob, m);
+  const auto msg = instantiateChecked<detail::BorrowedPointCloud2>(ctx.ob, m);
   size_t dropped = 0;
-  Scan scan = scanFromMsg(*msg, ctx.stamp(msg->header.stamp, m),
-                          "bag file '" + ctx.ob.path + "' topic '" + m.getTopic() + "'", &dropped);
+  Scan scan = detail::decodeCloud(*msg, msg->data, msg->data_size, ctx.stamp(msg->header.stamp, m),
+                                  "bag file '" + ctx.ob.path + "' topic '" + m.getTopic() + "'", &dropped);
   ctx.stats.dropped_points += dropped;
   return scan;
 }

@@ -129,8 +129,7 @@ GnssFix gnssFromMsg(const sensor_msgs::NavSatFix& msg, double t) {
 }
 
 Scan scanFromMsg(const sensor_msgs::PointCloud2& msg, double t, const std::string& where, size_t* dropped) {
-  return decodePointCloud2(detail::toFieldDescs(msg.fields), msg.data.data(), msg.data.size(), msg.width,
-                           msg.height, msg.point_step, msg.row_step, msg.is_bigendian != 0, t, where, dropped);
+  return detail::decodeCloud(msg, msg.data.data(), msg.data.size(), t, where, dropped);
 }
 
 }  // namespace legslam::io
