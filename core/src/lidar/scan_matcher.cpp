@@ -63,16 +63,28 @@ struct NeighbourMemo {
   int searched = 0, reused = 0;  // this feature's searches made and skipped (summed for MatchResult)
 };
 
+// An edge feature's line as last fitted: its neighbours' indices in the order they were summed, and the fit.
+// The fit depends on nothing else (the map is fixed during a match), so the same neighbours in the same order
+// give it again bit for bit, without the moments and the eigen solve.
+struct EdgeLine {
+  int count = 0;  // neighbours of the fit, 0 before the first
+  std::array<uint32_t, Neighbors::kMax> index;
+  Eigen::Vector3d mean, direction;
+  bool is_line = false;  // passed the eigenvalue test
+};
+
 // The memos of one scan's features over the searches of one match() call.
 struct SearchMemory {
   int k = 0;
   std::vector<NeighbourMemo> memo;
   std::vector<uint32_t> slots;  // k indices per feature
+  std::vector<EdgeLine> lines;  // per edge feature
 
-  void reset(size_t features, int k_neighbours) {
+  void reset(size_t edges, size_t planes, int k_neighbours) {
     k = k_neighbours;
-    memo.assign(features, NeighbourMemo{});
-    slots.assign(features * static_cast<size_t>(k), 0);
+    memo.assign(edges + planes, NeighbourMemo{});
+    slots.assign((edges + planes) * static_cast<size_t>(k), 0);
+    lines.assign(edges, EdgeLine{});
   }
 };
 
@@ -150,20 +162,32 @@ class Associator {
   bool edgesUsable() const { return map_.edgeCount() >= static_cast<size_t>(k_); }
   bool planesUsable() const { return map_.planeCount() >= static_cast<size_t>(k_); }
 
-  bool edge(const Eigen::Vector3f& pf, Correspondence* out, NeighbourMemo* memo, uint32_t* slots) const {
+  // line (optional) keeps the feature's last fit from one association to the next.
+  bool edge(const Eigen::Vector3f& pf, Correspondence* out, NeighbourMemo* memo, uint32_t* slots,
+            EdgeLine* line) const {
     const Eigen::Vector3d p = pf.cast<double>();
     const Eigen::Vector3d q = R_ * p + t_;
     Neighbors nb;
     nearestWithMemo(edgeSearch(), map_.edges(), q.cast<float>(), k_, max_sq_, &nb, memo, slots);
     if (nb.count < k_ || nb.sq_dist[k_ - 1] > max_sq_) return false;
-    Eigen::Vector3d mean;
-    Eigen::Matrix3d cov;
-    neighbourMoments(map_.edges(), nb, &mean, &cov);
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-    eig.computeDirect(cov);
-    const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
-    if (!(lambda(2) > cfg_.line_eigen_ratio * lambda(1))) return false;
-    const Eigen::Vector3d u = eig.eigenvectors().col(2);
+    EdgeLine fresh;
+    const bool same_neighbours = line != nullptr && line->count == k_ &&
+                                 std::equal(line->index.begin(), line->index.begin() + k_, nb.index.begin());
+    if (!same_neighbours) {
+      if (line == nullptr) line = &fresh;
+      Eigen::Matrix3d cov;
+      neighbourMoments(map_.edges(), nb, &line->mean, &cov);
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+      eig.computeDirect(cov);
+      const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+      line->is_line = lambda(2) > cfg_.line_eigen_ratio * lambda(1);
+      line->direction = eig.eigenvectors().col(2);
+      line->count = k_;
+      std::copy(nb.index.begin(), nb.index.begin() + k_, line->index.begin());
+    }
+    if (!line->is_line) return false;
+    const Eigen::Vector3d& mean = line->mean;
+    const Eigen::Vector3d& u = line->direction;
     const Eigen::Vector3d e = q - mean;
     if ((e - u * u.dot(e)).squaredNorm() > cfg_.max_residual * cfg_.max_residual) return false;
     *out = {p, mean, u, true};
@@ -255,7 +279,8 @@ std::vector<Correspondence> associate(const FeatureCloud& scan, const LocalMap& 
       }
       for (size_t i = b; i < e; ++i) {
         bool ok;
-        if (i < ne) ok = assoc.edge(scan.edges[i], &c, memo_of(i), slots_of(i));
+        if (i < ne)
+          ok = assoc.edge(scan.edges[i], &c, memo_of(i), slots_of(i), memory ? &memory->lines[i] : nullptr);
         else if (two_phase) ok = assoc.planeFromSurfel(queries[i - b], &c);
         else ok = assoc.planeByFit(scan.planes[i - ne], &c, memo_of(i), slots_of(i));
         emit(i, ok, c);
@@ -338,7 +363,7 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
   NormalEquations ne;
   SearchMemory memory;
   if (config_.reuse_neighbours)
-    memory.reset(scan.edges.size() + scan.planes.size(), std::min(config_.knn, Neighbors::kMax));
+    memory.reset(scan.edges.size(), scan.planes.size(), std::min(config_.knn, Neighbors::kMax));
   const int max_steps = std::max(1, config_.max_iterations);
   const int steps_per_association = std::max(1, config_.steps_per_association);
   while (res.iterations < max_steps && !res.converged) {

@@ -46,7 +46,8 @@ struct MatcherConfig {
   double confirm_factor = 4.0;
   /// Skip a feature's neighbour search when the pose moved so little since its last search in the same match
   /// that the same neighbours are provably still the nearest (kept within a margin below the distance of the
-  /// next nearest point). Exact: the result is the same as with fresh searches; it only saves time.
+  /// next nearest point), and an edge feature's line fit when its neighbours come back the same and in the same
+  /// order. Exact: the result is the same as with fresh searches and fits; it only saves time.
   bool reuse_neighbours = true;
   /// Threads for the neighbour search (TBB); 1 = serial. Results do not depend on it (bench_lidar measures
   /// what it pays).
