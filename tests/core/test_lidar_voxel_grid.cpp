@@ -49,5 +49,48 @@ TEST(VoxelGrid, NegativeCoordinatesAndNonPositiveLeaf) {
   EXPECT_EQ(voxelDownsample(pts, 0.0), pts);
 }
 
+// The same grouping with std::map on the library's own voxel keys: the centroids must be equal bit for bit
+// (double sums in input order, voxels in order of first appearance).
+template <int N>
+std::vector<Eigen::Matrix<float, N, 1>> oracle(const std::vector<Eigen::Matrix<float, N, 1>>& pts, double leaf) {
+  const float inv_leaf = static_cast<float>(1.0 / leaf);
+  std::map<uint64_t, size_t> slot;
+  std::vector<std::pair<Eigen::Matrix<double, N, 1>, int>> sums;
+  for (const auto& p : pts) {
+    const auto [it, inserted] = slot.try_emplace(voxelKey(p.template head<3>(), inv_leaf), sums.size());
+    if (inserted) sums.emplace_back(Eigen::Matrix<double, N, 1>::Zero(), 0);
+    sums[it->second].first += p.template cast<double>();
+    ++sums[it->second].second;
+  }
+  std::vector<Eigen::Matrix<float, N, 1>> out;
+  for (const auto& [sum, n] : sums) out.push_back((sum / n).template cast<float>());
+  return out;
+}
+
+// Bit for bit against the oracle: a scan-like input that shrinks tenfold, one where nearly every point is its
+// own voxel (the hash table grows during the call), a large one, a tiny one, and x y z intensity points.
+TEST(VoxelGrid, CentroidsEqualAnOrderedGroupingBitForBit) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-30.f, 30.f);
+  const auto cloud = [&](size_t n, float z_scale) {
+    std::vector<Eigen::Vector3f> pts(n);
+    for (auto& p : pts) p = Eigen::Vector3f(u(rng), u(rng), z_scale * u(rng));
+    return pts;
+  };
+  const std::vector<std::pair<size_t, double>> calls = {{25000, 0.4}, {6000, 0.001}, {200000, 0.01}, {20, 0.5}, {1, 1.0}};
+  for (size_t c = 0; c < calls.size(); ++c) {
+    SCOPED_TRACE(c);
+    const auto pts = cloud(calls[c].first, 0.1f);
+    const auto out = voxelDownsample(pts, calls[c].second);
+    const auto want = oracle(pts, calls[c].second);
+    ASSERT_EQ(out.size(), want.size());
+    EXPECT_TRUE(out == want);
+  }
+  std::vector<Eigen::Vector4f> xyzi(5000);
+  for (auto& p : xyzi) p = Eigen::Vector4f(u(rng), u(rng), u(rng), u(rng));
+  EXPECT_TRUE(voxelDownsample(xyzi, 2.0) == oracle(xyzi, 2.0));
+  EXPECT_TRUE(voxelDownsample(std::vector<Eigen::Vector3f>{}, 0.4).empty());
+}
+
 }  // namespace
 }  // namespace legslam
