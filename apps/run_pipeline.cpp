@@ -218,7 +218,9 @@ nlohmann::json runPipeline(const RunRequest& req) {
 
   // Metrics: against ground truth when there is one, else the loop discrepancy of the estimate alone.
   const Trajectory& gt = req.ground_truth_file.empty() ? gt_from_bag : gt_from_file;
-  bool diverged = !completed && !interrupted();
+  // Diverged: the run stopped on bad data, ended with the LiDAR lane lost, or (with ground truth) its error
+  // grew past --divergence-error.
+  bool diverged = (!completed && !interrupted()) || d.lost;
   eval::Metrics metrics;
   bool have_metrics = false;
   if (trajectory.size() >= 2) {

@@ -298,8 +298,8 @@ std::string OnlineSlam::writeOutputs(bool final) {
       j["warnings"].push_back(std::string("metrics not computed: ") + e.what());
     }
   }
-  j["diverged"] = std::any_of(trajectory.begin(), trajectory.end(),
-                              [](const StampedPose& p) { return !p.pose.t.allFinite(); });
+  j["diverged"] = d.lost || std::any_of(trajectory.begin(), trajectory.end(),
+                                        [](const StampedPose& p) { return !p.pose.t.allFinite(); });
   io::writeFileAtomically((std::filesystem::path(options_.out_dir) / "summary.json").string(),
                           [&](std::ostream& f) { f << j.dump(2) << "\n"; });
   std::ostringstream msg;

@@ -184,6 +184,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.get("use_orientation", e.imu.use_orientation);
     s.getPositive("init_window", e.imu.init_window);
     s.getPositive("max_gap", e.imu.max_gap);
+    s.getPositive("gap_noise_scale", e.imu.gap_noise_scale);
     s.getPositive("bias_prior_acc_sigma", e.imu.bias_prior_acc_sigma);
     s.getPositive("bias_prior_gyro_sigma", e.imu.bias_prior_gyro_sigma);
     s.done();
@@ -242,6 +243,8 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositive("confirm_factor", e.matcher.confirm_factor);
     if (e.matcher.confirm_factor < 1.0) s.fail("confirm_factor", "expected a number >= 1");
     s.get("reuse_neighbours", e.matcher.reuse_neighbours);
+    s.getPositiveInt("steps_per_association", e.matcher.steps_per_association);
+    s.get("use_map_surfels", e.matcher.use_map_surfels);
     s.done();
   }
   {
@@ -271,6 +274,18 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     }
     s.getPositive("max_speed", e.lidar_odometry.max_speed);
     s.getPositive("max_correction", e.lidar_odometry.max_correction);
+    LidarTrackingConfig& t = e.lidar_odometry.tracking;
+    s.get("imu_prior", t.imu_prior);
+    s.getPositive("point_sigma", t.point_sigma);
+    s.getPositive("prior_rot_rate", t.prior_rot_rate);
+    s.getPositive("prior_trans_rate", t.prior_trans_rate);
+    s.get("information_weighted", t.information_weighted);
+    s.getPositive("map_max_sigma_rot", t.map_max_sigma_rot);
+    s.getPositive("map_max_sigma_trans", t.map_max_sigma_trans);
+    s.getPositive("max_innovation", t.max_innovation);
+    s.getPositive("lost_after_s", t.lost_after_s);
+    s.getPositive("gap_rot_rate", t.gap_rot_rate);
+    s.getPositive("gap_trans_rate", t.gap_trans_rate);
     s.done();
   }
   {
@@ -455,7 +470,8 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  acc_bias_walk: " << e.imu.noise.acc_bias_walk << "\n  gyro_bias_walk: " << e.imu.noise.gyro_bias_walk
     << "\n  integration_sigma: " << e.imu.noise.integration_sigma << "\n  gravity: " << -e.imu.noise.gravity.z()
     << "\n  use_orientation: " << (e.imu.use_orientation ? "true" : "false") << "\n  init_window: " << e.imu.init_window
-    << "\n  max_gap: " << e.imu.max_gap << "\n  bias_prior_acc_sigma: " << e.imu.bias_prior_acc_sigma
+    << "\n  max_gap: " << e.imu.max_gap << "\n  gap_noise_scale: " << e.imu.gap_noise_scale
+    << "\n  bias_prior_acc_sigma: " << e.imu.bias_prior_acc_sigma
     << "\n  bias_prior_gyro_sigma: " << e.imu.bias_prior_gyro_sigma << "\n";
   o << "robot:\n  urdf: " << quoted(c.robot.urdf) << "\n  foot_links: [";
   for (size_t i = 0; i < c.robot.foot_links.size(); ++i) o << (i ? ", " : "") << quoted(c.robot.foot_links[i]);
@@ -483,7 +499,9 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  max_residual: " << e.matcher.max_residual << "\n  degeneracy_threshold: " << e.matcher.degeneracy_threshold
     << "\n  min_edges: " << e.matcher.min_edges << "\n  min_planes: " << e.matcher.min_planes
     << "\n  threads: " << e.matcher.threads << "\n  confirm_factor: " << e.matcher.confirm_factor
-    << "\n  reuse_neighbours: " << (e.matcher.reuse_neighbours ? "true" : "false") << "\n";
+    << "\n  reuse_neighbours: " << (e.matcher.reuse_neighbours ? "true" : "false")
+    << "\n  steps_per_association: " << e.matcher.steps_per_association
+    << "\n  use_map_surfels: " << (e.matcher.use_map_surfels ? "true" : "false") << "\n";
   o << "keyframes:\n  distance: " << e.keyframes.distance << "\n  angle: " << e.keyframes.angle
     << "\n  max_interval: " << e.keyframes.max_interval << "\n";
   o << "mapping:\n  radius: " << e.map.radius << "\n  keyframe_density: " << e.map.keyframe_density
@@ -492,8 +510,14 @@ std::string dumpConfig(const RunConfig& c) {
   o << "lidar_odometry:\n  sigmas: " << listOf(e.lidar_odometry.sigmas)
     << "\n  degenerate_inflation: " << e.lidar_odometry.degenerate_inflation
     << "\n  max_degenerate_directions: " << e.lidar_odometry.max_degenerate_directions
-    << "\n  max_speed: " << e.lidar_odometry.max_speed << "\n  max_correction: " << e.lidar_odometry.max_correction
-    << "\n";
+    << "\n  max_speed: " << e.lidar_odometry.max_speed << "\n  max_correction: " << e.lidar_odometry.max_correction;
+  const LidarTrackingConfig& t = e.lidar_odometry.tracking;
+  o << "\n  imu_prior: " << (t.imu_prior ? "true" : "false") << "\n  point_sigma: " << t.point_sigma
+    << "\n  prior_rot_rate: " << t.prior_rot_rate << "\n  prior_trans_rate: " << t.prior_trans_rate
+    << "\n  information_weighted: " << (t.information_weighted ? "true" : "false")
+    << "\n  map_max_sigma_rot: " << t.map_max_sigma_rot << "\n  map_max_sigma_trans: " << t.map_max_sigma_trans
+    << "\n  max_innovation: " << t.max_innovation << "\n  lost_after_s: " << t.lost_after_s
+    << "\n  gap_rot_rate: " << t.gap_rot_rate << "\n  gap_trans_rate: " << t.gap_trans_rate << "\n";
   o << "gnss:\n  max_covariance: " << e.gnss.max_covariance << "\n  min_distance: " << e.gnss.min_distance
     << "\n  max_time_diff: " << e.gnss.max_time_diff << "\n  use_elevation: " << (e.gnss.use_elevation ? "true" : "false")
     << "\n  default_sigma: " << e.gnss.default_sigma << "\n  align_distance: " << e.gnss.align_distance << "\n";

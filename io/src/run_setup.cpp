@@ -51,11 +51,23 @@ size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory,
   if (!kinematic.empty()) writeTum((out / "kinematic_lane.tum").string(), kinematic);
   // Per-scan diagnostics for plotting and for finding where a run went wrong.
   writeFileAtomically((out / "scans.csv").string(), [&](std::ostream& f) {
-    f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms\n";
+    f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms,"
+         "edge_features,plane_features,match_rmse,eig0,eig1,eig2,eig3,eig4,eig5,"
+         "pred_x,pred_y,pred_z,pred_qx,pred_qy,pred_qz,pred_qw,match_x,match_y,match_z,match_qx,match_qy,match_qz,"
+         "match_qw,sigma_rot,sigma_trans,innovation\n";
     f.precision(15);
+    const auto pose = [&](const Pose3& T) {
+      f << "," << T.t.x() << "," << T.t.y() << "," << T.t.z() << "," << T.q.x() << "," << T.q.y() << "," << T.q.z()
+        << "," << T.q.w();
+    };
     for (const ScanResult& r : estimator.scanResults()) {
       f << r.t << "," << r.keyframe << "," << r.matched << "," << r.degenerate_directions << "," << r.edge_matches
-        << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "\n";
+        << "," << r.plane_matches << "," << r.correction_m << "," << r.process_ms << "," << r.edge_features << ","
+        << r.plane_features << "," << r.match_rmse;
+      for (int i = 0; i < 6; ++i) f << "," << r.eigenvalues(i);
+      pose(r.predicted);
+      pose(r.match_pose);
+      f << "," << r.sigma_rot << "," << r.sigma_trans << "," << r.innovation << "\n";
     }
   });
   if (options.write_keyframe_clouds) {

@@ -25,6 +25,23 @@ TEST(ImuBuffer, IntervalsCoverTheRequestedSpanExactly) {
   EXPECT_NEAR(buf.maxGap(0.1, 0.2), 0.01, 1e-12);
 }
 
+TEST(ImuBuffer, UncoveredTimeCountsTheGapsAnIntervalLiesIn) {
+  ImuBuffer buf;
+  for (double t : {0.0, 0.01, 0.02, 0.03, 2.03, 2.04, 2.05}) {  // 2 s without samples after 0.03
+    ImuSample s;
+    s.t = t;
+    buf.add(s);
+  }
+  EXPECT_DOUBLE_EQ(buf.uncoveredTime(0.0, 0.03, 0.1), 0.0);
+  // A scan interval of 0.1 s inside the gap has no gap inside it (maxGap), but lies wholly in one.
+  EXPECT_NEAR(buf.maxGap(1.0, 1.1), 0.1, 1e-12);
+  EXPECT_NEAR(buf.uncoveredTime(1.0, 1.1, 0.1), 0.1, 1e-12);
+  EXPECT_NEAR(buf.uncoveredTime(0.0, 3.0, 0.1), 2.0 + (3.0 - 2.05), 1e-9);  // the gap and past the newest
+  EXPECT_NEAR(buf.uncoveredTime(2.0, 2.05, 0.1), 0.03, 1e-9);
+  EXPECT_DOUBLE_EQ(buf.uncoveredTime(1.0, 1.1, 5.0), 0.0);  // not a gap at that tolerance
+  EXPECT_DOUBLE_EQ(ImuBuffer().uncoveredTime(1.0, 1.5, 0.1), 0.5);
+}
+
 TEST(ImuBuffer, PropagationFollowsConstantRotationAndAcceleration) {
   // Body spins about z at 0.5 rad/s while accelerating at 1 m/s^2 along world x: the IMU measures the
   // world acceleration minus gravity rotated into the body.

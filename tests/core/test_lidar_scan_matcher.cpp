@@ -262,6 +262,66 @@ TEST(ScanMatcher, CorridorAlongTrackTranslationIsDegenerateAndLeftUntouched) {
   EXPECT_GT(r.eigenvalues(1), cfg.degeneracy_threshold) << r.eigenvalues.transpose();
 }
 
+TEST(ScanMatcher, CorridorWithAPriorKeepsTheAlongTrackPositionOfThePrediction) {
+  // The same corridor, matched as a MAP estimate: nothing is frozen, the along-track position follows the
+  // prediction (the scan has no say there), the constrained components follow the scan.
+  LidarModel model;
+  test::Scene corridor;
+  corridor.planes.push_back({Eigen::Vector3d::UnitZ(), -1.5});
+  corridor.planes.push_back({Eigen::Vector3d::UnitY(), 3.0});
+  corridor.planes.push_back({-Eigen::Vector3d::UnitY(), 3.0});
+  FeatureExtractor extractor(model, FeatureConfig{});
+  const LocalMap map = buildMap(corridor, model,
+                                {poseXYZYaw(-3, 0, 0, 0), poseXYZYaw(-1.5, 0.2, 0.1, 1), poseXYZYaw(0, 0, 0, 0),
+                                 poseXYZYaw(1.5, -0.2, -0.1, -1), poseXYZYaw(3, 0, 0, 0)},
+                                extractor);
+  const Pose3 truth = poseXYZYaw(1.0, 0.3, 0.0, 2);
+  const FeatureCloud scan = extractor.extract(test::scanScene(corridor, model, truth));
+  const Pose3 initial = poseXYZYaw(1.3, 0.1, 0.1, 5, 1.0, -1.0);
+  MatcherConfig cfg;
+  cfg.min_edges = 0;
+  MatchPrior prior;  // a prediction good to 0.5 deg and 0.1 m, in units of a 5 cm point sigma
+  Vector6d sigma;
+  sigma << Eigen::Vector3d::Constant(0.5 * M_PI / 180), Eigen::Vector3d::Constant(0.1);
+  prior.information = 0.05 * 0.05 * Matrix6d(sigma.cwiseProduct(sigma).cwiseInverse().asDiagonal());
+  const MatchResult r = ScanMatcher(cfg).match(scan, map, initial, &prior);
+  ASSERT_TRUE(r.ok);
+  EXPECT_TRUE(r.degenerate) << "still reported";
+  EXPECT_NEAR(r.pose.t.x(), initial.t.x(), 0.01);
+  EXPECT_NEAR(r.pose.t.y(), truth.t.y(), 0.01);
+  EXPECT_NEAR(r.pose.t.z(), truth.t.z(), 0.01);
+  EXPECT_LT(rotationErrorDeg(r.pose, truth), 0.1);
+}
+
+TEST_P(RoomMatch, WithAPriorTheMatchMinimisesTheScanCostPlusThePrior) {
+  LocalMap map = roomMap();
+  MatcherConfig cfg;
+  if (GetParam()) map.computePlaneSurfels(cfg.knn, cfg.max_neighbor_dist, cfg.plane_fit);
+  const Pose3 truth = poseXYZYaw(0.8, 0.3, 0.05, 5, 1, -1);
+  const FeatureCloud scan = extractor.extract(test::scanScene(scene, model, truth));
+  Vector6d offset;
+  offset << 0.01, -0.008, 0.012, 0.06, -0.05, 0.04;
+  const Pose3 initial = truth.retract(offset);
+  cfg.convergence_rot = 1e-7;  // converge tightly, so that the optimality condition can be read off
+  cfg.convergence_trans = 1e-7;
+  cfg.confirm_factor = 1.0;
+  const ScanMatcher matcher(cfg);
+  const MatchResult free_match = matcher.match(scan, map, initial);
+  for (const double weight : {1e-3, 1e2, 1e4, 1e9}) {
+    MatchPrior prior;
+    prior.information = weight * Matrix6d::Identity();
+    const MatchResult r = matcher.match(scan, map, initial, &prior);
+    ASSERT_TRUE(r.ok) << weight;
+    // Optimality: the robust cost's gradient balances the prior's, g + information * Log(initial^-1 T) = 0.
+    const MatchLinearization lin = linearizeScanToMap(scan, map, r.pose, cfg);
+    const Vector6d e = initial.localCoordinates(r.pose);
+    const Vector6d total = lin.g + prior.information * e;
+    EXPECT_LT(total.norm(), 1e-3 * std::max(lin.g.norm(), 1.0)) << weight << ": " << total.transpose();
+    if (weight < 1.0) EXPECT_LT((r.pose.t - free_match.pose.t).norm(), 1e-3) << "a weak prior leaves the scan";
+    if (weight > 1e8) EXPECT_LT(e.norm(), 1e-4) << "a strong prior holds the prediction";
+  }
+}
+
 TEST(ScanMatcher, TooFewFeaturesIsNotOk) {
   LidarModel model;
   LocalMap map;

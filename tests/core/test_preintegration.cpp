@@ -72,6 +72,21 @@ TEST(Preintegration, GtsamCheckCovariance) {
     }
 }
 
+// A sample held across a gap in the data is integrated with its noise densities scaled: the deltas are the
+// same, the covariance of that piece grows by the square of the scale.
+TEST(Preintegration, NoiseScaleGrowsThePieceCovarianceByItsSquare) {
+  ImuNoiseParams params = gtsamTestParams();
+  params.integration_sigma = 0.0;  // the one term that does not come from the sensor's densities
+  ImuPreintegration plain(params, ImuBias()), scaled(params, ImuBias());
+  const Eigen::Vector3d acc(0.3, -0.1, 9.7), gyro(0.02, 0.1, -0.05);
+  plain.integrate(acc, gyro, 0.4);
+  scaled.integrate(acc, gyro, 0.4, 3.0);
+  EXPECT_EQ(plain.deltaP(), scaled.deltaP());
+  EXPECT_EQ(plain.deltaV(), scaled.deltaV());
+  EXPECT_LT((scaled.covariance() - 9.0 * plain.covariance()).norm(), 1e-12 * plain.covariance().norm());
+  EXPECT_GT(plain.covariance().norm(), 0.0);
+}
+
 // gtsam/navigation/tests/testImuFactor.cpp, TESTs PredictPositionAndVelocity and PredictRotation:
 // 1000 steps of 1 ms with bias_hat acc (0.2, 0, 0), predicted with zero bias.
 TEST(Preintegration, GtsamPredictPositionVelocityAndRotation) {

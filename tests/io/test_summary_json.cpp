@@ -11,18 +11,20 @@ TEST(SummaryJson, EstimatorDiagnosticsKeysCarryTheirOwnCounters) {
   d.degenerate_scans = 1, d.failed_matches = 2, d.rejected_matches = 3, d.divergence_episodes = 4;
   d.scans_without_time = 5, d.scans_waiting_for_imu = 6, d.max_pending_scans = 7, d.imu_gaps = 8;
   d.imu_out_of_order = 9, d.leg_odometry_keyframes = 10, d.leg_odometry_missing = 11;
-  d.leg_odometry_resets = 12, d.leg_steps_without_covariance = 13, d.kinematic_lane_active = true;
+  d.leg_odometry_resets = 12, d.leg_steps_without_covariance = 13, d.prediction_conflicts = 14;
+  d.kinematic_lane_active = true, d.lost = true;
   d.warnings = {"w"};
   const nlohmann::json j = io::estimatorDiagnosticsJson(d);
   const char* keys[] = {"degenerate_scans", "failed_matches", "rejected_matches", "divergence_episodes",
                         "scans_without_time", "scans_waiting_for_imu", "max_pending_scans", "imu_gaps",
                         "imu_out_of_order", "leg_odometry_keyframes", "leg_odometry_missing",
-                        "leg_odometry_resets", "leg_steps_without_covariance"};
+                        "leg_odometry_resets", "leg_steps_without_covariance", "prediction_conflicts"};
   size_t expected = 1;
   for (const char* key : keys) EXPECT_EQ(j.at(key).get<size_t>(), expected++) << key;
   EXPECT_TRUE(j.at("kinematic_lane_active").get<bool>());
+  EXPECT_TRUE(j.at("lost_at_end").get<bool>());
   EXPECT_EQ(j.at("warnings"), nlohmann::json::array({"w"}));
-  EXPECT_EQ(j.size(), std::size(keys) + 2);
+  EXPECT_EQ(j.size(), std::size(keys) + 3);
 }
 
 TEST(SummaryJson, LoopClosureGnssAndFkCounters) {

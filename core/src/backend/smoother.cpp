@@ -84,6 +84,10 @@ void Smoother::addLidarOdometry(int i, int j, const Pose3& Z, const Vector6d& si
   add(new BetweenFactor(Z, sqrtInformation(sigmas)), {{i, Block::kX}, {j, Block::kX}});
 }
 
+void Smoother::addLidarOdometry(int i, int j, const Pose3& Z, const Matrix6d& sqrt_information) {
+  add(new BetweenFactor(Z, sqrt_information), {{i, Block::kX}, {j, Block::kX}});
+}
+
 void Smoother::addImu(int i, int j, std::shared_ptr<const ImuPreintegration> preint, const Pose3& T_base_imu) {
   const double dt = preint->deltaT();
   const ImuNoiseParams params = preint->params();

@@ -71,6 +71,7 @@ struct Estimator::Impl {
         extractor(c.lidar, c.features),
         matcher(c.matcher),
         smoother(c.smoother),
+        tracker(c.lidar_odometry.tracking),
         loops(c.loop, c.matcher, c.extrinsics.base_lidar, c.map.edge_leaf, c.map.surf_leaf),
         legs(c.kinematic.buffer),
         T_base_imu(c.extrinsics.base_imu),
@@ -109,7 +110,10 @@ struct Estimator::Impl {
   bool finished = false;
   double last_t = 0;
   Pose3 last_pose;  ///< T_world_base of the last processed scan
-  size_t consecutive_failures = 0;
+  LidarTracker tracker;
+  // The LiDAR lane is lost: no match accepted for tracking.lost_after_s; since when nothing was accepted.
+  bool lost = false;
+  std::optional<double> unregistered_since;
   // The last scan and keyframe registered to the map (accepted match). After scans that could not be matched
   // (an occluded or feature-poor stretch), the speed guard measures from the last registered scan, and the
   // LiDAR factor of the next registered keyframe links it to the last registered keyframe: the keyframes in
@@ -268,7 +272,7 @@ struct Estimator::Impl {
     registered_keyframe = k;
     ScanResult r;
     r.t = scan.stamp;
-    r.T_world_base = x0_level;
+    r.T_world_base = r.predicted = r.match_pose = x0_level;
     r.keyframe = true;
     r.matched = true;
     return r;
@@ -328,6 +332,9 @@ struct Estimator::Impl {
       if (has_prev) smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/true);
       return;
     }
+    // A keyframe the LiDAR did not pin down (no accepted match, or too uncertain for the map) is carried by the
+    // legs in every axis: the IMU alone would let its position drift quadratically.
+    if (has_prev && !kf.registered) smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/true);
     // Parallel lane: y_k, coupled to x_k, with leg-odometry betweens and elevation priors. The symmetric
     // mode couples all six axes and weights each step by the odometry's covariance growth.
     const bool symmetric = kc.mode == FusionMode::kSymmetric;
@@ -399,17 +406,33 @@ struct Estimator::Impl {
     const FeatureCloud features = extractor.extract(scan);
     diag.features_ms += msSince(t0);
     t0 = Clock::now();
-    const MatchResult m = matcher.match(features, local_map, guess * T_base_lidar);
+    const LidarOdometryConfig& lo = config.lidar_odometry;
+    const bool with_prior = lo.tracking.imu_prior;
+    const Pose3 guess_lidar = guess * T_base_lidar;
+    const MatchPrior prior = tracker.predict(last_pose * T_base_lidar, guess_lidar, scan.stamp - last_t,
+                                             imu.uncoveredTime(last_t, scan.stamp, config.imu.max_gap));
+    MatchResult m = matcher.match(features, local_map, guess_lidar, with_prior ? &prior : nullptr);
+    double innovation = m.ok ? tracker.innovation(guess_lidar, m.pose) : 0.0;
+    if (with_prior && m.ok && innovation > lo.tracking.max_innovation) {
+      // The scan disagrees with the prediction beyond its covariance: the prediction was off (an IMU gap, a
+      // velocity gone wrong). Match again with a prior that fits what was seen, and let the scan decide.
+      ++diag.prediction_conflicts;
+      const MatchPrior weaker = tracker.distrustPrediction(innovation);
+      m = matcher.match(features, local_map, guess_lidar, &weaker);
+      innovation = m.ok ? tracker.innovation(guess_lidar, m.pose) : 0.0;
+    }
     diag.matching_ms += msSince(t0);
     Pose3 pose = guess;
     bool accepted = false;
-    const bool usable = m.ok && m.degenerate_count <= config.lidar_odometry.max_degenerate_directions;
+    // With the prior a weakly constrained direction stays near the prediction; without it, it is frozen there
+    // and too many frozen directions leave too little of the match.
+    const bool usable = m.ok && (with_prior || m.degenerate_count <= lo.max_degenerate_directions);
     if (usable) {
       const Pose3 matched = m.pose * T_lidar_base;
       const double correction = (matched.t - guess.t).norm();
       const double dt = std::max(1e-3, scan.stamp - registered_t);
       const double speed = (matched.t - registered_pose.t).norm() / dt;
-      if (correction <= config.lidar_odometry.max_correction && speed <= config.lidar_odometry.max_speed) {
+      if (correction <= lo.max_correction && speed <= lo.max_speed) {
         pose = matched;
         accepted = true;
       } else {
@@ -419,10 +442,19 @@ struct Estimator::Impl {
       ++diag.failed_matches;
     }
     if (m.degenerate) ++diag.degenerate_scans;
+    tracker.update(accepted ? &m : nullptr);
+    // A keyframe joins the map when its pose was registered, and (with the prior) pinned down well enough: one
+    // mostly carried by the prediction after a stretch without matches would smear its features.
+    const bool well_localized = accepted && (!with_prior || tracker.wellLocalized());
     if (accepted) {
-      consecutive_failures = 0;
-    } else if (++consecutive_failures == 1) {
-      ++diag.divergence_episodes;
+      unregistered_since.reset();
+      lost = false;
+    } else {
+      if (!unregistered_since) unregistered_since = scan.stamp;
+      if (!lost && scan.stamp - *unregistered_since >= lo.tracking.lost_after_s - 1e-9) {
+        lost = true;
+        ++diag.divergence_episodes;
+      }
     }
 
     ScanResult r;
@@ -433,6 +465,15 @@ struct Estimator::Impl {
     r.edge_matches = m.edge_matches;
     r.plane_matches = m.plane_matches;
     r.correction_m = m.ok ? ((m.pose * T_lidar_base).t - guess.t).norm() : 0.0;
+    r.predicted = guess;
+    r.match_pose = m.ok ? m.pose * T_lidar_base : guess;
+    r.eigenvalues = m.eigenvalues;
+    r.edge_features = static_cast<int>(features.edges.size());
+    r.plane_features = static_cast<int>(features.planes.size());
+    r.match_rmse = m.rmse;
+    r.sigma_rot = tracker.sigmaRot();
+    r.sigma_trans = tracker.sigmaTrans();
+    r.innovation = innovation;
     const double moved = (pose.t - xK.t).norm();
     const double turned = so3::log(xK.q.conjugate() * pose.q).norm();
     const bool keyframe = moved >= config.keyframes.distance || turned >= config.keyframes.angle ||
@@ -440,22 +481,30 @@ struct Estimator::Impl {
     if (keyframe) {
       const auto backend_start = Clock::now();
       auto preint = std::make_shared<ImuPreintegration>(config.imu.noise, bK);
+      // A sample held across a gap did not measure the motion there: its piece gets gap_noise_scale times the
+      // noise, so that the IMU factor does not claim to know what happened.
       imu.forEachInterval(tK, scan.stamp, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& g, double dt) {
-        preint->integrate(a, g, dt);
+        preint->integrate(a, g, dt, dt > config.imu.max_gap ? config.imu.gap_noise_scale : 1.0);
       });
       if (imu.maxGap(tK, scan.stamp) > config.imu.max_gap) ++diag.imu_gaps;
       const int k = smoother.addKeyframe(scan.stamp, pose, pred[1].velocity, bK);
       if (accepted) {
-        Vector6d sigmas = config.lidar_odometry.sigmas;
-        if (m.degenerate) sigmas *= config.lidar_odometry.degenerate_inflation;
         const int from = registered_keyframe;  // K itself unless K's scan was not matched
-        smoother.addLidarOdometry(from, k, smoother.pose(from).inverse() * pose, sigmas);
+        const Pose3 Z = smoother.pose(from).inverse() * pose;
+        if (with_prior && lo.tracking.information_weighted) {
+          // Weakly observed directions get loose factors: the match's own covariance on top of the sigmas.
+          smoother.addLidarOdometry(from, k, Z, tracker.factorSqrtInformation(m, T_lidar_base, lo.sigmas));
+        } else {
+          Vector6d sigmas = lo.sigmas;
+          if (m.degenerate) sigmas *= lo.degenerate_inflation;
+          smoother.addLidarOdometry(from, k, Z, sigmas);
+        }
         registered_keyframe = k;
       }
       smoother.addImu(K, k, preint, T_base_imu);
       Keyframe kf;
       kf.t = scan.stamp;
-      kf.registered = accepted;
+      kf.registered = well_localized;
       kf.features = features;
       kf.cloud = mapCloud(scan);
       keyframes.push_back(std::move(kf));
@@ -678,6 +727,7 @@ const EstimatorDiagnostics& Estimator::diagnostics() const {
   d.imu_out_of_order = impl_->imu.outOfOrder();
   d.leg_odometry_resets = impl_->legs.resets();
   d.leg_odometry_out_of_order = impl_->legs.outOfOrder();
+  d.lost = impl_->lost;
   return d;
 }
 

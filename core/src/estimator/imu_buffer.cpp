@@ -47,6 +47,18 @@ double ImuBuffer::maxGap(double t0, double t1) const {
   return std::max(gap, t1 - prev);
 }
 
+double ImuBuffer::uncoveredTime(double t0, double t1, double max_gap) const {
+  if (samples_.empty()) return std::max(0.0, t1 - t0);
+  double uncovered = 0.0;
+  const auto overlap = [&](double a, double b) { return std::max(0.0, std::min(b, t1) - std::max(a, t0)); };
+  for (size_t i = 1; i < samples_.size() && samples_[i - 1].t < t1; ++i) {
+    if (samples_[i].t <= t0) continue;
+    if (samples_[i].t - samples_[i - 1].t > max_gap) uncovered += overlap(samples_[i - 1].t, samples_[i].t);
+  }
+  uncovered += overlap(samples_.back().t, t1);  // past the newest sample
+  return uncovered;
+}
+
 std::vector<ImuState> propagateImu(const ImuBuffer& buffer, const ImuState& state, double t0,
                                    const std::vector<double>& times, const Eigen::Vector3d& acc_bias,
                                    const Eigen::Vector3d& gyro_bias, const Eigen::Vector3d& gravity) {

@@ -9,7 +9,8 @@ ImuPreintegration::ImuPreintegration(const ImuNoiseParams& params, const ImuBias
 
 void ImuPreintegration::reset(const ImuBias& bias_hat) { *this = ImuPreintegration(params_, bias_hat); }
 
-void ImuPreintegration::integrate(const Eigen::Vector3d& acc, const Eigen::Vector3d& gyro, double dt) {
+void ImuPreintegration::integrate(const Eigen::Vector3d& acc, const Eigen::Vector3d& gyro, double dt,
+                                  double noise_scale) {
   if (!(dt > 0.0)) return;  // zero or negative steps carry no information
   const Eigen::Vector3d a = acc - bias_hat_.acc;
   const Eigen::Vector3d w = gyro - bias_hat_.gyro;
@@ -34,8 +35,9 @@ void ImuPreintegration::integrate(const Eigen::Vector3d& acc, const Eigen::Vecto
   Eigen::Matrix<double, 9, 3> C = Eigen::Matrix<double, 9, 3>::Zero();
   C.block<3, 3>(0, 0) = Jr * dt;
   // Continuous densities become discrete variances sigma^2 / dt.
-  const double acc_var = params_.acc_noise * params_.acc_noise / dt;
-  const double gyro_var = params_.gyro_noise * params_.gyro_noise / dt;
+  const double scale2 = noise_scale * noise_scale;
+  const double acc_var = scale2 * params_.acc_noise * params_.acc_noise / dt;
+  const double gyro_var = scale2 * params_.gyro_noise * params_.gyro_noise / dt;
   covariance_ = A * covariance_ * A.transpose() + acc_var * B * B.transpose() + gyro_var * C * C.transpose();
   covariance_.block<3, 3>(3, 3) += params_.integration_sigma * params_.integration_sigma * dt * I;
 

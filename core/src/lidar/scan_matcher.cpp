@@ -36,16 +36,6 @@ inline void accumulate(const Eigen::Matrix<double, Rows, 6>& J, const Eigen::Mat
   ne->weight_sum += w;
 }
 
-// Adjoint of T in the [rot; trans] ordering: maps a right-perturbation direction at T to the world frame.
-inline Matrix6d adjoint(const Pose3& T) {
-  const Eigen::Matrix3d R = T.R();
-  Matrix6d A = Matrix6d::Zero();
-  A.topLeftCorner<3, 3>() = R;
-  A.bottomRightCorner<3, 3>() = R;
-  A.bottomLeftCorner<3, 3>() = so3::hat(T.t) * R;
-  return A;
-}
-
 // One feature matched to the map: a line (point c, direction u) or a plane (point c, normal n).
 struct Correspondence {
   Eigen::Vector3d p;  // feature in the sensor frame
@@ -352,7 +342,8 @@ MatchLinearization linearizeScanToMap(const FeatureCloud& scan, const LocalMap& 
 
 ScanMatcher::ScanMatcher(const MatcherConfig& config) : config_(config) {}
 
-MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, const Pose3& initial) const {
+MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, const Pose3& initial,
+                               const MatchPrior* prior) const {
   MatchResult res;
   res.pose = initial;
   if (static_cast<int>(scan.edges.size()) < config_.min_edges ||
@@ -391,17 +382,26 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
       }
       ++res.iterations;
       const int nd = res.degenerate_count;
-      if (nd == 6) break;
-      Vector6d xi;
-      if (nd == 0) {
-        xi = ne.H.ldlt().solve(-ne.g);
-      } else {
+      if (nd == 6 && !prior) break;
+      Eigen::MatrixXd B = Eigen::MatrixXd::Identity(6, 6);
+      if (nd > 0 && !prior) {
         // The frozen directions are world-frame motions of the initial pose, carried to the current pose's
         // tangent with the adjoint, so that the same world motion stays frozen while the pose changes.
-        const Eigen::MatrixXd D = adjoint(T).inverse() * adjoint(initial) * res.degenerate_directions.leftCols(nd);
+        const Eigen::MatrixXd D =
+            adjoint(T).inverse() * adjoint(initial) * res.degenerate_directions.leftCols(nd);
         const Eigen::HouseholderQR<Eigen::MatrixXd> qr(D);
         const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(6, 6);
-        const Eigen::MatrixXd B = Q.rightCols(6 - nd);  // orthonormal complement of the frozen directions
+        B = Q.rightCols(6 - nd);  // orthonormal complement of the frozen directions
+      }
+      Vector6d xi;
+      if (prior) {
+        // No direction is frozen: each is weighed between the scan and the prior by their information, so a
+        // weakly observed direction follows the prediction as far as the prediction is certain.
+        const Vector6d e = Pose3::log(initial.inverse() * T);
+        xi = (ne.H + prior->information).ldlt().solve(-(ne.g + prior->information * e));
+      } else if (nd == 0) {
+        xi = ne.H.ldlt().solve(-ne.g);
+      } else {
         // Gauss-Newton step restricted to the constrained subspace: xi = B y, (B^T H B) y = -B^T g.
         xi = B * (B.transpose() * ne.H * B).ldlt().solve(-B.transpose() * ne.g);
       }
@@ -417,7 +417,7 @@ MatchResult ScanMatcher::match(const FeatureCloud& scan, const LocalMap& map, co
         break;
       }
     }
-    if (res.degenerate_count == 6) break;
+    if (!prior && res.degenerate_count == 6) break;
   }
   for (const NeighbourMemo& m : memory.memo) {
     res.searches += m.searched;

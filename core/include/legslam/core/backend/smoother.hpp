@@ -59,6 +59,8 @@ class Smoother {
   void addVelocityPrior(int k, const Eigen::Vector3d& v, double sigma);
   void addBiasPrior(int k, const ImuBias& b, double acc_sigma, double gyro_sigma);
   void addLidarOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas);
+  /// ... with a full square-root information matrix (residual [rot; trans] of Log(Z^-1 x_i^-1 x_j)).
+  void addLidarOdometry(int i, int j, const Pose3& Z, const Matrix6d& sqrt_information);
   void addImu(int i, int j, std::shared_ptr<const ImuPreintegration> preint, const Pose3& T_base_imu);
   /// Leg-odometry relative pose between y_i and y_j (parallel lane) or x_i and x_j (serial design).
   void addLegOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas, bool on_lidar_lane);

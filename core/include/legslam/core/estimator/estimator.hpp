@@ -27,6 +27,15 @@ struct ScanResult {
   int degenerate_directions = 0;
   int edge_matches = 0, plane_matches = 0;
   double correction_m = 0;  ///< how far scan matching moved the pose from the IMU prediction
+  Pose3 predicted;          ///< T_world_base predicted from the previous scan by the IMU (the match's guess)
+  Pose3 match_pose;         ///< T_world_base the scan match found (also when refused; = predicted when not run)
+  Vector6d eigenvalues = Vector6d::Zero();  ///< of the match's unweighted J^T J (ascending; MatchResult)
+  int edge_features = 0, plane_features = 0;  ///< features the scan offered to the match
+  double match_rmse = 0;    ///< weighted RMS point-to-feature distance at the match's solution, m
+  /// Largest standard deviation of the LiDAR pose's rotation (rad) and translation (m) after this scan
+  double sigma_rot = 0, sigma_trans = 0;
+  /// Mahalanobis distance^2 of the match's correction under the prediction's covariance (0 when not matched)
+  double innovation = 0;
 };
 
 struct EstimatorDiagnostics {
@@ -36,7 +45,12 @@ struct EstimatorDiagnostics {
   size_t degenerate_scans = 0;
   size_t failed_matches = 0;          ///< too few features or correspondences
   size_t rejected_matches = 0;        ///< implausible motion (divergence guard)
-  size_t divergence_episodes = 0;     ///< runs of consecutive failed/rejected matches
+  /// matches that disagreed with the IMU prediction beyond its covariance and were repeated with a weaker prior
+  size_t prediction_conflicts = 0;
+  /// Episodes in which the LiDAR lane was lost: no match accepted (failed or refused as implausible) for
+  /// lidar_odometry.lost_after_s; the pose was carried by the IMU (and the legs) meanwhile.
+  size_t divergence_episodes = 0;
+  bool lost = false;                  ///< the LiDAR lane was lost when the run ended
   size_t imu_gaps = 0;                ///< keyframe intervals with an IMU gap longer than imu.max_gap
   size_t imu_out_of_order = 0;
   size_t leg_odometry_keyframes = 0;  ///< keyframes that received kinematic factors

@@ -1,6 +1,7 @@
 #pragma once
 // The whole estimator's configuration: one struct per module, each with documented defaults.
 // io/config_loader maps the YAML file onto these key by key (docs/config.md lists every key).
+#include "legslam/core/estimator/lidar_tracker.hpp"
 #include "legslam/core/estimator/loop_closure.hpp"
 #include "legslam/core/backend/smoother.hpp"
 #include "legslam/core/imu/imu_types.hpp"
@@ -35,6 +36,7 @@ struct ImuConfig {
   bool use_orientation = false;     ///< initialize roll/pitch from the message orientation when valid
   double init_window = 0.5;         ///< s of IMU averaged for the initial gravity alignment
   double max_gap = 0.1;             ///< s, an IMU gap longer than this inside a keyframe interval is reported
+  double gap_noise_scale = 50.0;    ///< noise density factor of the IMU factor across such a gap (extrapolated)
   double bias_prior_acc_sigma = 0.1;    ///< m/s^2, prior on the initial accelerometer bias
   double bias_prior_gyro_sigma = 0.01;  ///< rad/s, prior on the initial gyroscope bias
 };
@@ -58,12 +60,15 @@ struct LidarOdometryConfig {
   /// sigmas of the LiDAR-odometry between factor [rot rad x3; trans m x3]
   Vector6d sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.02, 0.02, 0.02).finished();
   double degenerate_inflation = 10.0;  ///< sigma factor when the scan match was degenerate
-  /// a match degenerate in more directions than this (of 6) is not used: the pose stays the IMU prediction.
+  /// Without the IMU prior (tracking.imu_prior false): a match degenerate in more directions than this (of 6)
+  /// is not used: the pose stays the IMU prediction.
   /// Such a match (a narrow view of one wall) fixes too little; accepting it would anchor the next keyframe's
   /// LiDAR factor to a pose that was mostly predicted.
   int max_degenerate_directions = 2;
   double max_speed = 5.0;              ///< m/s, a match implying more than this is rejected (divergence guard)
   double max_correction = 1.0;         ///< m, a match moving the pose further than this from the IMU guess is rejected
+  /// The match's IMU prior, the LiDAR factor's weighting, map admission and the lost state (lidar_tracker.hpp).
+  LidarTrackingConfig tracking;
 };
 
 /// kSymmetric (beyond the paper): the kinematic lane is coupled to the LiDAR lane in all six degrees of freedom

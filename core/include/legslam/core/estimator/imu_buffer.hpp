@@ -29,6 +29,10 @@ class ImuBuffer {
 
   /// Largest gap between consecutive samples inside [t0, t1] (and to the interval's ends).
   double maxGap(double t0, double t1) const;
+  /// How much of [t0, t1] lies in gaps longer than max_gap between consecutive samples (or after the newest
+  /// sample): the time over which motion is extrapolated from a held sample. A short interval inside a long
+  /// gap counts whole, though no gap lies inside it.
+  double uncoveredTime(double t0, double t1, double max_gap) const;
 
  private:
   std::deque<ImuSample> samples_;

@@ -1,6 +1,5 @@
 #pragma once
-// SE(3) adjoint and right Jacobians for the [rotation; translation] tangent used by the factors.
-//   T Exp(xi) T^-1 = Exp(adjoint(T) xi)
+// SE(3) right Jacobians for the [rotation; translation] tangent used by the factors (adjoint: pose3.hpp).
 //   Log(Exp(xi) Exp(d)) ~= xi + se3RightJacobianInverse(xi) d
 #include <cmath>
 
@@ -8,16 +7,6 @@
 #include "legslam/core/math/so3.hpp"
 
 namespace legslam {
-
-/// Adjoint of T for the [rot; trans] order: [[R, 0], [t^ R, R]].
-inline Matrix6d adjoint(const Pose3& T) {
-  const Eigen::Matrix3d R = T.R();
-  Matrix6d Ad = Matrix6d::Zero();
-  Ad.block<3, 3>(0, 0) = R;
-  Ad.block<3, 3>(3, 3) = R;
-  Ad.block<3, 3>(3, 0) = so3::hat(T.t) * R;
-  return Ad;
-}
 
 /// The off-diagonal block Q(phi, rho) of the SE(3) left Jacobian [[Jl, 0], [Q, Jl]] (Barfoot, State
 /// Estimation for Robotics, eq. 7.86, rearranged for the [rot; trans] order).

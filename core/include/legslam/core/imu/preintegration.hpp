@@ -38,8 +38,10 @@ class ImuPreintegration {
 
   ImuPreintegration(const ImuNoiseParams& params, const ImuBias& bias_hat);
 
-  /// Integrates one measurement (IMU frame: specific force m/s^2, angular rate rad/s) held for dt s.
-  void integrate(const Eigen::Vector3d& acc, const Eigen::Vector3d& gyro, double dt);
+  /// Integrates one measurement (IMU frame: specific force m/s^2, angular rate rad/s) held for dt s, its noise
+  /// densities scaled by noise_scale (> 1 for a sample held across a gap in the data: the motion there was not
+  /// measured).
+  void integrate(const Eigen::Vector3d& acc, const Eigen::Vector3d& gyro, double dt, double noise_scale = 1.0);
   /// Clears all deltas and covariance and sets a new linearisation bias.
   void reset(const ImuBias& bias_hat);
 

@@ -88,12 +88,23 @@ struct MatchLinearization {
 MatchLinearization linearizeScanToMap(const FeatureCloud& scan_sensor, const LocalMap& map,
                                       const Pose3& T_world_sensor, const MatcherConfig& config);
 
+/// A Gaussian prior on the registered pose around the initial guess (the IMU prediction): the match then
+/// minimizes the robust point cost plus 1/2 Log(T0^-1 T)^T information Log(T0^-1 T), so directions the scene
+/// constrains weakly stay near the prediction in proportion to how uncertain it is, instead of being frozen or
+/// left free. `information` is in the matcher's cost units: the prior's information times the variance of a
+/// point residual (the point terms are in metres with unit sigma), tangent [rot; trans] at T0.
+struct MatchPrior {
+  Matrix6d information = Matrix6d::Zero();
+};
+
 class ScanMatcher {
  public:
   explicit ScanMatcher(const MatcherConfig& config);
 
-  /// Registers the sensor-frame features to the world-frame map starting from the initial guess.
-  MatchResult match(const FeatureCloud& scan_sensor, const LocalMap& map, const Pose3& initial_T_world_sensor) const;
+  /// Registers the sensor-frame features to the world-frame map starting from the initial guess. With a
+  /// prior, no direction is frozen (the degeneracy test still reports the weak ones).
+  MatchResult match(const FeatureCloud& scan_sensor, const LocalMap& map, const Pose3& initial_T_world_sensor,
+                    const MatchPrior* prior = nullptr) const;
 
   const MatcherConfig& config() const { return config_; }
 

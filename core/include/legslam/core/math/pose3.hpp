@@ -61,6 +61,17 @@ struct Pose3 {
   Vector6d localCoordinates(const Pose3& o) const { return log(inverse() * o); }
 };
 
+/// Adjoint of T in the [rot; trans] order, [[R, 0], [t^ R, R]]: T Exp(xi) T^-1 = Exp(adjoint(T) xi), so a
+/// right perturbation xi_b at T_a * T is the perturbation adjoint(T) xi_b at T_a.
+inline Matrix6d adjoint(const Pose3& T) {
+  const Eigen::Matrix3d R = T.R();
+  Matrix6d A = Matrix6d::Zero();
+  A.topLeftCorner<3, 3>() = R;
+  A.bottomRightCorner<3, 3>() = R;
+  A.bottomLeftCorner<3, 3>() = so3::hat(T.t) * R;
+  return A;
+}
+
 /// Interpolates between two poses: linear in translation, slerp in rotation; s in [0, 1].
 inline Pose3 interpolate(const Pose3& a, const Pose3& b, double s) {
   return {a.q.slerp(s, b.q), (1.0 - s) * a.t + s * b.t};
