@@ -48,6 +48,8 @@ int runSim(const SimOptions& o) {
   c.world.name = o.world;
   c.world.seed = o.seed;
   c.world.length_m = o.length_m;
+  c.world.operator_offset_m = o.operator_offset_m;
+  if (o.lidar_columns > 0) c.lidar.columns = o.lidar_columns;
   c.seed = o.seed;
   c.duration_s = o.duration_s;
   c.lz4 = o.lz4;

@@ -59,10 +59,12 @@ int runCompare(const CompareOptions& options);
 
 /// `legslam sim`: a simulated quadruped run -> DIR/data.bag, DIR/ground_truth.tum, DIR/config.yaml.
 struct SimOptions {
-  std::string world;          ///< factory | cocopark
+  std::string world;          ///< factory | cocopark | park
   std::string out;            ///< output directory
   unsigned long long seed = 1;
   double length_m = 0.0;      ///< 0 = the world's full loop
+  double operator_offset_m = 0.0;  ///< 0 = no operator walking beside the robot
+  int lidar_columns = 0;           ///< 0 = the simulated LiDAR's default
   double duration_s = 0.0;    ///< 0 = the whole loop
   double slip_rate_per_min = 0.0;
   std::vector<std::string> occlusions;  ///< START:DURATION[:SECTOR_DEG] each

@@ -126,7 +126,7 @@ int main(int argc, char** argv) {
         "lag, IMU biases, leg-odometry scale/yaw/contact-chain errors). Writes DIR/data.bag (ROS1), "
         "DIR/ground_truth.tum (T_world_base, 100 Hz), DIR/config.yaml (nominal calibration for `legslam run`) and "
         "DIR/robot.urdf. The same seed gives the same bytes.");
-    cmd->add_option("--world,-w", opts->world, "world: factory or cocopark")->required();
+    cmd->add_option("--world,-w", opts->world, "world: factory, cocopark or park")->required();
     cmd->add_option("--out,-o", opts->out, "output directory")->required();
     cmd->add_option("--seed", opts->seed, "seed of the world and of every sensor error")->capture_default_str();
     cmd->add_option("--length-m", opts->length_m, "scale the loop to about this length (m); 0 = full loop")
@@ -139,6 +139,11 @@ int main(int argc, char** argv) {
                     "START:DURATION[:SECTOR_DEG]: block the LiDAR's view for DURATION s from START s, leaving only the "
                     "returns within a SECTOR_DEG-wide sector ahead (default 10); repeatable")
         ->take_all();
+    cmd->add_option("--lidar-columns", opts->lidar_columns,
+                    "firings per revolution of the 16-ring LiDAR (default 1800, 0.2 deg; 900 is a coarser 0.4 deg)")
+        ->check(CLI::Range(64, 100000));
+    cmd->add_option("--operator", opts->operator_offset_m,
+                    "an operator walks this many metres (0.5-5) to the robot's left at its pace (default none)");
     cmd->add_flag("--no-errors", opts->no_errors, "ideal sensors: every simulated error source off");
     cmd->add_flag("--controller-imu-tilt", opts->controller_imu_tilt,
                   "the gait controller's leg odometry levels its attitude with the simulated IMU, as a real "

@@ -40,7 +40,48 @@ struct Draws {
   }
 };
 
-enum Stream : uint64_t { kDropout = 0, kFoliageDropout = 1, kRangeAndIntensityNoise = 2, kFoliageNoise = 4 };
+enum Stream : uint64_t {
+  kDropout = 0,
+  kFoliageDropout = 1,
+  kRangeAndIntensityNoise = 2,
+  kFoliageNoise = 4,
+  kCanopy = 6  // two draws per crown traversal (gap, depth), up to kMaxCrowns of them
+};
+constexpr int kMaxCrowns = 4;
+
+/// Follows one ray through open crowns (LidarSimConfig::canopy_*): returns the hit it ends on, with its range
+/// from the ray's origin; a gap or a crown thinner than the drawn depth lets it on to what lies behind.
+RayHit throughCanopies(const World& world, const Eigen::Vector3f& origin, const Eigen::Vector3f& dir, RayHit hit,
+                       float max_range, double t, const Draws& draws, const LidarSimConfig& c) {
+  constexpr float kStep = 1e-3f;  // m, to leave a surface before casting on
+  float entry = hit.range;
+  for (int crown = 0; crown < kMaxCrowns && hit.material == Material::kFoliage; ++crown) {
+    // The crown's far side: the next surface along the ray from just inside it.
+    RayHit exit;
+    const Eigen::Vector3f inside = origin + (entry + kStep) * dir;
+    world.castRays(&inside, &dir, 1, max_range - entry, t, &exit);
+    const float thickness = exit.range < 0 ? 0.f : exit.range + kStep;
+    const bool gap = draws.uniform(kCanopy + 2 * crown) < c.canopy_gap_probability;
+    const double depth = -c.canopy_penetration_mean * std::log(1.0 - draws.uniform(kCanopy + 2 * crown + 1));
+    if (!gap && depth < thickness) {
+      hit.range = entry + static_cast<float>(depth);
+      hit.normal = -dir;
+      return hit;
+    }
+    if (exit.range < 0) return RayHit{};
+    if (exit.material != Material::kFoliage) {  // something inside the crown (its trunk) stops the ray
+      exit.range += entry + kStep;
+      return exit;
+    }
+    // Out through the far side: on to whatever lies behind.
+    const float out = entry + thickness;
+    const Eigen::Vector3f beyond = origin + (out + kStep) * dir;
+    world.castRays(&beyond, &dir, 1, max_range - out, t, &hit);
+    if (hit.range < 0) return RayHit{};
+    entry = hit.range += out + kStep;
+  }
+  return hit;
+}
 
 void require(bool ok, const std::string& field, const std::string& expected) {
   if (!ok) throw Error("lidar config '" + field + "': expected " + expected);
@@ -78,6 +119,9 @@ LidarSimulator::LidarSimulator(const LidarSimConfig& c, uint64_t seed) : config_
   require(c.foliage_noise_sigma >= 0, "foliage_noise_sigma", ">= 0");
   require(c.foliage_dropout_probability >= 0 && c.foliage_dropout_probability <= 1, "foliage_dropout_probability",
           "in [0, 1]");
+  require(c.canopy_gap_probability >= 0 && c.canopy_gap_probability <= 1, "canopy_gap_probability", "in [0, 1]");
+  require(c.canopy_penetration_mean > 0 && std::isfinite(c.canopy_penetration_mean), "canopy_penetration_mean",
+          "> 0 m");
   require(c.intensity_min_cos >= 0 && c.intensity_min_cos <= 1, "intensity_min_cos", "in [0, 1]");
   require(c.intensity_noise_sigma >= 0, "intensity_noise_sigma", ">= 0");
   const auto& table = c.ring_elevations_deg;
@@ -144,14 +188,19 @@ Scan LidarSimulator::simulate(const World& world, const std::function<Pose3(doub
       const double t_col = columnTime(col);
       world.castRays(origins.data(), dirs.data(), rings, static_cast<float>(c.max_range + 1.0), t0 + t_col,
                      hits.data());
+      const bool open_canopies = world.openCanopies();
       for (int r = 0; r < rings; ++r) {
-        const RayHit& hit = hits[r];
-        if (hit.range < 0) continue;
+        if (hits[r].range < 0) continue;
         const Draws draws{combine(scan_key, static_cast<uint64_t>(col) * rings + r)};
         if (c.dropout_probability > 0 && draws.uniform(kDropout) < c.dropout_probability) continue;
+        const RayHit hit = open_canopies && hits[r].material == Material::kFoliage
+                               ? throughCanopies(world, origins[r], dirs[r], hits[r],
+                                                 static_cast<float>(c.max_range + 1.0), t0 + t_col, draws, c)
+                               : hits[r];
+        if (hit.range < 0) continue;
         const auto [range_noise, intensity_noise] = draws.normals(kRangeAndIntensityNoise);
         double range = hit.range + c.range_noise_sigma * range_noise;
-        if (hit.material == Material::kFoliage) {
+        if (hit.material == Material::kFoliage && !open_canopies) {
           if (draws.uniform(kFoliageDropout) < c.foliage_dropout_probability) continue;
           // Returns come from inside the crown: the extra noise only adds range.
           range += c.foliage_noise_sigma * std::abs(draws.normals(kFoliageNoise).first);

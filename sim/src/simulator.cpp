@@ -218,6 +218,14 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
   validate(config);
   const std::unique_ptr<World> world = World::create(config.world);
   const GaitTrajectory traj(*world, config.motion, config.duration_s);
+  if (config.world.operator_offset_m > 0.0) {
+    // The operator walks beside the robot, at its left, keeping its pace (and standing when it stands).
+    world->setOperatorPath([&traj, offset = config.world.operator_offset_m](double t) {
+      const Pose3 T = traj.pose(std::clamp(t, 0.0, traj.duration()));
+      const Eigen::Vector2d left = T.R().col(1).head<2>().normalized();
+      return Eigen::Vector2d(T.t.head<2>() + offset * left);
+    });
+  }
   const auto ground = [w = world.get()](double x, double y) { return w->groundHeight(x, y); };
 
   const SimExtrinsics& ex = config.extrinsics;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 
 #include "legslam/core/error.hpp"
 #include "world_scene.hpp"
@@ -25,6 +26,10 @@ const char* materialName(Material m) {
   return "unknown";
 }
 
+namespace {
+struct PedestrianGeometry;
+}  // namespace
+
 struct World::Impl {
   WorldConfig config;
   WorldDescription desc;
@@ -33,7 +38,7 @@ struct World::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   std::vector<Material> geom_material;  ///< indexed by Embree geomID
-  std::shared_ptr<void> pedestrian_user;  ///< user data of the pedestrian geometry
+  std::shared_ptr<PedestrianGeometry> pedestrians;  ///< user data of the pedestrian geometry
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -42,13 +47,30 @@ struct World::Impl {
 };
 
 Eigen::Vector2d Pedestrian::positionAt(double t) const {
-  const double len = (b - a).norm();
-  if (len < 1e-9 || speed <= 0.0) return a;
+  const bool polyline = path.size() >= 2;
+  const double len = polyline ? polylineLength(path) : (b - a).norm();
+  const Eigen::Vector2d start = polyline ? path.front() : a;
+  if (len < 1e-9 || speed <= 0.0) return start;
   // Ping-pong along the segment: distance travelled folded into [0, len].
   double s = std::fmod(speed * (t + phase), 2.0 * len);
   if (s < 0) s += 2.0 * len;
   if (s > len) s = 2.0 * len - s;
-  return a + (b - a) * (s / len);
+  if (!polyline) return a + (b - a) * (s / len);
+  for (size_t i = 1; i < path.size(); ++i) {
+    const double seg = (path[i] - path[i - 1]).norm();
+    if (s <= seg || i + 1 == path.size()) return path[i - 1] + (path[i] - path[i - 1]) * (seg > 0 ? std::min(1.0, s / seg) : 0.0);
+    s -= seg;
+  }
+  return path.back();
+}
+
+Eigen::Vector4d Pedestrian::extent() const {
+  Eigen::Vector2d lo = a.cwiseMin(b), hi = a.cwiseMax(b);
+  if (path.size() >= 2) {
+    lo = hi = path.front();
+    for (const Eigen::Vector2d& p : path) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  }
+  return {lo.x(), lo.y(), hi.x(), hi.y()};
 }
 
 namespace {
@@ -62,34 +84,52 @@ struct TimedContext {
 struct PedestrianGeometry {
   const std::vector<Pedestrian>* pedestrians;
   const Terrain* terrain;
+  Eigen::Vector4d ground_bounds;  ///< where the operator may walk
+  bool has_operator = false;  ///< the last primitive is the operator
+  /// The operator's position at time t; set by World::setOperatorPath before the first cast.
+  std::function<Eigen::Vector2d(double)> operator_path;
+  Pedestrian operator_body{};  ///< its size (radius, height)
+  const Pedestrian& body(unsigned i) const { return i < pedestrians->size() ? (*pedestrians)[i] : operator_body; }
 };
 
 void pedestrianBounds(const RTCBoundsFunctionArguments* args) {
   const auto* geo = static_cast<const PedestrianGeometry*>(args->geometryUserPtr);
-  const Pedestrian& p = (*geo->pedestrians)[args->primID];
-  double zlo = 1e300, zhi = -1e300;
-  const int samples = std::max(2, static_cast<int>((p.b - p.a).norm() / 0.25) + 1);
-  for (int k = 0; k < samples; ++k) {
-    const Eigen::Vector2d q = p.a + (p.b - p.a) * (static_cast<double>(k) / (samples - 1));
-    const double h = geo->terrain->height(q.x(), q.y());
-    zlo = std::min(zlo, h);
-    zhi = std::max(zhi, h);
-  }
+  const Pedestrian& p = geo->body(args->primID);
   RTCBounds* b = args->bounds_o;
-  b->lower_x = static_cast<float>(std::min(p.a.x(), p.b.x()) - p.radius - 0.05);
-  b->lower_y = static_cast<float>(std::min(p.a.y(), p.b.y()) - p.radius - 0.05);
+  if (args->primID >= geo->pedestrians->size()) {  // the operator may be anywhere on the ground
+    const Eigen::Vector4d& g = geo->ground_bounds;
+    b->lower_x = static_cast<float>(g[0]), b->lower_y = static_cast<float>(g[1]), b->lower_z = -1e4f;
+    b->upper_x = static_cast<float>(g[2]), b->upper_y = static_cast<float>(g[3]), b->upper_z = 1e4f;
+    return;
+  }
+  const Eigen::Vector4d e = p.extent();
+  double zlo = 1e300, zhi = -1e300;
+  const int nx = std::max(2, static_cast<int>((e[2] - e[0]) / 0.5) + 1);
+  const int ny = std::max(2, static_cast<int>((e[3] - e[1]) / 0.5) + 1);
+  for (int i = 0; i < nx; ++i) {
+    for (int j = 0; j < ny; ++j) {
+      const double x = e[0] + (e[2] - e[0]) * i / (nx - 1), y = e[1] + (e[3] - e[1]) * j / (ny - 1);
+      const double h = geo->terrain->height(x, y);
+      zlo = std::min(zlo, h);
+      zhi = std::max(zhi, h);
+    }
+  }
+  b->lower_x = static_cast<float>(e[0] - p.radius - 0.05);
+  b->lower_y = static_cast<float>(e[1] - p.radius - 0.05);
   b->lower_z = static_cast<float>(zlo - 0.5);
-  b->upper_x = static_cast<float>(std::max(p.a.x(), p.b.x()) + p.radius + 0.05);
-  b->upper_y = static_cast<float>(std::max(p.a.y(), p.b.y()) + p.radius + 0.05);
+  b->upper_x = static_cast<float>(e[2] + p.radius + 0.05);
+  b->upper_y = static_cast<float>(e[3] + p.radius + 0.05);
   b->upper_z = static_cast<float>(zhi + p.height + 0.1);
 }
 
 // Vertical cylinder standing on the terrain (its foot buried 0.3 m so slopes leave no gap), with a top cap.
 void pedestrianIntersect(const RTCIntersectFunctionNArguments* args) {
   const auto* geo = static_cast<const PedestrianGeometry*>(args->geometryUserPtr);
-  const Pedestrian& p = (*geo->pedestrians)[args->primID];
+  const Pedestrian& p = geo->body(args->primID);
   const double t = reinterpret_cast<const TimedContext*>(args->context)->t;
-  const Eigen::Vector2d c = p.positionAt(t);
+  const bool is_operator = args->primID >= geo->pedestrians->size();
+  if (is_operator && !geo->operator_path) return;  // not placed yet
+  const Eigen::Vector2d c = is_operator ? geo->operator_path(t) : p.positionAt(t);
   const double ground = geo->terrain->height(c.x(), c.y());
   const double z0 = ground - 0.3, z1 = ground + p.height;
   RTCRayN* ray = RTCRayHitN_RayN(args->rayhit, args->N);
@@ -150,8 +190,12 @@ void checkDevice(RTCDevice device, const char* what) {
 }  // namespace
 
 std::unique_ptr<World> World::create(const WorldConfig& config) {
-  if (config.name != "factory" && config.name != "cocopark" && config.name != "flat") {
-    throw Error("unknown world '" + config.name + "': expected factory, cocopark or flat");
+  if (config.name != "factory" && config.name != "cocopark" && config.name != "park" && config.name != "flat") {
+    throw Error("unknown world '" + config.name + "': expected factory, cocopark, park or flat");
+  }
+  if (!(config.operator_offset_m == 0.0 || (config.operator_offset_m >= 0.5 && config.operator_offset_m <= 5.0))) {
+    throw Error("world operator_offset_m = " + std::to_string(config.operator_offset_m) +
+                ": expected 0 (no operator) or 0.5 to 5 m");
   }
   if (!(config.length_m == 0.0 || config.length_m >= 50.0) || !std::isfinite(config.length_m)) {
     throw Error("world length_m = " + std::to_string(config.length_m) +
@@ -161,7 +205,9 @@ std::unique_ptr<World> World::create(const WorldConfig& config) {
   impl->config = config;
   impl->desc = config.name == "factory"    ? buildFactory(config)
                : config.name == "cocopark" ? buildCocopark(config)
+               : config.name == "park"     ? buildPark(config)
                                            : buildFlat(config);
+  impl->desc.has_operator = config.operator_offset_m > 0.0;
   impl->loop_length = polylineLength(impl->desc.loop);
 
   impl->device = rtcNewDevice(nullptr);
@@ -190,11 +236,17 @@ std::unique_ptr<World> World::create(const WorldConfig& config) {
     impl->triangle_count += mesh.triangles.size();
     mesh = TriangleMesh{};  // Embree holds its own copy
   }
-  if (!impl->desc.pedestrians.empty()) {
+  if (!impl->desc.pedestrians.empty() || impl->desc.has_operator) {
     RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_USER);
-    rtcSetGeometryUserPrimitiveCount(geom, static_cast<unsigned>(impl->desc.pedestrians.size()));
+    rtcSetGeometryUserPrimitiveCount(
+        geom, static_cast<unsigned>(impl->desc.pedestrians.size() + (impl->desc.has_operator ? 1 : 0)));
     // The user data lives in the Impl, which releases the scene first (see ~Impl).
-    auto user = std::make_shared<PedestrianGeometry>(PedestrianGeometry{&impl->desc.pedestrians, &impl->desc.terrain});
+    auto user = std::make_shared<PedestrianGeometry>();
+    user->pedestrians = &impl->desc.pedestrians;
+    user->terrain = &impl->desc.terrain;
+    user->ground_bounds = impl->desc.ground_bounds;
+    user->has_operator = impl->desc.has_operator;
+    user->operator_body.height = 1.8;
     rtcSetGeometryUserData(geom, user.get());
     rtcSetGeometryBoundsFunction(geom, pedestrianBounds, nullptr);
     rtcSetGeometryIntersectFunction(geom, pedestrianIntersect);
@@ -203,7 +255,7 @@ std::unique_ptr<World> World::create(const WorldConfig& config) {
     rtcReleaseGeometry(geom);
     if (impl->geom_material.size() <= id) impl->geom_material.resize(id + 1, Material::kNone);
     impl->geom_material[id] = Material::kPedestrian;
-    impl->pedestrian_user = user;
+    impl->pedestrians = user;
   }
   rtcCommitScene(impl->scene);
   checkDevice(impl->device, "building the scene");
@@ -225,6 +277,13 @@ Eigen::Vector3d World::groundNormal(double x, double y) const {
 Eigen::Vector4d World::groundBounds() const { return impl_->desc.ground_bounds; }
 size_t World::triangleCount() const { return impl_->triangle_count; }
 size_t World::pedestrianCount() const { return impl_->desc.pedestrians.size(); }
+bool World::openCanopies() const { return impl_->desc.open_canopies; }
+const std::vector<Eigen::Vector2d>& World::trees() const { return impl_->desc.trees; }
+
+void World::setOperatorPath(std::function<Eigen::Vector2d(double)> position) {
+  if (!impl_->desc.has_operator) throw Error("world '" + name() + "' has no operator (operator_offset_m = 0)");
+  impl_->pedestrians->operator_path = std::move(position);
+}
 
 void World::castRays(const Eigen::Vector3f* origins, const Eigen::Vector3f* dirs, size_t n, float max_range,
                      double t, RayHit* hits) const {

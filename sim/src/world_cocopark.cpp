@@ -12,38 +12,6 @@ constexpr double kFullLength = 600.0;
 constexpr double kFullRelief = 15.0;
 constexpr double kMaxSlope = 0.11;
 
-std::vector<Eigen::Vector2d> parkLoop(WorldRng& rng, double target) {
-  // A wobbly closed curve r(theta) = R (1 + sum_k a_k cos(k theta + phi_k)), softened until it turns gently.
-  struct Harmonic {
-    int k;
-    double a, phi;
-  };
-  std::vector<Harmonic> harmonics = {{2, rng.uniform(0.10, 0.20), rng.uniform(0, 2 * M_PI)},
-                                     {3, rng.uniform(0.03, 0.07), rng.uniform(0, 2 * M_PI)},
-                                     {5, rng.uniform(0.005, 0.015), rng.uniform(0, 2 * M_PI)}};
-  std::vector<Eigen::Vector2d> loop;
-  for (int attempt = 0; attempt < 20; ++attempt) {
-    double radius = target / (2 * M_PI);
-    for (int iter = 0; iter < 4; ++iter) {
-      std::vector<Eigen::Vector2d> dense;
-      const int n = std::max(2000, static_cast<int>(target * 10));
-      for (int i = 0; i <= n; ++i) {
-        const double th = -M_PI / 2 + 2 * M_PI * i / n;  // start at the bottom, heading +x
-        double r = 1.0;
-        for (const auto& h : harmonics) r += h.a * std::cos(h.k * th + h.phi);
-        dense.emplace_back(radius * r * std::cos(th), radius * r * std::sin(th));
-      }
-      dense.back() = dense.front();
-      radius *= target / polylineLength(dense);
-      loop = resampleClosed(dense, 0.5);
-    }
-    if (minTurnRadius(loop, 8) >= 4.0) break;
-    for (auto& h : harmonics) h.a *= 0.8;
-  }
-  normalizeStart(loop);
-  return loop;
-}
-
 Terrain parkTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop, double scale) {
   const double L = polylineLength(loop);
   const double R = L / (2 * M_PI);
@@ -78,18 +46,6 @@ Terrain parkTerrain(WorldRng& rng, const std::vector<Eigen::Vector2d>& loop, dou
   return terrain;
 }
 
-struct Placer {
-  const std::vector<Eigen::Vector2d>& loop;
-  std::vector<std::pair<Eigen::Vector2d, double>> discs;  // occupied ground: centre, radius
-  bool free(const Eigen::Vector2d& p, double radius, double path_clearance) const {
-    if (distanceToLoop(loop, p) < path_clearance + radius) return false;
-    for (const auto& [c, r] : discs) {
-      if ((c - p).norm() < r + radius) return false;
-    }
-    return true;
-  }
-};
-
 void addTree(WorldDescription& w, WorldRng& rng, const Eigen::Vector2d& p, double crown) {
   const double g = w.terrain.height(p.x(), p.y());
   const double trunk_height = rng.uniform(1.8, 3.0), trunk_radius = rng.uniform(0.12, 0.3);
@@ -108,7 +64,7 @@ WorldDescription buildCocopark(const WorldConfig& config) {
   const double scale = target / kFullLength;
   WorldDescription w;
   w.name = "cocopark";
-  w.loop = parkLoop(rng, target);
+  w.loop = wobblyLoop(rng, target);
   w.terrain = parkTerrain(rng, w.loop, scale);
   addGround(w, 80.0, 1.0);
   const double L = polylineLength(w.loop);
@@ -122,15 +78,7 @@ WorldDescription buildCocopark(const WorldConfig& config) {
     const double side = rng.bernoulli(0.5) ? 1.0 : -1.0;
     const Eigen::Vector2d c = f.p + side * f.left * 2.8;
     if (!placer.free(c, 1.0, 1.7)) continue;
-    const double yaw = std::atan2(f.tangent.y(), f.tangent.x());
-    const double g = w.terrain.height(c.x(), c.y());
-    const Eigen::Vector2d back = c + side * f.left * 0.25;
-    objects.addBox({c.x(), c.y(), g + 0.45}, {0.9, 0.22, 0.03}, yaw);
-    objects.addBox({back.x(), back.y(), g + 0.75}, {0.9, 0.025, 0.2}, yaw);
-    for (double x : {-0.75, 0.75}) {
-      const Eigen::Vector2d leg = c + f.tangent * x;
-      objects.addBox({leg.x(), leg.y(), g + 0.1}, {0.03, 0.2, 0.35}, yaw);
-    }
+    addBench(objects, w.terrain, f, side, c);
     placer.discs.push_back({c, 1.0});
   }
   const int racks = std::max(2, static_cast<int>(std::lround(6 * scale)));
@@ -141,17 +89,7 @@ WorldDescription buildCocopark(const WorldConfig& config) {
     const Eigen::Vector2d mid = f.p + side * f.left * 3.55 + f.tangent * (0.45 * (bars - 1));
     const double extent = 0.45 * bars + 0.5;
     if (!placer.free(mid, extent, 2.5 - extent)) continue;
-    const double yaw = std::atan2(f.tangent.y(), f.tangent.x());
-    for (int b = 0; b < bars; ++b) {  // inverted U bars standing perpendicular to the path
-      const Eigen::Vector2d base = f.p + f.tangent * (0.9 * b);
-      for (double d : {3.2, 3.9}) {
-        const Eigen::Vector2d q = base + side * f.left * d;
-        const double g = w.terrain.height(q.x(), q.y());
-        objects.addBox({q.x(), q.y(), g + 0.2}, {0.025, 0.025, 0.6}, yaw);
-      }
-      const Eigen::Vector2d top = base + side * f.left * 3.55;
-      objects.addBox({top.x(), top.y(), w.terrain.height(top.x(), top.y()) + 0.8}, {0.025, 0.375, 0.025}, yaw);
-    }
+    addBikeRack(objects, w.terrain, f, side, 3.2, 3.9, bars);
     placer.discs.push_back({mid, extent});
   }
   for (double s = rng.uniform(5, 20); s < L - 5; s += rng.uniform(30, 45)) {
@@ -191,7 +129,7 @@ WorldDescription buildCocopark(const WorldConfig& config) {
     const double half = rng.uniform(4, 12);
     const Eigen::Vector2d c = f.p + side * f.left * rng.uniform(1.6, 3.5);
     Pedestrian ped{c - f.tangent * half, c + f.tangent * half, rng.uniform(0.8, 1.6), rng.uniform(0, 100), 0.25,
-                   rng.uniform(1.55, 1.9)};
+                   rng.uniform(1.55, 1.9), {}};
     bool clear = true;
     for (double u = 0; u <= 1.0 && clear; u += 0.05) clear = distanceToLoop(w.loop, ped.a + u * (ped.b - ped.a)) > 1.3;
     if (!clear) continue;

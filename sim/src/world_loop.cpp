@@ -135,4 +135,36 @@ LoopFrame loopFrameAt(const std::vector<Eigen::Vector2d>& loop, double s) {
   return {loop.front(), Eigen::Vector2d::UnitX(), Eigen::Vector2d::UnitY()};
 }
 
+std::vector<Eigen::Vector2d> wobblyLoop(WorldRng& rng, double target) {
+  // A wobbly closed curve r(theta) = R (1 + sum_k a_k cos(k theta + phi_k)), softened until it turns gently.
+  struct Harmonic {
+    int k;
+    double a, phi;
+  };
+  std::vector<Harmonic> harmonics = {{2, rng.uniform(0.10, 0.20), rng.uniform(0, 2 * M_PI)},
+                                     {3, rng.uniform(0.03, 0.07), rng.uniform(0, 2 * M_PI)},
+                                     {5, rng.uniform(0.005, 0.015), rng.uniform(0, 2 * M_PI)}};
+  std::vector<Eigen::Vector2d> loop;
+  for (int attempt = 0; attempt < 20; ++attempt) {
+    double radius = target / (2 * M_PI);
+    for (int iter = 0; iter < 4; ++iter) {
+      std::vector<Eigen::Vector2d> dense;
+      const int n = std::max(2000, static_cast<int>(target * 10));
+      for (int i = 0; i <= n; ++i) {
+        const double th = -M_PI / 2 + 2 * M_PI * i / n;  // start at the bottom, heading +x
+        double r = 1.0;
+        for (const auto& h : harmonics) r += h.a * std::cos(h.k * th + h.phi);
+        dense.emplace_back(radius * r * std::cos(th), radius * r * std::sin(th));
+      }
+      dense.back() = dense.front();
+      radius *= target / polylineLength(dense);
+      loop = resampleClosed(dense, 0.5);
+    }
+    if (minTurnRadius(loop, 8) >= 4.0) break;
+    for (auto& h : harmonics) h.a *= 0.8;
+  }
+  normalizeStart(loop);
+  return loop;
+}
+
 }  // namespace legslam::sim

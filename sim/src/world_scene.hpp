@@ -75,13 +75,17 @@ struct TriangleMesh {
   void addHeightfield(const Terrain& terrain, double x0, double y0, double x1, double y1, double cell);
 };
 
-/// A pedestrian walking back and forth along the segment a-b as a vertical cylinder standing on the terrain.
+/// A pedestrian walking back and forth along the segment a-b, or along a polyline `path` when it has two or more
+/// points (a walker following the park's path), as a vertical cylinder standing on the terrain.
 struct Pedestrian {
-  Eigen::Vector2d a, b;
+  Eigen::Vector2d a{Eigen::Vector2d::Zero()}, b{Eigen::Vector2d::Zero()};
   double speed = 1.3;  ///< m/s
   double phase = 0.0;  ///< s, offset of its walk cycle
   double radius = 0.25, height = 1.75;
+  std::vector<Eigen::Vector2d> path;  ///< overrides a-b when it has two or more points
   Eigen::Vector2d positionAt(double t) const;
+  /// xy bounds of everywhere it walks: (min_x, min_y, max_x, max_y).
+  Eigen::Vector4d extent() const;
 };
 
 constexpr int kMaterialCount = 7;
@@ -93,6 +97,13 @@ struct WorldDescription {
   Terrain terrain;
   std::array<TriangleMesh, kMaterialCount> meshes;  ///< indexed by Material
   std::vector<Pedestrian> pedestrians;
+  std::vector<Eigen::Vector2d> trees;  ///< trunk positions (the park world records them)
+  /// Tree crowns are open (rays pass through gaps and return from inside, LidarSimConfig's canopy model)
+  /// rather than dense surfaces.
+  bool open_canopies = false;
+  /// An operator escorting the robot (WorldConfig::operator_offset_m): a pedestrian whose position the
+  /// simulator supplies once the robot's motion is known (World::setOperatorPath).
+  bool has_operator = false;
   Eigen::Vector4d ground_bounds{Eigen::Vector4d::Zero()};  ///< min_x, min_y, max_x, max_y
   TriangleMesh& mesh(Material m) { return meshes[static_cast<int>(m)]; }
 };
@@ -115,10 +126,35 @@ struct LoopFrame {
   Eigen::Vector2d p, tangent, left;
 };
 LoopFrame loopFrameAt(const std::vector<Eigen::Vector2d>& loop, double s);
+/// A wobbly closed path about `target` metres long (a circle with random low harmonics, softened until its turn
+/// radii are >= 4 m), starting at (0, 0) heading +x; the paths of the park worlds.
+std::vector<Eigen::Vector2d> wobblyLoop(WorldRng& rng, double target);
 
-// --- generators (world_factory.cpp, world_cocopark.cpp, world_flat.cpp) ---
+/// Free ground for placing objects: away from the path and from what was placed before.
+struct Placer {
+  const std::vector<Eigen::Vector2d>& loop;
+  std::vector<std::pair<Eigen::Vector2d, double>> discs;  ///< occupied ground: centre, radius
+  bool free(const Eigen::Vector2d& p, double radius, double path_clearance) const {
+    if (distanceToLoop(loop, p) < path_clearance + radius) return false;
+    for (const auto& [c, r] : discs) {
+      if ((c - p).norm() < r + radius) return false;
+    }
+    return true;
+  }
+};
+
+// --- park furniture (world_furniture.cpp), standing on the terrain ---
+/// A bench centred at c beside the path at loop frame f, its back on the `side` (+1 left, -1 right) away from it.
+void addBench(TriangleMesh& mesh, const Terrain& terrain, const LoopFrame& f, double side, const Eigen::Vector2d& c);
+/// A bike rack of `bars` inverted-U bars 0.9 m apart along the path from f, perpendicular to it, with their legs
+/// `inner` and `outer` (= inner + 0.7) metres from the path on the `side`.
+void addBikeRack(TriangleMesh& mesh, const Terrain& terrain, const LoopFrame& f, double side, double inner,
+                 double outer, int bars);
+
+// --- generators (world_factory.cpp, world_cocopark.cpp, world_park.cpp, world_flat.cpp) ---
 WorldDescription buildFactory(const WorldConfig& config);
 WorldDescription buildCocopark(const WorldConfig& config);
+WorldDescription buildPark(const WorldConfig& config);
 WorldDescription buildFlat(const WorldConfig& config);
 constexpr double kFlatFullLength = 100.0;  ///< default loop length of the flat world
 constexpr double kFlatWallMargin = 15.0;   ///< walls stand this far outside the loop's bounding box

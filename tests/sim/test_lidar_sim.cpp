@@ -249,6 +249,58 @@ TEST(LidarSim, FoliageReturnsAreNoisierAndPartlyMissing) {
   EXPECT_NEAR(extra / changed, 0.15 * std::sqrt(2 / M_PI), 0.1 * 0.15);
 }
 
+TEST(LidarSim, OpenCrownsLetRaysThroughGapsAndReturnFromInside) {
+  // The park's crowns: a ray entering one passes through a gap with probability g, otherwise it travels an
+  // Exp(mean m) depth into the crown and returns from there unless the crown is thinner (then it passes).
+  // Oracle per ray from the crown's own thickness (cast independently): P(out) = g + (1 - g) exp(-T / m), and
+  // the mean depth of the returns from inside is m - T e^(-T/m) / (1 - e^(-T/m)).
+  const auto world = World::create({"park", 1, 100});
+  ASSERT_TRUE(world->openCanopies());
+  LidarSimConfig c = noiseless();
+  const Eigen::Vector2d xy = world->loop()[world->loop().size() / 4];
+  const Pose3 T(Eigen::Quaterniond::Identity(), Eigen::Vector3d(xy.x(), xy.y(), world->groundHeight(xy.x(), xy.y()) + 0.7));
+  const LidarSimulator lidar(c, 1);
+  const Scan scan = lidar.simulate(*world, [&](double) { return T; }, 0.0);
+  std::vector<float> range_of(static_cast<size_t>(c.columns) * c.rings, -1.f);
+  for (const LidarPoint& p : scan.points) {
+    range_of[static_cast<size_t>(columnOf(p, c)) * c.rings + p.ring] = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
+  }
+  const double g = c.canopy_gap_probability, m = c.canopy_penetration_mean;
+  double rays = 0, out = 0, expected_out = 0, inside = 0, depth_sum = 0, expected_depth = 0;
+  const Eigen::Vector3f o = T.t.cast<float>();
+  for (int col = 0; col < c.columns; ++col) {
+    for (int r = 0; r < c.rings; ++r) {
+      const double e = lidar.trueElevation(r), a = lidar.columnAzimuth(col);
+      const Eigen::Vector3f d(std::cos(e) * std::cos(a), std::cos(e) * std::sin(a), std::sin(e));
+      RayHit entry, exit;
+      world->castRays(&o, &d, 1, static_cast<float>(c.max_range + 1), 0.0, &entry);
+      if (entry.material != Material::kFoliage || entry.range < c.min_range || entry.range > c.max_range - 10) continue;
+      const Eigen::Vector3f in = o + (entry.range + 1e-3f) * d;
+      world->castRays(&in, &d, 1, 50.f, 0.0, &exit);
+      if (exit.range < 0 || exit.material != Material::kFoliage) continue;  // a trunk inside: not this oracle
+      const double thickness = exit.range + 1e-3, q = std::exp(-thickness / m);
+      const float got = range_of[static_cast<size_t>(col) * c.rings + r];
+      rays += 1;
+      expected_out += g + (1 - g) * q;
+      const bool from_inside = got >= entry.range - 1e-3 && got <= entry.range + thickness + 1e-3;
+      if (!from_inside) {
+        out += 1;
+        continue;
+      }
+      inside += 1;
+      depth_sum += got - entry.range;
+      expected_depth += m - thickness * q / (1 - q);
+    }
+  }
+  ASSERT_GT(rays, 1000) << "the sensor must look into crowns";
+  const double p_out = expected_out / rays;
+  std::printf("[canopy] %.0f rays into crowns: %.3f pass (expected %.3f), mean depth inside %.3f m (expected %.3f)\n",
+              rays, out / rays, p_out, depth_sum / inside, expected_depth / inside);
+  EXPECT_NEAR(out / rays, p_out, 4 * std::sqrt(p_out * (1 - p_out) / rays) + 0.005);
+  EXPECT_NEAR(depth_sum / inside, expected_depth / inside, 0.05);
+  EXPECT_GT(out / rays, g);  // gaps and thin crowns: more than the gaps alone
+}
+
 TEST(LidarSim, IntensityDependsOnMaterialAndIncidence) {
   const LidarSimConfig c = noiseless();
   const LidarSimulator lidar(c, 3);

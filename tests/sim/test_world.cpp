@@ -78,7 +78,7 @@ TEST_P(WorldByName, SameSeedSameWorldOtherSeedOtherWorld) {
 }
 
 TEST_P(WorldByName, LoopClosesStartsAtOriginAndHasTheRequestedLength) {
-  const double full = GetParam() == "factory" ? 700.0 : 600.0;
+  const double full = GetParam() == "factory" ? 700.0 : GetParam() == "park" ? 350.0 : 600.0;
   for (double length : {0.0, 300.0, 120.0}) {
     const World& w = world(GetParam(), 1, length);
     const auto& loop = w.loop();
@@ -151,7 +151,9 @@ TEST_P(WorldByName, PathIsFreeOfObstaclesAndObjectsAreSeen) {
       const Eigen::Vector3f d(std::cos(a * M_PI / 4), std::sin(a * M_PI / 4), 0.f);
       const Eigen::Vector3f o(loop[i].x(), loop[i].y(), z);
       const RayHit near = castOne(w, o, d, 0.0, 1.0f);
-      EXPECT_TRUE(near.range < 0 || near.material == Material::kGround)
+      // (In the park people walk across the path.)
+      const bool crossing = GetParam() == "park" && near.material == Material::kPedestrian;
+      EXPECT_TRUE(near.range < 0 || near.material == Material::kGround || crossing)
           << "obstacle " << materialName(near.material) << " at " << near.range << " m from waypoint " << i;
       const RayHit far = castOne(w, o, d, 0.0, 100.f);
       seen[far.material]++;
@@ -169,7 +171,58 @@ TEST_P(WorldByName, PathIsFreeOfObstaclesAndObjectsAreSeen) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Worlds, WorldByName, ::testing::Values("factory", "cocopark"));
+INSTANTIATE_TEST_SUITE_P(Worlds, WorldByName, ::testing::Values("factory", "cocopark", "park"));
+
+TEST(World, ParkRollsGentlyAndIsLinedWithTrees) {
+  // The park: ~10 m of relief per 350 m of loop, slopes up to 8 deg, 30-50 trees per 100 m of path,
+  // people beside and across the path; seeds vary the layout.
+  for (const uint64_t seed : {1, 2, 3}) {
+    const World& w = world("park", seed, 0.0);
+    EXPECT_NEAR(w.loopLength(), 350.0, 20.0);
+    const auto [lo, hi] = loopRelief(w);
+    double max_slope = 0.0;
+    for (const auto& p : w.loop()) max_slope = std::max(max_slope, std::tan(std::acos(w.groundNormal(p.x(), p.y()).z())));
+    int near_path = 0;
+    for (const Eigen::Vector2d& t : w.trees()) {
+      double d = 1e300;
+      for (const auto& p : w.loop()) d = std::min(d, (p - t).norm());
+      near_path += d < 8.0;
+    }
+    const double per100 = 100.0 * near_path / w.loopLength();
+    std::printf("[park] seed %llu: relief %.1f m, max slope %.1f deg, %.0f trees per 100 m within 8 m of the path, "
+                "%zu pedestrians\n",
+                static_cast<unsigned long long>(seed), hi - lo, std::atan(max_slope) * 180 / M_PI, per100,
+                w.pedestrianCount());
+    EXPECT_GT(hi - lo, 5.0);
+    EXPECT_LT(hi - lo, 12.0);
+    EXPECT_LT(max_slope, std::tan(8.5 * M_PI / 180));
+    EXPECT_GT(max_slope, std::tan(3.0 * M_PI / 180));
+    EXPECT_GE(per100, 30.0);
+    EXPECT_LE(per100, 50.0);
+    EXPECT_GE(w.pedestrianCount(), 30u);
+    EXPECT_TRUE(w.openCanopies());
+  }
+  EXPECT_NE(world("park", 1).loop()[100], world("park", 2).loop()[100]);
+}
+
+TEST(World, OperatorWalksWhereThePathFunctionPutsIt) {
+  WorldConfig c{"park", 1, 100};
+  c.operator_offset_m = 1.5;
+  const auto w = World::create(c);
+  const Eigen::Vector2d p = w->loop()[40];
+  const double z = w->groundHeight(p.x(), p.y()) + 1.0;
+  const Eigen::Vector3f o(p.x(), p.y() - 3.0, z), d(0, 1, 0);
+  // Before its path is known the operator is nowhere; then it stands 3 m ahead of this ray's origin at t = 5.
+  const RayHit before = castOne(*w, o, d, 5.0, 2.9f);
+  w->setOperatorPath([&](double t) { return t < 10 ? p : Eigen::Vector2d(p + Eigen::Vector2d(50, 0)); });
+  const RayHit at = castOne(*w, o, d, 5.0, 10.f), away = castOne(*w, o, d, 12.0, 10.f);
+  EXPECT_NE(before.material, Material::kPedestrian);
+  EXPECT_EQ(at.material, Material::kPedestrian);
+  EXPECT_NEAR(at.range, 3.0 - 0.25, 0.05);
+  EXPECT_FALSE(away.material == Material::kPedestrian && std::abs(away.range - at.range) < 0.01);
+  // A world made without an operator has none to place.
+  EXPECT_THROW(World::create({"park", 1, 100})->setOperatorPath([](double) { return Eigen::Vector2d::Zero(); }), Error);
+}
 
 TEST(World, FactoryIsNearlyFlatAndCocoparkIsHilly) {
   const World& f = world("factory");
@@ -324,7 +377,7 @@ TEST(World, BadNameOrLengthIsAnErrorNamingIt) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("'moon'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("factory, cocopark or flat"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("factory, cocopark, park or flat"), std::string::npos) << e.what();
   }
   try {
     World::create({"factory", 1, 10});

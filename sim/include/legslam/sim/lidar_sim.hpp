@@ -34,6 +34,12 @@ struct LidarSimConfig {
   double dropout_probability = 0.02;          ///< probability that a return is missing
   double foliage_noise_sigma = 0.15;          ///< m, extra range noise on foliage (returns penetrate leaves)
   double foliage_dropout_probability = 0.3;   ///< extra probability that a foliage return is missing
+  /// In worlds with open tree crowns (World::openCanopies, the park), a ray entering a crown passes through a
+  /// gap with this probability; otherwise it travels an exponentially distributed depth into the crown (mean
+  /// canopy_penetration_mean) and returns from there, or passes out of the crown's far side when it is
+  /// thinner than that, and goes on to whatever lies behind. The surface model above is not used there.
+  double canopy_gap_probability = 0.15;
+  double canopy_penetration_mean = 0.8;       ///< m
   /// Intensity = 255 * reflectivity(material) * max(|cos(incidence)|, intensity_min_cos) (Velodyne intensities
   /// are range-compensated, so there is no range falloff).
   double intensity_min_cos = 0.1;

@@ -8,11 +8,15 @@
 //  - cocopark: ~600 m wobbly loop over parkland with ~15 m of relief along the path and slopes up to ~11 %;
 //    trees lining the path and scattered (trunk cylinders, dented foliage blobs), benches, bike racks of thin
 //    bars, lamp posts, and ~36 pedestrians pacing back and forth beside the path (analytic cylinders at time t).
+//  - park: a loop through a public park (seeds vary the layout): rolling grass hills (~10 m of relief per
+//    350 m of loop, slopes up to 8 deg), 30-50 trees per 100 m of path whose open crowns rays partly pass
+//    into, sparse benches, lamps and bike racks, one hut, and people walking beside and across the path.
 //  - flat: the oracle world for sensor tests (see WorldConfig::name).
 // The ground is a 1 m heightfield mesh of the analytic terrain (2 m in the flat world).
 #include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,13 +24,16 @@
 namespace legslam::sim {
 
 struct WorldConfig {
-  /// "factory", "cocopark", or "flat" (a level plane z = 0 inside four walls 15 m outside the loop's bounding
+  /// "factory", "cocopark", "park", or "flat" (a level plane z = 0 inside four walls 15 m outside the loop's bounding
   /// box, 20 m tall: surfaces known in closed form, for sensor tests and calibration studies; loop 100 m).
   std::string name = "factory";
   uint64_t seed = 1;             ///< everything random in the world is drawn from this seed
   /// 0 = the world's full loop length (~700 m factory, ~600 m cocopark); otherwise the loop (and the terrain
   /// relief with it, so slopes keep their character) is scaled to about this length.
   double length_m = 0.0;
+  /// m, 0 = none: an operator walks this far to the robot's left, at its pace, as a person escorting a robot on
+  /// a test walk does (the simulator places it along the robot's motion: World::setOperatorPath).
+  double operator_offset_m = 0.0;
 };
 
 /// What a ray hit; drives the LiDAR's intensity and noise model.
@@ -43,7 +50,7 @@ struct RayHit {
 
 class World {
  public:
-  /// Builds a world; throws legslam::Error("unknown world 'x': expected factory, cocopark or flat") for a bad name
+  /// Builds a world; throws legslam::Error("unknown world 'x': expected factory, cocopark, park or flat") for a bad name
   /// and legslam::Error naming length_m when it is negative or too short to hold a loop (< 50 m).
   static std::unique_ptr<World> create(const WorldConfig& config);
   ~World();
@@ -75,6 +82,14 @@ class World {
   /// Number of triangles in the static scene, number of moving pedestrians (for reports and tests).
   size_t triangleCount() const;
   size_t pedestrianCount() const;
+  /// Trunk positions of the trees, where the world records them (park); empty otherwise.
+  const std::vector<Eigen::Vector2d>& trees() const;
+  /// True when tree crowns are open (park): rays pass through gaps or return from inside the crown (the LiDAR
+  /// simulator's canopy model); otherwise foliage is a surface with extra range noise.
+  bool openCanopies() const;
+  /// The operator's position over time (xy; it stands on the terrain). Only for worlds created with
+  /// operator_offset_m > 0; call before casting rays (not thread-safe against concurrent casts).
+  void setOperatorPath(std::function<Eigen::Vector2d(double)> position);
 
   struct Impl;  ///< defined in sim/src/world.cpp
 
