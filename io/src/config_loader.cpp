@@ -68,6 +68,10 @@ class Section {
     get(key, value);
     if (value <= 0) fail(key, "expected a positive integer, got " + std::to_string(value));
   }
+  void getNonNegativeInt(const std::string& key, int& value) {
+    get(key, value);
+    if (value < 0) fail(key, "expected an integer >= 0, got " + std::to_string(value));
+  }
   void getProbability(const std::string& key, double& value) {
     get(key, value);
     if (value < 0 || value > 1) fail(key, "expected a number in [0, 1]");
@@ -183,6 +187,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     e.imu.noise.gravity = Eigen::Vector3d(0, 0, -gravity);
     s.get("use_orientation", e.imu.use_orientation);
     s.getPositive("init_window", e.imu.init_window);
+    s.getNonNegative("standstill_init_max", e.imu.standstill_init_max);
     s.getPositive("max_gap", e.imu.max_gap);
     s.getPositive("gap_noise_scale", e.imu.gap_noise_scale);
     s.getPositive("bias_prior_acc_sigma", e.imu.bias_prior_acc_sigma);
@@ -237,7 +242,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositive("robust_scale", e.matcher.robust_scale);
     s.getPositive("max_residual", e.matcher.max_residual);
     s.getPositive("degeneracy_threshold", e.matcher.degeneracy_threshold);
-    s.getPositiveInt("min_edges", e.matcher.min_edges);
+    s.getNonNegativeInt("min_edges", e.matcher.min_edges);
     s.getPositiveInt("min_planes", e.matcher.min_planes);
     s.getPositiveInt("threads", e.matcher.threads);
     s.getPositive("confirm_factor", e.matcher.confirm_factor);
@@ -470,6 +475,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  acc_bias_walk: " << e.imu.noise.acc_bias_walk << "\n  gyro_bias_walk: " << e.imu.noise.gyro_bias_walk
     << "\n  integration_sigma: " << e.imu.noise.integration_sigma << "\n  gravity: " << -e.imu.noise.gravity.z()
     << "\n  use_orientation: " << (e.imu.use_orientation ? "true" : "false") << "\n  init_window: " << e.imu.init_window
+    << "\n  standstill_init_max: " << e.imu.standstill_init_max
     << "\n  max_gap: " << e.imu.max_gap << "\n  gap_noise_scale: " << e.imu.gap_noise_scale
     << "\n  bias_prior_acc_sigma: " << e.imu.bias_prior_acc_sigma
     << "\n  bias_prior_gyro_sigma: " << e.imu.bias_prior_gyro_sigma << "\n";

@@ -9,6 +9,7 @@ nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d) {
           {"prediction_conflicts", d.prediction_conflicts},
           {"divergence_episodes", d.divergence_episodes},
           {"lost_at_end", d.lost},
+          {"standstill_init_s", d.standstill_init_s},
           {"scans_without_time", d.scans_without_time},
           {"scans_waiting_for_imu", d.scans_waiting_for_imu},
           {"max_pending_scans", d.max_pending_scans},

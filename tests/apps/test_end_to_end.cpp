@@ -343,8 +343,9 @@ TEST(EndToEndOcclusion, ParallelCompletesTheLoopThroughAnOccludedStretch) {
   // 50 m factory loop whose LiDAR sees only a 10 deg sector ahead for 5 s (scans 20-25 s after the start):
   // ~50 scans cannot be matched, the estimator carries on with IMU and leg odometry and re-registers when the
   // view clears. The keyframes the LiDAR could not register are held by the legs in every axis (parallel);
-  // the baseline has the IMU alone. Measured: parallel ATE 0.023 m (0.020 m on the same loop unoccluded),
-  // largest error 0.064 m, max |dz| 0.074 m; off ATE 0.036 m, largest error 0.237 m.
+  // the baseline has the IMU alone. Measured: parallel ATE 0.021 m (0.020 m on the same loop unoccluded),
+  // largest error 0.061 m, max |dz| 0.074 m; off ATE 0.026 m, largest error 0.075 m (0.237 m before the
+  // prediction's covariance was tracked, 2026-12-22).
   const SimulatedSequence seq("occluded", "--world factory --seed 7 --length-m 50 --occlude 20:5");
   ASSERT_TRUE(seq.ok());
   const auto parallel = seq.run("parallel", "--mode parallel");
@@ -356,10 +357,10 @@ TEST(EndToEndOcclusion, ParallelCompletesTheLoopThroughAnOccludedStretch) {
     EXPECT_GE((*s)["diagnostics"]["divergence_episodes"].get<int>(), 1);
   }
   EXPECT_LT(metric(parallel, "ate_rmse"), 0.05);
-  EXPECT_LT(metric(parallel, "ate_max"), 0.25);
+  EXPECT_LT(metric(parallel, "ate_max"), 0.1);
   EXPECT_LT(metric(parallel, "max_abs_dz"), 0.12);
   EXPECT_LT(metric(off, "ate_rmse"), 0.1);
-  EXPECT_LT(metric(parallel, "ate_max"), 0.5 * metric(off, "ate_max"));
+  EXPECT_LT(metric(parallel, "ate_max"), metric(off, "ate_max"));
 }
 
 TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {

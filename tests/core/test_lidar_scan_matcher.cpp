@@ -317,8 +317,12 @@ TEST_P(RoomMatch, WithAPriorTheMatchMinimisesTheScanCostPlusThePrior) {
     const Vector6d e = initial.localCoordinates(r.pose);
     const Vector6d total = lin.g + prior.information * e;
     EXPECT_LT(total.norm(), 1e-3 * std::max(lin.g.norm(), 1.0)) << weight << ": " << total.transpose();
-    if (weight < 1.0) EXPECT_LT((r.pose.t - free_match.pose.t).norm(), 1e-3) << "a weak prior leaves the scan";
-    if (weight > 1e8) EXPECT_LT(e.norm(), 1e-4) << "a strong prior holds the prediction";
+    if (weight < 1.0) {
+      EXPECT_LT((r.pose.t - free_match.pose.t).norm(), 1e-3) << "a weak prior leaves the scan";
+    }
+    if (weight > 1e8) {
+      EXPECT_LT(e.norm(), 1e-4) << "a strong prior holds the prediction";
+    }
   }
 }
 

@@ -23,8 +23,9 @@ TEST(SummaryJson, EstimatorDiagnosticsKeysCarryTheirOwnCounters) {
   for (const char* key : keys) EXPECT_EQ(j.at(key).get<size_t>(), expected++) << key;
   EXPECT_TRUE(j.at("kinematic_lane_active").get<bool>());
   EXPECT_TRUE(j.at("lost_at_end").get<bool>());
+  EXPECT_EQ(j.at("standstill_init_s").get<double>(), 0.0);
   EXPECT_EQ(j.at("warnings"), nlohmann::json::array({"w"}));
-  EXPECT_EQ(j.size(), std::size(keys) + 3);
+  EXPECT_EQ(j.size(), std::size(keys) + 4);
 }
 
 TEST(SummaryJson, LoopClosureGnssAndFkCounters) {

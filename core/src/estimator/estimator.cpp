@@ -9,6 +9,7 @@
 #include "legslam/core/backend/smoother.hpp"
 #include "legslam/core/error.hpp"
 #include "legslam/core/estimator/imu_buffer.hpp"
+#include "legslam/core/estimator/imu_standstill.hpp"
 #include "legslam/core/kinematic/leg_odometry_buffer.hpp"
 #include "legslam/core/lidar/deskew.hpp"
 #include "legslam/core/lidar/local_map.hpp"
@@ -71,7 +72,6 @@ struct Estimator::Impl {
         extractor(c.lidar, c.features),
         matcher(c.matcher),
         smoother(c.smoother),
-        tracker(c.lidar_odometry.tracking),
         loops(c.loop, c.matcher, c.extrinsics.base_lidar, c.map.edge_leaf, c.map.surf_leaf),
         legs(c.kinematic.buffer),
         T_base_imu(c.extrinsics.base_imu),
@@ -80,7 +80,8 @@ struct Estimator::Impl {
         T_lidar_base(c.extrinsics.base_lidar.inverse()),
         T_imu_lidar(c.extrinsics.base_imu.inverse() * c.extrinsics.base_lidar),
         edge_submap(c.map.edge_leaf),
-        plane_submap(c.map.surf_leaf) {}
+        plane_submap(c.map.surf_leaf),
+        tracker(c.lidar_odometry.tracking) {}
 
   EstimatorConfig config;
   FeatureExtractor extractor;
@@ -111,6 +112,7 @@ struct Estimator::Impl {
   double last_t = 0;
   Pose3 last_pose;  ///< T_world_base of the last processed scan
   LidarTracker tracker;
+  ImuStandstill standstill;  ///< the IMU at rest around the first scan (initialization)
   // The LiDAR lane is lost: no match accepted for tracking.lost_after_s; since when nothing was accepted.
   bool lost = false;
   std::optional<double> unregistered_since;
@@ -137,12 +139,24 @@ struct Estimator::Impl {
   std::vector<ScanResult> drain(bool force) {
     std::vector<ScanResult> out;
     while (!pending.empty() && (force || imu.newestTime() >= pending_end.front())) {
+      if (!initialized && !force && !standstillKnown()) break;  // the robot stands still: wait for it to walk
       Scan s = std::move(pending.front());
       pending.pop_front();
       pending_end.pop_front();
       if (auto r = process(std::move(s))) out.push_back(*r);
     }
     return out;
+  }
+
+  /// Before the first scan is processed: whether the IMU's standstill around it is over (or off, or too long to
+  /// wait for), so that initialize() can use all of it. Keeps the answer in `standstill`.
+  bool standstillKnown() {
+    const double max_wait = config.imu.standstill_init_max;
+    if (max_wait <= 0.0) return true;
+    const double t0 = pending.front().stamp - config.imu.init_window;
+    standstill = findStandstill(imu.samples(), t0, config.imu.noise);
+    // Known once motion shows (from the first block on: no standstill), or after waiting max_wait.
+    return standstill.moved || imu.newestTime() - pending.front().stamp >= max_wait;
   }
 
   void prepareRings(Scan& scan) const {
@@ -242,7 +256,17 @@ struct Estimator::Impl {
       ++diag.scans_waiting_for_imu;
       return std::nullopt;
     }
-    Eigen::Quaterniond q_world_imu = gravityAlignment(acc_sum / n);
+    ImuBias b0;
+    double gyro_bias_sigma = config.imu.bias_prior_gyro_sigma;
+    Eigen::Vector3d acc_mean = acc_sum / n;
+    // A standstill of half a second or more: gravity from all of it, and the gyro bias is its mean rate.
+    if (config.imu.standstill_init_max > 0.0 && standstill.samples > 0 && standstill.duration() >= 0.5) {
+      acc_mean = standstill.mean_acc;
+      b0.gyro = standstill.mean_gyro;
+      gyro_bias_sigma = std::min(gyro_bias_sigma, 2.0 * config.imu.noise.gyro_noise / std::sqrt(standstill.duration()));
+      diag.standstill_init_s = standstill.duration();
+    }
+    Eigen::Quaterniond q_world_imu = gravityAlignment(acc_mean);
     if (config.imu.use_orientation && orientation) {
       // Roll and pitch from the AHRS, yaw from gravity alignment's convention (zero).
       const Eigen::Vector3d up_in_imu = orientation->conjugate() * Eigen::Vector3d::UnitZ();
@@ -250,11 +274,10 @@ struct Estimator::Impl {
     }
     const Pose3 x0 = Pose3(q_world_imu, Eigen::Vector3d::Zero()) * T_imu_base;
     const Pose3 x0_level(x0.q, Eigen::Vector3d::Zero());
-    ImuBias b0;
     const int k = smoother.addKeyframe(scan.stamp, x0_level, Eigen::Vector3d::Zero(), b0);
     smoother.addPosePrior(k, x0_level, (Vector6d() << 0.02, 0.02, 1e-3, 1e-3, 1e-3, 1e-3).finished());
     smoother.addVelocityPrior(k, Eigen::Vector3d::Zero(), 0.5);
-    smoother.addBiasPrior(k, b0, config.imu.bias_prior_acc_sigma, config.imu.bias_prior_gyro_sigma);
+    smoother.addBiasPrior(k, b0, config.imu.bias_prior_acc_sigma, gyro_bias_sigma);
 
     ImuState s0{x0_level * T_base_imu, Eigen::Vector3d::Zero()};
     deskewWithImu(scan, s0, scan.stamp, b0);
@@ -517,6 +540,7 @@ struct Estimator::Impl {
         smoother.optimizeWindow();
         if (smoother.fullSolveDue()) smoother.optimizeAll(config.smoother.full_iterations);
       }
+      tracker.poseMoved(adjoint(T_lidar_base) * Pose3::log(pose.inverse() * smoother.pose(k)));
       pose = smoother.pose(k);
       map_dirty = true;
       imu.dropBefore(tK - 1.0);

@@ -35,6 +35,9 @@ struct ImuConfig {
   ImuNoiseParams noise;             ///< continuous-time densities and gravity
   bool use_orientation = false;     ///< initialize roll/pitch from the message orientation when valid
   double init_window = 0.5;         ///< s of IMU averaged for the initial gravity alignment
+  /// s: when the IMU is at rest at the first scan, initialization waits for the standstill to end (at most this
+  /// long) and takes gravity and the gyro bias from all of it (imu_standstill.hpp); 0 = off (init_window only)
+  double standstill_init_max = 5.0;
   double max_gap = 0.1;             ///< s, an IMU gap longer than this inside a keyframe interval is reported
   double gap_noise_scale = 50.0;    ///< noise density factor of the IMU factor across such a gap (extrapolated)
   double bias_prior_acc_sigma = 0.1;    ///< m/s^2, prior on the initial accelerometer bias

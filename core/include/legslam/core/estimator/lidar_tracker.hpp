@@ -17,8 +17,15 @@ namespace legslam {
 struct LidarTrackingConfig {
   bool imu_prior = true;           ///< match = MAP estimate with the IMU prediction as a prior (false: freeze
                                    ///< degenerate directions and use fixed-sigma LiDAR factors, as LIO-SAM)
-  double point_sigma = 0.05;       ///< m, sigma of one point-to-feature residual
-  double prior_rot_rate = 0.005;   ///< rad/sqrt(s), growth of the pose's uncertainty between scans (rotation)
+  /// m, sigma of one point-to-feature residual. Above the range noise (2-3 cm): consecutive scans see the map's
+  /// and the scene's errors alike, so their information is not independent (park recording end error 0.150 m
+  /// at 0.05, 0.138 m at 0.1; the simulated park and city loops as good or better).
+  double point_sigma = 0.1;
+  /// rad/sqrt(s), growth of the pose's uncertainty between scans (rotation). Looser than a MEMS gyro's noise
+  /// density on purpose: a prior that outweighs the scan in rotation makes the LiDAR factors echo the
+  /// prediction's rotation, and the back end's corrections (GNSS on the 250 m factory loop: end error 0.03 m
+  /// at 0.005, 0.29 m at 0.002) no longer reach the front end. The park recording prefers 0.002 (0.14 m).
+  double prior_rot_rate = 0.005;
   double prior_trans_rate = 0.05;  ///< m/sqrt(s), ... (translation: velocity errors of the prediction)
   bool information_weighted = true;  ///< LiDAR factor covariance = sigmas^2 + the match's own covariance
   double map_max_sigma_rot = 0.01;   ///< rad, a keyframe joins the map only when its pose is this certain
@@ -55,6 +62,11 @@ class LidarTracker {
   /// After this scan: `m` is the accepted match (its information shrinks the covariance), or null when the
   /// scan was not registered (the prediction's covariance carries on).
   void update(const MatchResult* accepted);
+
+  /// The back end moved the current pose by xi (right tangent of T_world_lidar): a keyframe update, a GNSS fix,
+  /// a loop closure. The next prediction starts from the moved pose, which is no more certain than the move was
+  /// large: the covariance grows by xi xi^T, so that the scans may realign to the map in that direction.
+  void poseMoved(const Vector6d& xi) { cov_ += xi * xi.transpose(); }
 
   /// Square-root information of the LiDAR-odometry factor for an accepted match: the configured floor sigmas
   /// (base frame) plus the match's own covariance carried from the LiDAR to the base frame.
