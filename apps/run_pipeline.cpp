@@ -214,6 +214,11 @@ nlohmann::json runPipeline(const RunRequest& req) {
                        "': the kinematic lane was inactive and the run is the baseline");
   }
   if (d.scans_without_time > 0) warnings.push_back("scans without per-point time: deskewing was off for them");
+  if (d.lost) {
+    warnings.push_back("the LiDAR-inertial lane was lost when the run ended (no scan matched for the last " +
+                       std::to_string(ec_cfg.lidar_odometry.tracking.lost_after_s) +
+                       " s or more): the last poses are carried by the IMU and the legs; the run counts as diverged");
+  }
   j["warnings"] = warnings;
 
   // Metrics: against ground truth when there is one, else the loop discrepancy of the estimate alone.

@@ -363,6 +363,25 @@ TEST(EndToEndOcclusion, ParallelCompletesTheLoopThroughAnOccludedStretch) {
   EXPECT_LT(metric(parallel, "ate_max"), metric(off, "ate_max"));
 }
 
+TEST(EndToEndPark, ABlindStretchInTheParkIsAnEpisodeAndTheRunComesBack) {
+  // 100 m park loop (legslam sim --world park) whose LiDAR sees nothing for 8 s, 40 s in (a forced loss): the
+  // stretch is reported as an episode, the pose is carried by the IMU (and the legs in parallel mode), the
+  // LiDAR lane re-registers when the view comes back, and the run ends within 1 % ATE. Measured: ATE 0.067 /
+  // 0.068 m (parallel / off), largest error 0.27 / 0.12 m, 80 scans unmatched.
+  const SimulatedSequence seq("park_blind", "--world park --seed 1 --length-m 100 --occlude 40:8:0");
+  ASSERT_TRUE(seq.ok());
+  for (const char* mode : {"off", "parallel"}) {
+    const auto s = seq.run(std::string("blind_") + mode, std::string("--mode ") + mode);
+    EXPECT_TRUE(s["completed"].get<bool>()) << mode;
+    EXPECT_FALSE(s["diverged"].get<bool>()) << mode;
+    EXPECT_FALSE(s["diagnostics"]["lost_at_end"].get<bool>()) << mode;
+    EXPECT_EQ(s["diagnostics"]["divergence_episodes"].get<int>(), 1) << mode;
+    EXPECT_GE(s["diagnostics"]["failed_matches"].get<int>(), 75) << mode;
+    EXPECT_LT(metric(s, "ate_rmse"), 0.01 * metric(s, "path_length_m")) << mode;
+    EXPECT_LT(metric(s, "ate_max"), 0.5) << mode;
+  }
+}
+
 TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // 100 m factory loop with 12 foot slips per minute, leg odometry from raw joints (kinematic.source joints),
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its

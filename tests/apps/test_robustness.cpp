@@ -388,9 +388,10 @@ TEST_F(Robustness, ImuGapOfTwoSecondsIsReportedAndTheRunContinues) {
   const double t0 = rec_.imu.front().t + 6.0;
   v.imu = withoutImuBetween(rec_.imu, t0, t0 + 2.0);
   const RunOutcome o = runVariant("imu_gap_2", v);
-  // Degraded, not lost: the motion across the gap is extrapolated from the last sample and scan matching
-  // pulls it back; measured ATE 0.35-0.45 m against 0.03 m without the gap (12 m of path).
-  expectGraceful(o, 1.0, 0.75);
+  // Degraded, not lost: the motion across the gap is extrapolated from the last sample, the IMU factor across
+  // it is loose (imu.gap_noise_scale) and so is the match's prior, and scan matching pulls the pose back.
+  // Measured ATE 0.028 m (0.35-0.45 m before 2026-12-22) against 0.025 m without the gap (12 m of path).
+  expectGraceful(o, 3.0, 0.1);
   EXPECT_GE(o.summary["diagnostics"]["imu_gaps"].get<size_t>(), 1u);
   EXPECT_TRUE(hasWarning(o.summary, "1 IMU gap(s) longer than 0.100 s, the largest 2.00"));
   EXPECT_GE(o.summary["counts"]["scans"].get<size_t>(), rec_.scans.size() - 2);
@@ -504,6 +505,21 @@ TEST_F(Robustness, FailedScanMatchingIsAnEpisodeAndTheRunKeepsGoing) {
   EXPECT_GE(o.summary["diagnostics"]["failed_matches"].get<size_t>(), 10u);
   EXPECT_EQ(o.summary["diagnostics"]["divergence_episodes"].get<size_t>(), 1u);
   EXPECT_EQ(o.summary["counts"]["scans"].get<size_t>(), rec_.scans.size());
+}
+
+TEST_F(Robustness, ARunThatEndsBlindEndsLostAndCountsAsDiverged) {
+  Recording v = rec_;
+  // From scan 60 on (the last ~5 s) the LiDAR sees almost nothing: the run ends with its LiDAR lane lost.
+  ASSERT_GT(v.scans.size(), 100u);
+  for (size_t k = 60; k < v.scans.size(); ++k) v.scans[k].points.resize(30);
+  const RunOutcome o = runVariant("blind_end", v);
+  ASSERT_EQ(o.exit_code, 0) << o.err;
+  EXPECT_TRUE(o.summary["completed"].get<bool>());
+  EXPECT_TRUE(o.summary["diagnostics"]["lost_at_end"].get<bool>());
+  EXPECT_TRUE(o.summary["diverged"].get<bool>());
+  EXPECT_EQ(o.summary["diagnostics"]["divergence_episodes"].get<size_t>(), 1u);
+  EXPECT_TRUE(hasWarning(o.summary, "lost when the run ended"));
+  EXPECT_EQ(o.summary["counts"]["scans"].get<size_t>(), rec_.scans.size()) << "every scan still gets a pose";
 }
 
 // --- interruption ------------------------------------------------------------------------------------
