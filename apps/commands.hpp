@@ -78,6 +78,19 @@ int runSim(const SimOptions& options);
 /// The simulator's error sources and their defaults (the `legslam sim --help` footer).
 std::string simHelpFooter();
 
+/// `legslam frontend`: the LiDAR front end alone against ground truth (each scan matched from its true pose
+/// against a keyframe map built from true poses), to tell the scene's and the features' share of an error
+/// from the IMU's and the back end's.
+struct FrontendOptions {
+  std::string bag, config, ground_truth;
+  std::vector<std::string> overrides;  ///< --set section.key=value
+  double window_s = 10.0;              ///< the map holds the keyframes of the last this many seconds
+  double keyframe_distance = 1.0;      ///< m between keyframes
+  std::string csv;                     ///< per-scan errors, when given
+  bool json = false;
+};
+int runFrontend(const FrontendOptions& options);
+
 /// `legslam report DIR... --out REPORT`: PNG figures and index.html from run / compare directories.
 struct ReportOptions {
   std::vector<std::string> dirs;  ///< run directories (summary.json) or compare directories (compare.json)

@@ -96,6 +96,25 @@ int main(int argc, char** argv) {
     cmd->add_flag("--quiet,-q", opts->quiet, "do not list the files written");
     cmd->callback([opts, &exit_code] { exit_code = runReport(*opts); });
   }
+  {  // frontend
+    auto opts = std::make_shared<FrontendOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "frontend",
+        "Check the LiDAR front end alone against ground truth: every scan is deskewed with the true motion and "
+        "matched, from its true pose, against a map of the last seconds' keyframes at their true poses (no IMU, no "
+        "back end). Prints the RMS errors of yaw, roll/pitch and position: what the scene and the features allow.");
+    cmd->add_option("bag", opts->bag, "ROS1 bag")->required()->check(CLI::ExistingFile);
+    cmd->add_option("--config,-c", opts->config, "YAML config (docs/config.md)");
+    cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file")->required()->check(CLI::ExistingFile);
+    cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
+    cmd->add_option("--window", opts->window_s, "s of keyframes in the map")->capture_default_str()->check(CLI::PositiveNumber);
+    cmd->add_option("--keyframe-distance", opts->keyframe_distance, "m between keyframes")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--csv", opts->csv, "write each scan's errors here");
+    cmd->add_flag("--json", opts->json, "print one JSON object");
+    cmd->callback([opts, &exit_code] { exit_code = runFrontend(*opts); });
+  }
   {  // eval
     auto opts = std::make_shared<EvalOptionsCli>();
     CLI::App* cmd = app.add_subcommand(

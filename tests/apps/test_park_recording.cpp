@@ -57,4 +57,34 @@ TEST(ParkRecording, TheKinematicLaneHoldsElevationAndCostsNothingElse) {
   EXPECT_LE(metric(par, "ate_rmse"), 0.15);
 }
 
+TEST(ParkRecording, FrontEndAloneAgainstGroundTruth) {
+  // `legslam frontend` matches every scan from its true pose against true-pose keyframe maps: the scene's and
+  // the features' own error, without the IMU or the back end. Measured: yaw 0.163 deg RMS, horizontal 0.023 m
+  // (the simulated factory streets: 0.011 deg, 0.009 m), vertical 0.002 m.
+  const fs::path json = fs::temp_directory_path() / ("legslam_frontend_" + std::to_string(::getpid()) + ".json");
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " frontend " + kDir + "park.bag --config " + kDir +
+                          "config.yaml --gt " + kDir + "ground_truth.tum --json > " + json.string();
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(json);
+  nlohmann::json j;
+  in >> j;
+  fs::remove(json);
+  EXPECT_GT(j["scans_matched"].get<int>(), 390);
+  EXPECT_GT(j["rms_yaw_deg"].get<double>(), 0.05) << "the park's weak yaw shows";
+  EXPECT_LT(j["rms_yaw_deg"].get<double>(), 0.3);
+  EXPECT_LT(j["rms_horizontal_m"].get<double>(), 0.05);
+  EXPECT_LT(j["rms_vertical_m"].get<double>(), 0.01);
+  // A ground truth that does not cover the bag is refused with one line naming the bag.
+  const fs::path short_gt = fs::temp_directory_path() / ("legslam_short_gt_" + std::to_string(::getpid()) + ".tum");
+  std::ofstream(short_gt) << "1.0 0 0 0 0 0 0 1\n2.0 1 0 0 0 0 0 1\n";
+  const std::string bad = std::string(LEGSLAM_BINARY) + " frontend " + kDir + "park.bag --config " + kDir +
+                          "config.yaml --gt " + short_gt.string() + " 2> " + short_gt.string() + ".err";
+  EXPECT_NE(std::system(bad.c_str()), 0);
+  std::ifstream err(short_gt.string() + ".err");
+  const std::string line((std::istreambuf_iterator<char>(err)), std::istreambuf_iterator<char>());
+  EXPECT_NE(line.find("park.bag"), std::string::npos) << line;
+  fs::remove(short_gt);
+  fs::remove(short_gt.string() + ".err");
+}
+
 }  // namespace
