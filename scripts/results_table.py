@@ -89,6 +89,41 @@ for world in ("factory", "cocopark"):
     lines.append(row("parallel, controller odometry levelled by the IMU (`sim --controller-imu-tilt`)",
                      load(os.path.join(world, "parallel_imu_tilt_controller"))))
     lines.append("")
+lines += ["## park (natural terrain)", "",
+          "`legslam sim --world park` (rolling grass hills, ~10 m of relief per 350 m, open tree crowns, people",
+          "walking about; docs/terrain.md) on three seeds, the 16-ring LiDAR at its default 1800 columns and, on one",
+          "loop, a coarser 900; a forced loss (the LiDAR blind for 8 s, `--occlude 40:8:0`); and the independent",
+          "park recording of ../shared/data/park_sample (29 m; real LIO-SAM on it: end error 0.019 m, ATE 0.039 m).",
+          "The baseline's end error on the 350 m loops comes mostly from the simulated IMU's bias random walks (the",
+          "same loop without them: 0.09 % of the path).", "",
+          "| run | dz (m) | dxy (m) | ATE (m) | max abs dz (m) | diverged | path (m) | ATE / dxy, % of path | episodes |",
+          "|---|---|---|---|---|---|---|---|---|"]
+
+
+def park_row(label, s):
+    if s is None or not s.get("metrics"):
+        return row(label, s, " - | - |")
+    m = s["metrics"]
+    return row(label, s, " %.2f / %.2f | %d |" % (100 * m["ate_rmse"] / m["path_length_m"],
+                                                 100 * m["dxy"] / m["path_length_m"],
+                                                 s["diagnostics"]["divergence_episodes"]))
+
+
+for seed in (1, 2, 3):
+    for length in (100, 350):
+        for columns in (1800, 900):
+            name = "park%d_seed%d_%d" % (length, seed, columns)
+            if columns == 900 and not (seed == 1 and length == 350):
+                continue
+            for mode, label in (("off", "baseline"), ("parallel", "parallel")):
+                lines.append(park_row("%d m, seed %d, %d columns: %s" % (length, seed, columns, label),
+                                      load(os.path.join("park", name, mode))))
+for mode, label in (("off", "baseline"), ("parallel", "parallel")):
+    lines.append(park_row("100 m, seed 1, 8 s blind: " + label, load(os.path.join("park", "park100_blind", mode))))
+for mode, label in (("off", "baseline"), ("parallel", "parallel"),
+                    ("off_no_prior", "baseline without the IMU prior (`lidar_odometry.imu_prior: false`)")):
+    lines.append(park_row("park_sample recording: " + label, load(os.path.join("park", "park_sample", mode))))
+lines.append("")
 lines += ["## Sweeps on factory (parallel, world-frame coupling)", "", "Coupling z sigma (other sigmas as default):", "",
           head]
 for zs in ("0.005", "0.02 (default)", "0.05", "0.2", "1.0"):
