@@ -209,7 +209,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
     warnings.push_back(req.bag + ": leg-odometry topic '" + t + "' is not in the bag: running without the kinematic lane");
   warnings.insert(warnings.end(), stats.warnings.begin(), stats.warnings.end());
   for (const std::string& w : feed.warnings()) warnings.push_back(w);
-  if (ec_cfg.kinematic.mode != FusionMode::kOff && !d.kinematic_lane_active) {
+  if (ec_cfg.kinematic.mode != FusionMode::kOff && !d.kinematic.active) {
     warnings.push_back("no usable leg odometry on '" + req.config.topics.leg_odometry +
                        "': the kinematic lane was inactive and the run is the baseline");
   }

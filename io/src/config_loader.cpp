@@ -364,6 +364,19 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getVector<6>("min_step_sigmas", e.kinematic.min_step_sigmas, true);
     s.get("elevation_priors", e.kinematic.elevation_priors);
     s.getPositive("elevation_prior_sigma", e.kinematic.elevation_prior_sigma);
+    OdometryTiltConfig& tc = e.kinematic.tilt;
+    s.get("tilt_estimate", tc.estimate);
+    s.getPositive("tilt_window_s", tc.window_s);
+    s.getPositive("tilt_max_sigma_deg", tc.max_sigma_deg);
+    s.getNonNegative("tilt_min_deg", tc.min_tilt_deg);
+    s.getPositive("tilt_max_sample_deg", tc.max_sample_deg);
+    s.getPositive("tilt_prior_sigma_deg", tc.prior_sigma_deg);
+    SlipDetectionConfig& sc = e.kinematic.slips;
+    s.get("slip_detect", sc.enabled);
+    s.getPositive("slip_z_gate", sc.z_gate);
+    s.getPositive("slip_xy_gate", sc.xy_gate);
+    s.getNonNegative("slip_xy_fraction", sc.xy_fraction);
+    s.getPositive("slip_inflation", sc.inflation);
     s.get("time_offset", e.kinematic.buffer.time_offset);
     s.getPositive("max_gap", e.kinematic.buffer.max_gap);
     s.getPositive("reset_jump", e.kinematic.buffer.reset_jump);
@@ -552,6 +565,13 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  min_step_sigmas: " << listOf(e.kinematic.min_step_sigmas)
     << "\n  elevation_priors: " << (e.kinematic.elevation_priors ? "true" : "false")
     << "\n  elevation_prior_sigma: " << e.kinematic.elevation_prior_sigma
+    << "\n  tilt_estimate: " << (e.kinematic.tilt.estimate ? "true" : "false")
+    << "\n  tilt_window_s: " << e.kinematic.tilt.window_s << "\n  tilt_max_sample_deg: " << e.kinematic.tilt.max_sample_deg
+    << "\n  tilt_max_sigma_deg: " << e.kinematic.tilt.max_sigma_deg << "\n  tilt_min_deg: " << e.kinematic.tilt.min_tilt_deg
+    << "\n  tilt_prior_sigma_deg: " << e.kinematic.tilt.prior_sigma_deg
+    << "\n  slip_detect: " << (e.kinematic.slips.enabled ? "true" : "false")
+    << "\n  slip_z_gate: " << e.kinematic.slips.z_gate << "\n  slip_xy_gate: " << e.kinematic.slips.xy_gate
+    << "\n  slip_xy_fraction: " << e.kinematic.slips.xy_fraction << "\n  slip_inflation: " << e.kinematic.slips.inflation
     << "\n  time_offset: " << e.kinematic.buffer.time_offset << "\n  max_gap: " << e.kinematic.buffer.max_gap
     << "\n  reset_jump: " << e.kinematic.buffer.reset_jump << "\n  source: " << c.robot.leg_odometry_source << "\n";
   return o.str();

@@ -1,6 +1,23 @@
 #include "legslam/io/summary_json.hpp"
 
+#include <cmath>
+
 namespace legslam::io {
+
+nlohmann::json kinematicLaneJson(const KinematicLaneStats& k) {
+  constexpr double kDeg = 180.0 / M_PI;
+  return {{"odometry_tilt_roll_deg", k.tilt_rad.x() * kDeg},
+          {"odometry_tilt_pitch_deg", k.tilt_rad.y() * kDeg},
+          {"odometry_tilt_sigma_deg", k.tilt_sigma_rad * kDeg},
+          {"odometry_tilt_applied", k.tilt_applied},
+          {"map_tilt_x_deg", k.map_tilt_rad.x() * kDeg},
+          {"map_tilt_y_deg", k.map_tilt_rad.y() * kDeg},
+          {"tilt_samples", k.tilt_samples},
+          {"tilt_outliers", k.tilt_outliers},
+          {"tilt_climb_removed_m", k.tilt_climb_removed},
+          {"slips", k.slips},
+          {"slip_height_removed_m", k.slip_height_removed}};
+}
 
 nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d) {
   return {{"degenerate_scans", d.degenerate_scans},
@@ -15,11 +32,12 @@ nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d) {
           {"max_pending_scans", d.max_pending_scans},
           {"imu_gaps", d.imu_gaps},
           {"imu_out_of_order", d.imu_out_of_order},
-          {"leg_odometry_keyframes", d.leg_odometry_keyframes},
-          {"leg_odometry_missing", d.leg_odometry_missing},
+          {"leg_odometry_keyframes", d.kinematic.keyframes},
+          {"leg_odometry_missing", d.kinematic.missing},
           {"leg_odometry_resets", d.leg_odometry_resets},
-          {"leg_steps_without_covariance", d.leg_steps_without_covariance},
-          {"kinematic_lane_active", d.kinematic_lane_active},
+          {"leg_steps_without_covariance", d.kinematic.steps_without_covariance},
+          {"kinematic_lane_active", d.kinematic.active},
+          {"kinematic_lane", kinematicLaneJson(d.kinematic)},
           {"warnings", d.warnings}};
 }
 

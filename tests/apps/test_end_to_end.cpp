@@ -400,18 +400,30 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   EXPECT_LT(metric(detect, "dz"), 0.1);
 }
 
-TEST(EndToEndImuTilt, FkOdometryIsAtLeastAsGoodAsAControllerLevelledByTheSameImu) {
+TEST(EndToEndImuTilt, TheLaneEstimatesTheTiltOfOdometryLevelledByTheImu) {
   // 150 m factory loop on which the gait controller's odometry levels its attitude with the robot's IMU
   // (`sim --controller-imu-tilt`: 0.26 deg roll, 0.19 deg pitch from the accelerometer bias and the IMU
-  // mounting error), as a real controller's does. legslam's own FK odometry from the joints of the same bag
-  // must hold elevation at least as well. Measured max |dz|: FK 0.245 m, controller 0.390 m, baseline 0.564 m
-  // (seeds 2 and 3: 0.305 / 0.405 m and 0.325 / 0.353 m).
+  // mounting error), as a real controller's does; legslam's own FK odometry from the joints of the same bag
+  // levels with the same IMU. Measured max |dz|: baseline 0.494 m; controller 0.071 m (0.359 m without the
+  // tilt estimate, the paper's lane); FK 0.132 m (0.249 m).
   const SimulatedSequence seq("imu_tilt", "--world factory --seed 1 --length-m 150 --controller-imu-tilt");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");
   const auto controller = seq.run("controller", "--mode parallel");
   const auto fk = seq.run("fk", "--mode parallel --set kinematic.source=joints");
-  EXPECT_LE(metric(fk, "max_abs_dz"), metric(controller, "max_abs_dz"));
-  EXPECT_LE(metric(fk, "dz"), metric(controller, "dz"));
-  EXPECT_LT(metric(controller, "max_abs_dz"), metric(off, "max_abs_dz"));
+  const auto paper = seq.run("paper", "--mode parallel --set kinematic.tilt_estimate=false");
+  const auto fk_paper = seq.run("fk_paper", "--mode parallel --set kinematic.source=joints --set kinematic.tilt_estimate=false");
+  std::printf("max |dz|: off %.3f, controller %.3f (uncorrected %.3f), FK %.3f (uncorrected %.3f)\n",
+              metric(off, "max_abs_dz"), metric(controller, "max_abs_dz"), metric(paper, "max_abs_dz"),
+              metric(fk, "max_abs_dz"), metric(fk_paper, "max_abs_dz"));
+  // Never worse than the LiDAR lane alone, and the tilt estimate takes most of the climb out.
+  EXPECT_LE(metric(controller, "max_abs_dz"), metric(off, "max_abs_dz") + 0.02);
+  EXPECT_LE(metric(fk, "max_abs_dz"), metric(off, "max_abs_dz") + 0.02);
+  EXPECT_LT(metric(controller, "max_abs_dz"), 0.6 * metric(paper, "max_abs_dz"));
+  EXPECT_LT(metric(fk, "max_abs_dz"), metric(fk_paper, "max_abs_dz"));
+  // The estimate is the simulated bias (0.26 deg roll, 0.19 deg pitch) within what the LiDAR lane's attitude
+  // allows; pitch, which makes the chain climb when walking forward, is what matters.
+  const auto& lane = controller["diagnostics"]["kinematic_lane"];
+  EXPECT_TRUE(lane["odometry_tilt_applied"].get<bool>());
+  EXPECT_NEAR(lane["odometry_tilt_pitch_deg"].get<double>(), 0.19, 0.05);
 }

@@ -157,6 +157,25 @@ TEST(ElevationPriorFactor, ResidualAndJacobians) {
   }
 }
 
+TEST(ElevationPriorFactor, TiltCorrectionFollowsTheSharedEstimate) {
+  // Walked 100 m forward with a 0.2 deg pitch bias: the chain climbed 0.35 m, the prior takes it out, and a
+  // later estimate changes a prior already made.
+  const auto tilt = std::make_shared<Eigen::Vector2d>(0.0, 0.2 * M_PI / 180.0);
+  ElevationPriorFactor f(0.7 - 0.349, 0.05, Eigen::Vector2d(100.0, 0.0), tilt);
+  Pose3 T = Pose3::identity();
+  T.t.z() = 0.7;
+  auto b = poseBlock(T);
+  const double* p[1] = {b.data()};
+  double r;
+  f.Evaluate(p, &r, nullptr);
+  EXPECT_NEAR(r, (0.7 - (0.7 - 0.349 + 100.0 * 0.2 * M_PI / 180.0)) / 0.05, 1e-9);
+  EXPECT_LT(std::abs(r), 0.01);
+  tilt->setZero();
+  f.Evaluate(p, &r, nullptr);
+  EXPECT_NEAR(r, 0.349 / 0.05, 1e-9);
+  maxJacobianError(f, {b}, {true});
+}
+
 TEST(WorldFrameCouplingFactor, ResidualAndJacobians) {
   std::mt19937 rng(7);
   Vector6d sigmas;

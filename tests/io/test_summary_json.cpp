@@ -10,9 +10,9 @@ TEST(SummaryJson, EstimatorDiagnosticsKeysCarryTheirOwnCounters) {
   EstimatorDiagnostics d;
   d.degenerate_scans = 1, d.failed_matches = 2, d.rejected_matches = 3, d.divergence_episodes = 4;
   d.scans_without_time = 5, d.scans_waiting_for_imu = 6, d.max_pending_scans = 7, d.imu_gaps = 8;
-  d.imu_out_of_order = 9, d.leg_odometry_keyframes = 10, d.leg_odometry_missing = 11;
-  d.leg_odometry_resets = 12, d.leg_steps_without_covariance = 13, d.prediction_conflicts = 14;
-  d.kinematic_lane_active = true, d.lost = true;
+  d.imu_out_of_order = 9, d.kinematic.keyframes = 10, d.kinematic.missing = 11;
+  d.leg_odometry_resets = 12, d.kinematic.steps_without_covariance = 13, d.prediction_conflicts = 14;
+  d.kinematic.active = true, d.lost = true;
   d.warnings = {"w"};
   const nlohmann::json j = io::estimatorDiagnosticsJson(d);
   const char* keys[] = {"degenerate_scans", "failed_matches", "rejected_matches", "divergence_episodes",
@@ -25,7 +25,9 @@ TEST(SummaryJson, EstimatorDiagnosticsKeysCarryTheirOwnCounters) {
   EXPECT_TRUE(j.at("lost_at_end").get<bool>());
   EXPECT_EQ(j.at("standstill_init_s").get<double>(), 0.0);
   EXPECT_EQ(j.at("warnings"), nlohmann::json::array({"w"}));
-  EXPECT_EQ(j.size(), std::size(keys) + 4);
+  d.kinematic.slips = 3;
+  EXPECT_EQ(io::estimatorDiagnosticsJson(d).at("kinematic_lane").at("slips").get<size_t>(), 3u);
+  EXPECT_EQ(j.size(), std::size(keys) + 5);
 }
 
 TEST(SummaryJson, LoopClosureGnssAndFkCounters) {

@@ -105,6 +105,11 @@ void Smoother::addElevationPrior(int k, double z, double sigma) {
   add(new ElevationPriorFactor(z, sigma), {{k, Block::kY}});
 }
 
+void Smoother::addElevationPrior(int k, double z, double sigma, const Eigen::Vector2d& walked,
+                                 std::shared_ptr<const Eigen::Vector2d> tilt) {
+  add(new ElevationPriorFactor(z, sigma, walked, std::move(tilt)), {{k, Block::kY}});
+}
+
 void Smoother::addCoupling(int k, CouplingFrame frame, const Vector6d& sigmas) {
   if (frame == CouplingFrame::kBody) {
     add(new BetweenFactor(Pose3::identity(), sqrtInformation(sigmas)), {{k, Block::kX}, {k, Block::kY}});

@@ -10,7 +10,7 @@
 #include "legslam/core/error.hpp"
 #include "legslam/core/estimator/imu_buffer.hpp"
 #include "legslam/core/estimator/imu_standstill.hpp"
-#include "legslam/core/kinematic/leg_odometry_buffer.hpp"
+#include "legslam/core/kinematic/kinematic_lane.hpp"
 #include "legslam/core/lidar/deskew.hpp"
 #include "legslam/core/lidar/local_map.hpp"
 #include "legslam/core/lidar/voxel_submap.hpp"
@@ -18,24 +18,6 @@
 #include "legslam/core/math/fold.hpp"
 
 namespace legslam {
-
-const char* toString(FusionMode mode) {
-  switch (mode) {
-    case FusionMode::kOff: return "off";
-    case FusionMode::kSerial: return "serial";
-    case FusionMode::kParallel: return "parallel";
-    case FusionMode::kSymmetric: return "symmetric";
-  }
-  return "?";
-}
-
-FusionMode fusionModeFromString(const std::string& s) {
-  if (s == "off") return FusionMode::kOff;
-  if (s == "serial") return FusionMode::kSerial;
-  if (s == "parallel") return FusionMode::kParallel;
-  if (s == "symmetric") return FusionMode::kSymmetric;
-  throw Error("unknown mode '" + s + "': expected off, serial, parallel or symmetric");
-}
 
 namespace {
 
@@ -56,8 +38,6 @@ struct Estimator::Impl {
     double t = 0;
     FeatureCloud features;              ///< lidar frame at t
     std::vector<Eigen::Vector4f> cloud;  ///< downsampled deskewed cloud, lidar frame
-    std::optional<Pose3> leg_pose;      ///< interpolated T_odom_base at t
-    int leg_segment = -1;
     bool registered = true;             ///< its scan was matched to the map (otherwise its pose is predicted)
   };
   struct ScanRecord {
@@ -73,7 +53,7 @@ struct Estimator::Impl {
         matcher(c.matcher),
         smoother(c.smoother),
         loops(c.loop, c.matcher, c.extrinsics.base_lidar, c.map.edge_leaf, c.map.surf_leaf),
-        legs(c.kinematic.buffer),
+        lane(c.kinematic),
         T_base_imu(c.extrinsics.base_imu),
         T_imu_base(c.extrinsics.base_imu.inverse()),
         T_base_lidar(c.extrinsics.base_lidar),
@@ -96,7 +76,7 @@ struct Estimator::Impl {
   std::vector<std::pair<GnssPosition, int>> gnss_pairs;
   std::shared_ptr<Pose3> T_world_enu = std::make_shared<Pose3>();
   ImuBuffer imu;
-  LegOdometryBuffer legs;
+  KinematicLane lane;  ///< the kinematic lane: y_k, coupling, leg odometry, elevation priors
   Pose3 T_base_imu, T_imu_base, T_base_lidar, T_lidar_base, T_imu_lidar;
 
   std::deque<Scan> pending;
@@ -123,10 +103,6 @@ struct Estimator::Impl {
   double registered_t = 0;
   Pose3 registered_pose;
   int registered_keyframe = -1;
-  // Kinematic lane: T_world_odom (yaw + translation) and the odometry segment it was computed for.
-  bool odom_aligned = false;
-  Pose3 T_world_odom;
-  int aligned_segment = -1;
   EstimatorDiagnostics diag;
 
   // The latest point time.
@@ -287,7 +263,7 @@ struct Estimator::Impl {
     kf.cloud = mapCloud(scan);
     keyframes.push_back(std::move(kf));
     path_length.push_back(0.0);
-    addKinematic(k);
+    lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered);
     initialized = true;
     map_dirty = true;
     last_pose = registered_pose = x0_level;
@@ -318,69 +294,6 @@ struct Estimator::Impl {
     if (sweep > 0) deskew(scan, knots, lidar_at);
     else if (!scan.has_time) ++diag.scans_without_time;
     return states.front();
-  }
-
-  /// Sigmas [rot; trans] of the leg-odometry step between two keyframe times from the odometry's covariance
-  /// growth, floored; the configured odometry_sigmas when the odometry reports no growing covariance.
-  Vector6d stepSigmas(double ti, double tj) {
-    const KinematicConfig& kc = config.kinematic;
-    const auto vi = legs.varianceAt(ti), vj = legs.varianceAt(tj);
-    if (!vi || !vj || !((*vj - *vi).array() > 0.0).all()) {
-      ++diag.leg_steps_without_covariance;
-      return kc.odometry_sigmas;
-    }
-    const Eigen::Matrix<double, 6, 1> d = *vj - *vi;  // ROS order x y z rx ry rz
-    Vector6d s;
-    s << d.tail<3>().cwiseSqrt(), d.head<3>().cwiseSqrt();
-    return s.cwiseMax(kc.min_step_sigmas);
-  }
-
-  void addKinematic(int k) {
-    const KinematicConfig& kc = config.kinematic;
-    if (kc.mode == FusionMode::kOff) return;
-    Keyframe& kf = keyframes[k];
-    LegOdometryLookup why;
-    kf.leg_pose = legs.interpolate(kf.t, &why);
-    if (!kf.leg_pose) {
-      ++diag.leg_odometry_missing;
-      return;
-    }
-    kf.leg_segment = legs.segmentAt(kf.t);
-    diag.kinematic_lane_active = true;
-    ++diag.leg_odometry_keyframes;
-    const Pose3& L = *kf.leg_pose;
-    const bool has_prev = k > 0 && keyframes[k - 1].leg_pose && keyframes[k - 1].leg_segment == kf.leg_segment;
-    const Pose3 Z = has_prev ? keyframes[k - 1].leg_pose->inverse() * L : Pose3();
-    if (kc.mode == FusionMode::kSerial) {
-      if (has_prev) smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/true);
-      return;
-    }
-    // A keyframe the LiDAR did not pin down (no accepted match, or too uncertain for the map) is carried by the
-    // legs in every axis: the IMU alone would let its position drift quadratically.
-    if (has_prev && !kf.registered) smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/true);
-    // Parallel lane: y_k, coupled to x_k, with leg-odometry betweens and elevation priors. The symmetric
-    // mode couples all six axes and weights each step by the odometry's covariance growth.
-    const bool symmetric = kc.mode == FusionMode::kSymmetric;
-    const Pose3 x = smoother.pose(k);
-    const Pose3 y_guess = (has_prev && smoother.hasKinematicNode(k - 1)) ? smoother.kinematicPose(k - 1) * Z : x;
-    smoother.addKinematicNode(k, y_guess);
-    if (symmetric) smoother.addCoupling(k, CouplingFrame::kBody, kc.symmetric_coupling_sigmas);
-    else smoother.addCoupling(k, kc.coupling_frame, kc.couplingSigmas());
-    if (has_prev && smoother.hasKinematicNode(k - 1)) {
-      smoother.addLegOdometry(k - 1, k, Z, symmetric ? stepSigmas(keyframes[k - 1].t, kf.t) : kc.odometry_sigmas,
-                              /*on_lidar_lane=*/false);
-    }
-    if (kc.elevation_priors) {
-      if (!odom_aligned || aligned_segment != kf.leg_segment) {
-        // Both frames are gravity-aligned: align the odometry frame by yaw and translation only.
-        const double yaw = yawOf(x.q) - yawOf(L.q);
-        const Eigen::Quaterniond qz(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
-        T_world_odom = Pose3(qz, x.t - qz * L.t);
-        odom_aligned = true;
-        aligned_segment = kf.leg_segment;
-      }
-      smoother.addElevationPrior(k, (T_world_odom * L).t.z(), kc.elevation_prior_sigma);
-    }
   }
 
   std::optional<ScanResult> process(Scan scan) {
@@ -532,7 +445,7 @@ struct Estimator::Impl {
       kf.cloud = mapCloud(scan);
       keyframes.push_back(std::move(kf));
       path_length.push_back(path_length.back() + (pose.t - xK.t).norm());
-      addKinematic(k);
+      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered);
       addGnssFactor(k);
       if (closeLoop(k)) {
         smoother.optimizeAll(config.smoother.full_iterations);  // spread the correction over the whole loop
@@ -664,7 +577,7 @@ Estimator::~Estimator() = default;
 
 void Estimator::addImu(const ImuSample& sample) { impl_->imu.add(sample); }
 
-void Estimator::addLegOdometry(const LegOdometry& odom) { impl_->legs.add(odom); }
+void Estimator::addLegOdometry(const LegOdometry& odom) { impl_->lane.addOdometry(odom); }
 
 ImuBias Estimator::currentBias() const {
   const int n = impl_->smoother.numKeyframes();
@@ -749,8 +662,9 @@ const EstimatorDiagnostics& Estimator::diagnostics() const {
   d.keyframes = static_cast<size_t>(impl_->smoother.numKeyframes());
   d.factors = impl_->smoother.numFactors();
   d.imu_out_of_order = impl_->imu.outOfOrder();
-  d.leg_odometry_resets = impl_->legs.resets();
-  d.leg_odometry_out_of_order = impl_->legs.outOfOrder();
+  d.kinematic = impl_->lane.stats();
+  d.leg_odometry_resets = impl_->lane.odometry().resets();
+  d.leg_odometry_out_of_order = impl_->lane.odometry().outOfOrder();
   d.lost = impl_->lost;
   return d;
 }

@@ -11,8 +11,13 @@ namespace legslam::io {
 
 /// degenerate_scans, failed_matches, rejected_matches, divergence_episodes, scans_without_time,
 /// scans_waiting_for_imu, max_pending_scans, imu_gaps, imu_out_of_order, leg_odometry_keyframes,
-/// leg_odometry_missing, leg_odometry_resets, leg_steps_without_covariance, kinematic_lane_active, warnings.
+/// leg_odometry_missing, leg_odometry_resets, leg_steps_without_covariance, kinematic_lane_active,
+/// kinematic_lane (kinematicLaneJson), warnings.
 nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d);
+
+/// What the kinematic lane corrected in the leg odometry: odometry_tilt_roll_deg, odometry_tilt_pitch_deg,
+/// tilt_samples, tilt_outliers, tilt_climb_removed_m, slips, slip_height_removed_m.
+nlohmann::json kinematicLaneJson(const KinematicLaneStats& k);
 
 /// GNSS (topics.gnss set): fixes received and those without a fix, as the caller counted them; aligned,
 /// factors, rejected_covariance from the estimator.

@@ -54,12 +54,9 @@ struct EstimatorDiagnostics {
   bool lost = false;                  ///< the LiDAR lane was lost when the run ended
   size_t imu_gaps = 0;                ///< keyframe intervals with an IMU gap longer than imu.max_gap
   size_t imu_out_of_order = 0;
-  size_t leg_odometry_keyframes = 0;  ///< keyframes that received kinematic factors
-  size_t leg_odometry_missing = 0;    ///< keyframes where leg odometry was missing, stale or across a gap
+  KinematicLaneStats kinematic;  ///< the kinematic lane: keyframes, missing odometry, tilt, slips
   size_t leg_odometry_resets = 0;
   size_t leg_odometry_out_of_order = 0;
-  bool kinematic_lane_active = false; ///< the mode asks for leg odometry and some arrived
-  size_t leg_steps_without_covariance = 0;  ///< symmetric mode: steps weighted by the configured sigmas
   std::vector<double> scan_ms;        ///< per-scan processing time
   std::vector<double> backend_ms;     ///< per-keyframe back-end update time
   /// total milliseconds per stage: deskew, features, local_map, matching, backend

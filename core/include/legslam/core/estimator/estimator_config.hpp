@@ -5,7 +5,7 @@
 #include "legslam/core/estimator/loop_closure.hpp"
 #include "legslam/core/backend/smoother.hpp"
 #include "legslam/core/imu/imu_types.hpp"
-#include "legslam/core/kinematic/leg_odometry_buffer.hpp"
+#include "legslam/core/kinematic/kinematic_lane.hpp"
 #include "legslam/core/lidar/feature_extractor.hpp"
 #include "legslam/core/lidar/lidar_model.hpp"
 #include "legslam/core/lidar/scan_matcher.hpp"
@@ -74,38 +74,6 @@ struct LidarOdometryConfig {
   LidarTrackingConfig tracking;
 };
 
-/// kSymmetric (beyond the paper): the kinematic lane is coupled to the LiDAR lane in all six degrees of freedom
-/// (symmetric_coupling_sigmas, body frame), and its leg-odometry steps are weighted by the odometry's own
-/// covariance growth (contact quality) when it reports one.
-enum class FusionMode { kOff, kSerial, kParallel, kSymmetric };
-
-struct KinematicConfig {
-  FusionMode mode = FusionMode::kParallel;
-  /// World-frame z by default: on the simulated 706 m factory loop the body-frame coupling with the paper's
-  /// loose sigmas let the kinematic lane drift tens of metres sideways, and its body-frame z then mixed that
-  /// offset with the tilt (max |dz| 3.8 m); the world-frame coupling held it to 0.15 m (docs/results.md).
-  CouplingFrame coupling_frame = CouplingFrame::kWorld;
-  /// Coupling sigmas [rot x3 rad; trans x3 m] of the body-frame variant: tight on z, loose elsewhere (the
-  /// paper's selective noise).
-  Vector6d body_coupling_sigmas = (Vector6d() << 1.0, 1.0, 1.0, 10.0, 10.0, 0.02).finished();
-  /// ... and of the world-frame variant: only world z is meant to couple; the other five are nearly free (they
-  /// only fix the kinematic lane's gauge), so the lane's own horizontal drift never pulls the LiDAR lane.
-  Vector6d world_coupling_sigmas = (Vector6d() << 10.0, 10.0, 10.0, 1000.0, 1000.0, 0.02).finished();
-  const Vector6d& couplingSigmas() const {
-    return coupling_frame == CouplingFrame::kBody ? body_coupling_sigmas : world_coupling_sigmas;
-  }
-  /// Coupling sigmas of the symmetric mode [rot x3 rad; trans x3 m], body frame: all six axes count.
-  Vector6d symmetric_coupling_sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.02).finished();
-  /// Floor on the covariance-derived step sigmas of the symmetric mode [rot; trans] (a step that the
-  /// odometry calls perfect still has this much noise).
-  Vector6d min_step_sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.01, 0.01, 0.005).finished();
-  /// leg-odometry between-factor sigmas per keyframe step [rot; trans]
-  Vector6d odometry_sigmas = (Vector6d() << 0.01, 0.01, 0.02, 0.05, 0.05, 0.01).finished();
-  bool elevation_priors = true;
-  double elevation_prior_sigma = 0.05;  ///< m, elevation prior on y_k from the contact-chain height
-  LegOdometryBufferConfig buffer;       ///< time offset, gaps, resets
-};
-
 struct EstimatorConfig {
   LidarModel lidar;
   FeatureConfig features;
@@ -120,8 +88,5 @@ struct EstimatorConfig {
   LoopClosureConfig loop;
   GnssConfig gnss;
 };
-
-const char* toString(FusionMode mode);
-FusionMode fusionModeFromString(const std::string& s);  ///< throws legslam::Error for an unknown name
 
 }  // namespace legslam

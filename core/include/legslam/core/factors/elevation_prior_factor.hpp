@@ -1,17 +1,27 @@
 #pragma once
-// Elevation prior on a pose block: r = (t_z - z) / sigma, t_z the world z of the base origin.
+// Elevation prior on a pose block: r = (t_z - z) / sigma, t_z the world z of the base origin. With a tilt
+// correction, z is the contact chain's height less the climb its attitude bias e caused over the body-frame
+// distance S walked, z - (e_x S_y - e_y S_x); e is shared with the kinematic lane, which refines it between
+// solves, so every prior still in the window follows the latest estimate.
 #include <ceres/sized_cost_function.h>
+
+#include <Eigen/Core>
+#include <memory>
 
 namespace legslam {
 
 class ElevationPriorFactor : public ceres::SizedCostFunction<1, 7> {
  public:
   ElevationPriorFactor(double z, double sigma);
+  ElevationPriorFactor(double z, double sigma, const Eigen::Vector2d& walked,
+                       std::shared_ptr<const Eigen::Vector2d> tilt);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
   double z_;
   double inv_sigma_;
+  Eigen::Vector2d walked_{Eigen::Vector2d::Zero()};
+  std::shared_ptr<const Eigen::Vector2d> tilt_;
 };
 
 }  // namespace legslam

@@ -1,0 +1,132 @@
+#pragma once
+// The kinematic lane of the paper's Fig. 2: nodes y_k at the keyframe times, each coupled to the LiDAR lane's
+// x_k, chained by the gait controller's leg odometry and held by elevation priors from its contact chain.
+//
+// Beyond the paper, the lane corrects what a real controller's odometry gets wrong before it reaches the graph:
+// - tilt: a controller levelled by a MEMS IMU reports roll/pitch off by a body-fixed bias, and its contact
+//   chain climbs by that tilt times the distance walked (0.2 deg is 0.35 m per 100 m). The lane estimates the
+//   bias from the odometry's roll/pitch against the LiDAR-inertial lane's (which the accelerometer and the
+//   scan matches hold to gravity) and removes the climb it causes from every step and elevation prior.
+// - slips: a step whose height change disagrees with the LiDAR lane's over the same keyframe interval by more
+//   than a gate (fast, where the LiDAR lane's own drift is slow) is a slip: the lane drops its height jump
+//   from the elevation chain and down-weights the step.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "legslam/core/backend/smoother.hpp"
+#include "legslam/core/kinematic/leg_odometry_buffer.hpp"
+#include "legslam/core/kinematic/odometry_tilt.hpp"
+
+namespace legslam {
+
+/// kOff: LiDAR-inertial baseline. kSerial: the paper's rejected design, leg odometry on the LiDAR lane's own
+/// nodes. kParallel: the paper's design. kSymmetric (beyond the paper): the kinematic lane is coupled to the
+/// LiDAR lane in all six degrees of freedom (symmetric_coupling_sigmas, body frame), and its leg-odometry
+/// steps are weighted by the odometry's own covariance growth (contact quality) when it reports one.
+enum class FusionMode { kOff, kSerial, kParallel, kSymmetric };
+const char* toString(FusionMode mode);
+FusionMode fusionModeFromString(const std::string& s);  ///< throws legslam::Error for an unknown name
+
+/// Slip detection on the odometry's steps against the LiDAR lane's (keyframes whose scans were registered).
+struct SlipDetectionConfig {
+  bool enabled = true;
+  double z_gate = 0.04;        ///< m, height disagreement of one keyframe step that counts as a slip
+  double xy_gate = 0.10;       ///< m, horizontal disagreement (plus xy_fraction of the step) that does
+  double xy_fraction = 0.10;
+  double inflation = 10.0;     ///< the step's sigmas are multiplied by this after a slip
+};
+
+struct KinematicConfig {
+  FusionMode mode = FusionMode::kParallel;
+  /// World-frame z by default: on the simulated 706 m factory loop the body-frame coupling with the paper's
+  /// loose sigmas let the kinematic lane drift tens of metres sideways, and its body-frame z then mixed that
+  /// offset with the tilt (max |dz| 3.8 m); the world-frame coupling held it to 0.15 m (docs/results.md).
+  CouplingFrame coupling_frame = CouplingFrame::kWorld;
+  /// Coupling sigmas [rot x3 rad; trans x3 m] of the body-frame variant: tight on z, loose elsewhere (the
+  /// paper's selective noise).
+  Vector6d body_coupling_sigmas = (Vector6d() << 1.0, 1.0, 1.0, 10.0, 10.0, 0.02).finished();
+  /// ... and of the world-frame variant: only world z is meant to couple; the other five are nearly free (they
+  /// only fix the kinematic lane's gauge), so the lane's own horizontal drift never pulls the LiDAR lane.
+  Vector6d world_coupling_sigmas = (Vector6d() << 10.0, 10.0, 10.0, 1000.0, 1000.0, 0.02).finished();
+  const Vector6d& couplingSigmas() const {
+    return coupling_frame == CouplingFrame::kBody ? body_coupling_sigmas : world_coupling_sigmas;
+  }
+  /// Coupling sigmas of the symmetric mode [rot x3 rad; trans x3 m], body frame: all six axes count.
+  Vector6d symmetric_coupling_sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.02).finished();
+  /// Floor on the covariance-derived step sigmas of the symmetric mode [rot; trans] (a step that the
+  /// odometry calls perfect still has this much noise).
+  Vector6d min_step_sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.01, 0.01, 0.005).finished();
+  /// leg-odometry between-factor sigmas per keyframe step [rot; trans]
+  Vector6d odometry_sigmas = (Vector6d() << 0.01, 0.01, 0.02, 0.05, 0.05, 0.01).finished();
+  bool elevation_priors = true;
+  double elevation_prior_sigma = 0.05;  ///< m, elevation prior on y_k from the contact-chain height
+  OdometryTiltConfig tilt;
+  SlipDetectionConfig slips;
+  LegOdometryBufferConfig buffer;       ///< time offset, gaps, resets
+};
+
+/// What the lane did, for the run summary.
+struct KinematicLaneStats {
+  size_t keyframes = 0;                ///< keyframes that received kinematic factors
+  size_t missing = 0;                  ///< keyframes where leg odometry was missing, stale or across a gap
+  size_t steps_without_covariance = 0; ///< symmetric mode: steps weighted by the configured sigmas
+  size_t tilt_samples = 0;             ///< keyframes that fed the tilt estimate
+  size_t tilt_outliers = 0;
+  Eigen::Vector2d tilt_rad{Eigen::Vector2d::Zero()};  ///< estimated odometry attitude bias (roll, pitch)
+  double tilt_sigma_rad = 0;           ///< its sigma
+  Eigen::Vector2d map_tilt_rad{Eigen::Vector2d::Zero()};  ///< the LiDAR lane's map tilt fitted beside it
+  bool tilt_applied = false;           ///< the estimate was determined and corrects the elevation
+  double tilt_climb_removed = 0;       ///< m, the height the tilt estimate took out of the contact chain (at the end)
+  size_t slips = 0;                    ///< steps detected as slips (height or horizontal)
+  double slip_height_removed = 0;      ///< m, sum of the height jumps taken out of the elevation chain
+  bool active = false;                 ///< the mode asks for leg odometry and some arrived
+};
+
+class KinematicLane {
+ public:
+  explicit KinematicLane(const KinematicConfig& config)
+      : config_(config), legs_(config.buffer), tilt_estimator_(config.tilt) {}
+
+  void addOdometry(const LegOdometry& odom) { legs_.add(odom); }
+
+  /// Adds keyframe k's kinematic factors at time t. The smoother already holds x_k (its current value is the
+  /// LiDAR lane's estimate) and the earlier keyframes; `registered` says whether x_k's scan was matched to the
+  /// map (if not, the legs carry x_k in every axis).
+  void addKeyframe(Smoother& smoother, int k, double t, bool registered);
+
+  const KinematicLaneStats& stats() const { return stats_; }
+  const LegOdometryBuffer& odometry() const { return legs_; }
+
+ private:
+  struct Node {
+    double t = 0;
+    std::optional<Pose3> leg;  ///< interpolated T_odom_base at t, as reported
+    Pose3 corrected;           ///< T_world_base of the odometry with tilt climb and slips removed
+    Eigen::Vector2d walked{Eigen::Vector2d::Zero()};  ///< body-frame xy walked since the segment's alignment
+    int segment = -1;
+    bool registered = false;
+  };
+  /// Sigmas [rot; trans] of the step between two keyframe times from the odometry's covariance growth.
+  Vector6d stepSigmas(double ti, double tj);
+  /// Sets node.corrected, the odometry pose in the world with the climb of its tilt and the slips so far
+  /// removed; `prev` is the previous node of the same segment (nullptr at a segment's first node), x and x_prev
+  /// the LiDAR lane's poses at both. Returns whether this step slipped.
+  bool correct(Node& node, const Node* prev, const Pose3& x, const Pose3& x_prev);
+
+  KinematicConfig config_;
+  LegOdometryBuffer legs_;
+  std::vector<Node> nodes_;
+  // T_world_odom (yaw + translation) and the odometry segment it was computed for.
+  int aligned_segment_ = -1;
+  Pose3 T_world_odom_;
+  double z_correction_ = 0;  ///< m, added to the odometry's height in the steps: - (tilt climb + slip jumps)
+  double slip_correction_ = 0;  ///< m, the slips' height jumps removed so far (this segment)
+  OdometryTiltEstimator tilt_estimator_;
+  /// The tilt that corrects the elevation priors, read by them at every solve (zero until determined).
+  std::shared_ptr<Eigen::Vector2d> applied_tilt_ = std::make_shared<Eigen::Vector2d>(Eigen::Vector2d::Zero());
+  KinematicLaneStats stats_;
+};
+
+}  // namespace legslam

@@ -1,0 +1,142 @@
+#include "legslam/core/kinematic/kinematic_lane.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "legslam/core/error.hpp"
+
+namespace legslam {
+
+const char* toString(FusionMode mode) {
+  switch (mode) {
+    case FusionMode::kOff: return "off";
+    case FusionMode::kSerial: return "serial";
+    case FusionMode::kParallel: return "parallel";
+    case FusionMode::kSymmetric: return "symmetric";
+  }
+  return "?";
+}
+
+FusionMode fusionModeFromString(const std::string& s) {
+  if (s == "off") return FusionMode::kOff;
+  if (s == "serial") return FusionMode::kSerial;
+  if (s == "parallel") return FusionMode::kParallel;
+  if (s == "symmetric") return FusionMode::kSymmetric;
+  throw Error("unknown mode '" + s + "': expected off, serial, parallel or symmetric");
+}
+
+Vector6d KinematicLane::stepSigmas(double ti, double tj) {
+  const auto vi = legs_.varianceAt(ti), vj = legs_.varianceAt(tj);
+  if (!vi || !vj || !((*vj - *vi).array() > 0.0).all()) {
+    ++stats_.steps_without_covariance;
+    return config_.odometry_sigmas;
+  }
+  const Eigen::Matrix<double, 6, 1> d = *vj - *vi;  // ROS order x y z rx ry rz
+  Vector6d s;
+  s << d.tail<3>().cwiseSqrt(), d.head<3>().cwiseSqrt();
+  return s.cwiseMax(config_.min_step_sigmas);
+}
+
+bool KinematicLane::correct(Node& node, const Node* prev, const Pose3& x, const Pose3& x_prev) {
+  bool slipped = false;
+  const Pose3 W = T_world_odom_ * *node.leg;
+  if (prev) {
+    const Eigen::Vector3d d = W.t - (T_world_odom_ * *prev->leg).t;  // the odometry's step, world frame
+    // The step in the odometry's own body frame (its heading, not the LiDAR lane's: the two drift apart).
+    const Eigen::Matrix3d R = node.leg->R();
+    const Eigen::Vector3d d_body = R.transpose() * (node.leg->t - prev->leg->t);
+    node.walked = prev->walked + d_body.head<2>();
+    // The chain measured the step through an attitude off by the tilt e (body frame), so its height gained
+    // the z of R (e x d_body).
+    const Eigen::Vector3d e(applied_tilt_->x(), applied_tilt_->y(), 0.0);
+    const double climb = (R * e.cross(d_body)).z();
+    z_correction_ -= climb;
+    const SlipDetectionConfig& sc = config_.slips;
+    if (sc.enabled && node.registered && prev->registered) {
+      const double dz = (d.z() - climb) - (x.t.z() - x_prev.t.z());
+      const double dx = (x.t - x_prev.t).head<2>().norm();
+      const bool z_slip = std::abs(dz) > sc.z_gate;
+      const bool xy_slip = std::abs(d.head<2>().norm() - dx) > sc.xy_gate + sc.xy_fraction * dx;
+      if (z_slip) {
+        z_correction_ -= dz;
+        slip_correction_ -= dz;
+        stats_.slip_height_removed += std::abs(dz);
+      }
+      slipped = z_slip || xy_slip;
+      if (slipped) ++stats_.slips;
+    }
+  }
+  node.corrected = Pose3(W.q, W.t + Eigen::Vector3d(0, 0, z_correction_));
+  return slipped;
+}
+
+void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool registered) {
+  const KinematicConfig& kc = config_;
+  if (kc.mode == FusionMode::kOff) return;
+  if (static_cast<int>(nodes_.size()) != k) throw Error("kinematic lane: keyframe " + std::to_string(k) +
+                                                        " added out of order");
+  nodes_.emplace_back();
+  Node& node = nodes_.back();
+  node.t = t;
+  node.registered = registered;
+  node.leg = legs_.interpolate(t);
+  if (!node.leg) {
+    ++stats_.missing;
+    return;
+  }
+  node.segment = legs_.segmentAt(t);
+  stats_.active = true;
+  ++stats_.keyframes;
+  const Node* prev = k > 0 && nodes_[k - 1].leg && nodes_[k - 1].segment == node.segment ? &nodes_[k - 1] : nullptr;
+  const Pose3 x = smoother.pose(k);
+  const Pose3 x_prev = k > 0 ? smoother.pose(k - 1) : x;
+  if (aligned_segment_ != node.segment) {
+    // Both frames are gravity-aligned: align the odometry frame by yaw and translation only, at the first
+    // keyframe of every odometry segment (the corrections restart with it).
+    const double yaw = yawOf(x.q) - yawOf(node.leg->q);
+    const Eigen::Quaterniond qz(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()));
+    T_world_odom_ = Pose3(qz, x.t - qz * node.leg->t);
+    aligned_segment_ = node.segment;
+    z_correction_ = slip_correction_ = 0;
+  }
+  if (kc.tilt.estimate && registered) {
+    const Eigen::Vector3d rp_leg = rpyFromRotation(node.leg->R()), rp_x = rpyFromRotation(x.R());
+    tilt_estimator_.add(rp_leg.head<2>(), rp_x.head<2>(), rp_x.z(), prev ? t - prev->t : 0.0);
+    // The elevation priors already in the graph read the tilt at their next solve; the steps take it from now.
+    *applied_tilt_ = tilt_estimator_.significant() ? tilt_estimator_.tilt() : Eigen::Vector2d::Zero();
+    stats_.tilt_samples = tilt_estimator_.samples();
+    stats_.tilt_outliers = tilt_estimator_.outliers();
+    stats_.tilt_rad = tilt_estimator_.tilt();
+    stats_.tilt_sigma_rad = tilt_estimator_.sigma();
+    stats_.map_tilt_rad = tilt_estimator_.mapTilt();
+    stats_.tilt_applied = tilt_estimator_.significant();
+  }
+  const bool slipped = correct(node, prev, x, x_prev);
+  const Pose3 Z = prev ? prev->corrected.inverse() * node.corrected : Pose3();
+  const double inflation = slipped ? kc.slips.inflation : 1.0;
+  if (kc.mode == FusionMode::kSerial) {
+    if (prev) smoother.addLegOdometry(k - 1, k, Z, inflation * kc.odometry_sigmas, /*on_lidar_lane=*/true);
+    return;
+  }
+  // A keyframe the LiDAR did not pin down (no accepted match, or too uncertain for the map) is carried by the
+  // legs in every axis: the IMU alone would let its position drift quadratically.
+  if (prev && !registered) smoother.addLegOdometry(k - 1, k, Z, kc.odometry_sigmas, /*on_lidar_lane=*/true);
+  // Parallel lane: y_k, coupled to x_k, with leg-odometry betweens and elevation priors. The symmetric
+  // mode couples all six axes and weights each step by the odometry's covariance growth.
+  const bool symmetric = kc.mode == FusionMode::kSymmetric;
+  const Pose3 y_guess = prev && smoother.hasKinematicNode(k - 1) ? smoother.kinematicPose(k - 1) * Z : x;
+  smoother.addKinematicNode(k, y_guess);
+  if (symmetric) smoother.addCoupling(k, CouplingFrame::kBody, kc.symmetric_coupling_sigmas);
+  else smoother.addCoupling(k, kc.coupling_frame, kc.couplingSigmas());
+  if (prev && smoother.hasKinematicNode(k - 1)) {
+    const Vector6d sigmas = symmetric ? stepSigmas(prev->t, t) : kc.odometry_sigmas;
+    smoother.addLegOdometry(k - 1, k, Z, inflation * sigmas, /*on_lidar_lane=*/false);
+  }
+  if (kc.elevation_priors) {
+    const double z = (T_world_odom_ * *node.leg).t.z() + slip_correction_;
+    smoother.addElevationPrior(k, z, kc.elevation_prior_sigma, node.walked, applied_tilt_);
+  }
+  stats_.tilt_climb_removed = applied_tilt_->x() * node.walked.y() - applied_tilt_->y() * node.walked.x();
+}
+
+}  // namespace legslam

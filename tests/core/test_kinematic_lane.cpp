@@ -1,0 +1,136 @@
+// The kinematic lane against a constructed truth: a robot walks two laps of a 20 m square on flat ground
+// (z = 0). Its gait controller reports roll/pitch off by a body-fixed tilt e and its contact chain climbs by
+// that tilt times the distance walked; the LiDAR lane's attitude is off by a world-fixed map tilt w. The lane
+// must find e (apart from w), and its elevation must stay at the true z = 0 where the uncorrected chain climbs.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "legslam/core/backend/smoother.hpp"
+#include "legslam/core/kinematic/kinematic_lane.hpp"
+#include "legslam/core/kinematic/odometry_tilt.hpp"
+
+namespace legslam {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+const Eigen::Vector2d kTilt(0.10 * kDeg, 0.20 * kDeg);      // the controller's roll/pitch bias
+const Eigen::Vector2d kMapTilt(0.08 * kDeg, -0.12 * kDeg);  // the LiDAR lane's map tilt (world x, y)
+
+struct Truth {
+  Eigen::Vector3d p;
+  double yaw;
+};
+
+/// 1 m/s around a 20 m square, turning in place at the corners (yaw jumps by 90 deg).
+Truth truthAt(double t) {
+  const double s = std::fmod(t, 80.0);
+  const int side = static_cast<int>(s / 20.0);
+  const double u = s - 20.0 * side;
+  const Eigen::Vector2d corners[4] = {{0, 0}, {20, 0}, {20, 20}, {0, 20}};
+  const double yaw = side * M_PI / 2;
+  const Eigen::Vector2d xy = corners[side] + u * Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+  return {Eigen::Vector3d(xy.x(), xy.y(), 0.0), yaw};
+}
+
+Eigen::Quaterniond yawRollPitch(double yaw, double roll, double pitch) {
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+         Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
+}
+
+struct Result {
+  KinematicLaneStats stats;
+  double max_abs_z = 0;  // of the LiDAR lane after the final solve
+};
+
+Result run(bool estimate_tilt) {
+  KinematicConfig kc;
+  kc.tilt.estimate = estimate_tilt;
+  KinematicLane lane(kc);
+  // Controller odometry at 20 Hz, fed as it would arrive: the chain climbs by (e x d_body).z per sample.
+  double chain_z = 0;
+  Truth prev = truthAt(0);
+  int sample = 0;
+  auto feedOdometryUntil = [&](double t_end) {
+    for (; sample / 20.0 <= t_end; ++sample) {
+      const double t = sample / 20.0;
+      const Truth tr = truthAt(t);
+      const Eigen::Vector3d d_body = Eigen::AngleAxisd(-tr.yaw, Eigen::Vector3d::UnitZ()) * (tr.p - prev.p);
+      chain_z += kTilt.x() * d_body.y() - kTilt.y() * d_body.x();
+      prev = tr;
+      LegOdometry odo;
+      odo.t = t;
+      odo.pose = Pose3(yawRollPitch(tr.yaw, kTilt.x(), kTilt.y()), Eigen::Vector3d(tr.p.x(), tr.p.y(), chain_z));
+      lane.addOdometry(odo);
+    }
+  };
+  constexpr double kDuration = 160.0;
+  SmootherConfig sc;
+  sc.window_keyframes = 20;
+  Smoother smoother(sc);
+  const Eigen::Quaterniond map_tilt(Eigen::AngleAxisd(kMapTilt.norm(), Eigen::Vector3d(kMapTilt.x(), kMapTilt.y(), 0).normalized()));
+  const Vector6d lidar_sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.02, 0.02, 0.02).finished();
+  // The LiDAR lane climbs 1 cm per metre (its own drift), so the elevation must come from the legs; a
+  // roll/pitch prior on every x_k stands in for the IMU's gravity, which carries the map tilt.
+  const Vector6d gravity_sigmas = (Vector6d() << 1e-4, 1e-4, 10.0, 1e3, 1e3, 1e3).finished();
+  Pose3 prev_x;
+  for (int k = 0; k <= static_cast<int>(kDuration); ++k) {
+    const double t = k;
+    const Truth tr = truthAt(t);
+    const Pose3 x(map_tilt * Eigen::Quaterniond(Eigen::AngleAxisd(tr.yaw, Eigen::Vector3d::UnitZ())),
+                  tr.p + Eigen::Vector3d(0, 0, 0.01 * t));
+    // As the estimator does, the new keyframe's guess is the LiDAR step from the solved previous one.
+    const Pose3 guess = k == 0 ? x : smoother.pose(k - 1) * (prev_x.inverse() * x);
+    smoother.addKeyframe(t, guess, Eigen::Vector3d::Zero(), ImuBias());
+    if (k == 0) smoother.addPosePrior(0, x, Vector6d::Constant(1e-4));
+    else smoother.addLidarOdometry(k - 1, k, prev_x.inverse() * x, lidar_sigmas);
+    smoother.addPosePrior(k, x, gravity_sigmas);
+    feedOdometryUntil(t + 0.5);
+    lane.addKeyframe(smoother, k, t, /*registered=*/true);
+    smoother.optimizeWindow();
+    prev_x = x;
+  }
+  smoother.optimizeAll();
+  Result r;
+  r.stats = lane.stats();
+  for (int k = 0; k < smoother.numKeyframes(); ++k) r.max_abs_z = std::max(r.max_abs_z, std::abs(smoother.pose(k).t.z()));
+  return r;
+}
+
+TEST(KinematicLane, SeparatesTheOdometryTiltFromTheMapTiltAndHoldsTheElevation) {
+  const Result with = run(true), without = run(false);
+  EXPECT_TRUE(with.stats.tilt_applied);
+  EXPECT_NEAR(with.stats.tilt_rad.x(), kTilt.x(), 0.01 * kDeg);
+  EXPECT_NEAR(with.stats.tilt_rad.y(), kTilt.y(), 0.01 * kDeg);
+  EXPECT_NEAR(with.stats.map_tilt_rad.x(), kMapTilt.x(), 0.01 * kDeg);
+  EXPECT_NEAR(with.stats.map_tilt_rad.y(), kMapTilt.y(), 0.01 * kDeg);
+  // Uncorrected, the chain climbs 0.2 deg x 160 m = 0.56 m, and the lane follows it.
+  EXPECT_GT(without.max_abs_z, 0.4);
+  EXPECT_LT(with.max_abs_z, 0.05);
+  EXPECT_EQ(with.stats.slips, 0u);
+}
+
+TEST(OdometryTiltEstimator, OneHeadingCannotTellTheOdometryFromTheMap) {
+  OdometryTiltEstimator est;
+  const Eigen::Vector2d e(0.003, 0.002), w(0.001, -0.002);
+  auto add = [&](double yaw) {  // the map tilt seen in the body frame: Rz(yaw)^T w
+    const Eigen::Vector2d seen(std::cos(yaw) * w.x() + std::sin(yaw) * w.y(),
+                               -std::sin(yaw) * w.x() + std::cos(yaw) * w.y());
+    return est.add(e - seen, Eigen::Vector2d::Zero(), yaw, 1.0);
+  };
+  for (int i = 0; i < 200; ++i) add(0.3);
+  EXPECT_FALSE(est.determined());
+  // Once it turns, it can.
+  for (int i = 0; i < 200; ++i) add(0.3 + i * 0.05);
+  EXPECT_TRUE(est.determined());
+  EXPECT_NEAR(est.tilt().x(), 0.003, 1e-4);
+  EXPECT_NEAR(est.tilt().y(), 0.002, 1e-4);
+  EXPECT_NEAR(est.mapTilt().x(), 0.001, 1e-4);
+  EXPECT_NEAR(est.mapTilt().y(), -0.002, 1e-4);
+  // A transient far from the fit is refused.
+  EXPECT_FALSE(est.add(Eigen::Vector2d(0.2, 0.0), Eigen::Vector2d::Zero(), 0.0, 1.0));
+  EXPECT_EQ(est.outliers(), 1u);
+}
+
+}  // namespace
+}  // namespace legslam
