@@ -1,7 +1,5 @@
 #include "legslam/core/estimator/estimator.hpp"
 
-#include <tsl/robin_map.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -9,11 +7,12 @@
 #include "legslam/core/backend/smoother.hpp"
 #include "legslam/core/error.hpp"
 #include "legslam/core/estimator/imu_buffer.hpp"
+#include "legslam/core/estimator/gnss_anchor.hpp"
 #include "legslam/core/estimator/imu_standstill.hpp"
+#include "legslam/core/estimator/keyframe_submap.hpp"
+#include "legslam/core/estimator/loop_closer.hpp"
 #include "legslam/core/kinematic/kinematic_lane.hpp"
 #include "legslam/core/lidar/deskew.hpp"
-#include "legslam/core/lidar/local_map.hpp"
-#include "legslam/core/lidar/voxel_submap.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
 #include "legslam/core/math/fold.hpp"
 
@@ -52,29 +51,24 @@ struct Estimator::Impl {
         extractor(c.lidar, c.features),
         matcher(c.matcher),
         smoother(c.smoother),
-        loops(c.loop, c.matcher, c.extrinsics.base_lidar, c.map.edge_leaf, c.map.surf_leaf),
+        loops(c),
+        gnss(c.gnss, c.extrinsics.base_gnss),
         lane(c.kinematic),
         T_base_imu(c.extrinsics.base_imu),
         T_imu_base(c.extrinsics.base_imu.inverse()),
         T_base_lidar(c.extrinsics.base_lidar),
         T_lidar_base(c.extrinsics.base_lidar.inverse()),
         T_imu_lidar(c.extrinsics.base_imu.inverse() * c.extrinsics.base_lidar),
-        edge_submap(c.map.edge_leaf),
-        plane_submap(c.map.surf_leaf),
+        submap(c.map, c.matcher, c.extrinsics.base_lidar),
         tracker(c.lidar_odometry.tracking) {}
 
   EstimatorConfig config;
   FeatureExtractor extractor;
   ScanMatcher matcher;
   Smoother smoother;
-  LoopDetector loops;
-  double last_loop_t = -1e300, last_loop_attempt_t = -1e300;
+  LoopCloser loops;
   std::vector<double> path_length;  ///< m travelled up to each keyframe (LiDAR lane estimate at creation)
-  // GNSS: buffered fixes, the fixes given to keyframes (ENU position, keyframe), and T_world_enu, which the
-  // factors read and which is refitted to those pairs at every new factor.
-  std::deque<GnssPosition> gnss;
-  std::vector<std::pair<GnssPosition, int>> gnss_pairs;
-  std::shared_ptr<Pose3> T_world_enu = std::make_shared<Pose3>();
+  GnssAnchor gnss;  ///< GNSS fixes as factors, the ENU frame's alignment
   ImuBuffer imu;
   KinematicLane lane;  ///< the kinematic lane: y_k, coupling, leg odometry, elevation priors
   Pose3 T_base_imu, T_imu_base, T_base_lidar, T_lidar_base, T_imu_lidar;
@@ -84,8 +78,7 @@ struct Estimator::Impl {
   std::vector<Keyframe> keyframes;
   std::vector<ScanRecord> scans;
   std::vector<ScanResult> results;
-  LocalMap local_map;
-  VoxelSubmap edge_submap, plane_submap;  ///< the submap's keyframes as voxel sums (rebuildLocalMap)
+  KeyframeSubmap submap;  ///< what the scans are matched against
   bool map_dirty = true;
   bool initialized = false;
   bool finished = false;
@@ -154,47 +147,12 @@ struct Estimator::Impl {
   }
 
   void rebuildLocalMap() {
-    const Eigen::Vector3d here = last_pose.t;
-    const double newest = keyframes.empty() ? 0.0 : keyframes.back().t;
-    const double cell = std::max(1e-3, config.map.keyframe_density);
-    tsl::robin_map<uint64_t, int, VoxelKeyHash> by_cell;  // newest keyframe per density cell
-    std::vector<int> chosen;
-    for (int i = static_cast<int>(keyframes.size()) - 1; i >= 0; --i) {
-      if (!keyframes[i].registered) continue;  // a predicted pose would smear its features into the map
-      const Pose3 x = smoother.pose(i);
-      if (newest - keyframes[i].t <= config.map.recent_time) {
-        chosen.push_back(i);
-        continue;
-      }
-      if ((x.t - here).norm() > config.map.radius) continue;
-      if (by_cell.try_emplace(voxelKey(x.t.cast<float>(), static_cast<float>(1.0 / cell)), i).second) {
-        chosen.push_back(i);
-      }
+    std::vector<SubmapKeyframe> kfs;
+    kfs.reserve(keyframes.size());
+    for (size_t i = 0; i < keyframes.size(); ++i) {
+      kfs.push_back({keyframes[i].t, smoother.pose(static_cast<int>(i)), keyframes[i].registered, &keyframes[i].features});
     }
-    std::sort(chosen.begin(), chosen.end());
-    // The voxel sums follow the chosen keyframes: those that left are taken out, new ones put in, and those
-    // the smoother has moved are re-placed (the fixed-lag window's; older poses stay put until a loop closes).
-    // The centroids are those of merging and downsampling the keyframes afresh, at a fifth of the cost.
-    for (int i : plane_submap.memberIds()) {
-      if (std::binary_search(chosen.begin(), chosen.end(), i)) continue;
-      edge_submap.remove(i, keyframes[i].features.edges);
-      plane_submap.remove(i, keyframes[i].features.planes);
-    }
-    for (int i : chosen) {
-      const Pose3 T = smoother.pose(i) * T_base_lidar;
-      if (plane_submap.contains(i) && plane_submap.poseOf(i).t == T.t &&
-          plane_submap.poseOf(i).q.coeffs() == T.q.coeffs()) {
-        continue;
-      }
-      edge_submap.move(i, keyframes[i].features.edges, T);
-      plane_submap.move(i, keyframes[i].features.planes, T);
-    }
-    local_map.build(edge_submap.centroids(), plane_submap.centroids());
-    // A submap serves every scan until the next keyframe: a plane fitted once per map point (when a match
-    // first needs it) beats a fit per feature and iteration.
-    if (config.matcher.use_map_surfels && !local_map.hasPlaneSurfels()) {
-      local_map.usePlaneSurfels(config.matcher.knn, config.matcher.max_neighbor_dist, config.matcher.plane_fit);
-    }
+    submap.rebuild(kfs, last_pose.t);
     map_dirty = false;
   }
 
@@ -204,17 +162,7 @@ struct Estimator::Impl {
       ++diag.scans_without_time;
       return;
     }
-    const Pose3 ref_inv = lidar_at.front().inverse();
-    deskewScan(scan, [&](double dt) {
-      if (dt <= knots.front()) return Pose3::identity();
-      for (size_t i = 1; i < knots.size(); ++i) {
-        if (dt <= knots[i]) {
-          const double s = (dt - knots[i - 1]) / std::max(1e-9, knots[i] - knots[i - 1]);
-          return ref_inv * interpolate(lidar_at[i - 1], lidar_at[i], s);
-        }
-      }
-      return ref_inv * lidar_at.back();
-    });
+    deskewScanAlongKnots(scan, knots, lidar_at);
   }
 
   std::optional<ScanResult> initialize(Scan& scan) {
@@ -347,14 +295,14 @@ struct Estimator::Impl {
     const Pose3 guess_lidar = guess * T_base_lidar;
     const MatchPrior prior = tracker.predict(last_pose * T_base_lidar, guess_lidar, scan.stamp - last_t,
                                              imu.uncoveredTime(last_t, scan.stamp, config.imu.max_gap));
-    MatchResult m = matcher.match(features, local_map, guess_lidar, with_prior ? &prior : nullptr);
+    MatchResult m = matcher.match(features, submap.map(), guess_lidar, with_prior ? &prior : nullptr);
     double innovation = m.ok ? tracker.innovation(guess_lidar, m.pose) : 0.0;
     if (with_prior && m.ok && innovation > lo.tracking.max_innovation) {
       // The scan disagrees with the prediction beyond its covariance: the prediction was off (an IMU gap, a
       // velocity gone wrong). Match again with a prior that fits what was seen, and let the scan decide.
       ++diag.prediction_conflicts;
       const MatchPrior weaker = tracker.distrustPrediction(innovation);
-      m = matcher.match(features, local_map, guess_lidar, &weaker);
+      m = matcher.match(features, submap.map(), guess_lidar, &weaker);
       innovation = m.ok ? tracker.innovation(guess_lidar, m.pose) : 0.0;
     }
     diag.matching_ms += msSince(t0);
@@ -446,7 +394,7 @@ struct Estimator::Impl {
       keyframes.push_back(std::move(kf));
       path_length.push_back(path_length.back() + (pose.t - xK.t).norm());
       lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered);
-      addGnssFactor(k);
+      gnss.addKeyframe(smoother, k, keyframes[k].t, path_length, diag);
       if (closeLoop(k)) {
         smoother.optimizeAll(config.smoother.full_iterations);  // spread the correction over the whole loop
       } else {
@@ -473,95 +421,15 @@ struct Estimator::Impl {
     return r;
   }
 
-  /// Antenna position in the world frame at keyframe i's current estimate.
-  Eigen::Vector3d antennaAt(int i) const { return smoother.pose(i) * config.extrinsics.base_gnss; }
-
-  /// Yaw and translation taking the ENU positions of the pairs onto the keyframes' antenna positions.
-  void fitEnuAlignment() {
-    Eigen::Vector3d ce = Eigen::Vector3d::Zero(), cw = Eigen::Vector3d::Zero();
-    for (const auto& [fix, k] : gnss_pairs) {
-      ce += fix.enu;
-      cw += antennaAt(k);
-    }
-    ce /= static_cast<double>(gnss_pairs.size());
-    cw /= static_cast<double>(gnss_pairs.size());
-    double sin_sum = 0, cos_sum = 0;
-    for (const auto& [fix, k] : gnss_pairs) {
-      const Eigen::Vector3d e = fix.enu - ce, w = antennaAt(k) - cw;
-      sin_sum += e.x() * w.y() - e.y() * w.x();
-      cos_sum += e.x() * w.x() + e.y() * w.y();
-    }
-    const Eigen::Quaterniond qz(Eigen::AngleAxisd(std::atan2(sin_sum, cos_sum), Eigen::Vector3d::UnitZ()));
-    *T_world_enu = Pose3(qz, cw - qz * ce);
-  }
-
-  /// Gives keyframe k the GNSS fix nearest in time, when one passes the gates.
-  void addGnssFactor(int k) {
-    const GnssConfig& gc = config.gnss;
-    const double t = keyframes[k].t;
-    while (gnss.size() > 1 && gnss[1].t <= t) gnss.pop_front();  // keep the newest fix at or before t
-    const GnssPosition* best = nullptr;
-    for (const GnssPosition& f : gnss) {
-      if (std::abs(f.t - t) <= gc.max_time_diff && (!best || std::abs(f.t - t) < std::abs(best->t - t))) best = &f;
-    }
-    if (!best) return;
-    if (std::max(best->covariance(0, 0), best->covariance(1, 1)) > gc.max_covariance) {
-      ++diag.gnss_rejected_covariance;
-      return;
-    }
-    if (!gnss_pairs.empty() && (antennaAt(k) - antennaAt(gnss_pairs.back().second)).norm() < gc.min_distance) return;
-    gnss_pairs.emplace_back(*best, k);
-    const bool was_aligned = diag.gnss_aligned;
-    if (!was_aligned && (gnss_pairs.size() < 3 || path_length[k] - path_length[gnss_pairs.front().second] < gc.align_distance)) {
-      return;
-    }
-    fitEnuAlignment();
-    diag.gnss_aligned = true;
-    const size_t first = was_aligned ? gnss_pairs.size() - 1 : 0;
-    for (size_t i = first; i < gnss_pairs.size(); ++i) {
-      const auto& [fix, kf] = gnss_pairs[i];
-      smoother.addGnss(kf, fix.enu, fix.covariance, T_world_enu, config.extrinsics.base_gnss, gc.use_elevation);
-      ++diag.gnss_factors;
-    }
-  }
-
   /// Tries a loop closure from keyframe k; true when a loop factor was added.
   bool closeLoop(int k) {
-    const LoopClosureConfig& lc = config.loop;
-    if (!lc.enabled || keyframes[k].t - last_loop_t < lc.min_interval ||
-        keyframes[k].t - last_loop_attempt_t < lc.attempt_interval) {
-      return false;
-    }
+    if (!loops.due(keyframes[k].t)) return false;
     std::vector<LoopKeyframe> kfs;
     kfs.reserve(keyframes.size());
     for (int i = 0; i <= k; ++i) {
       kfs.push_back({keyframes[i].t, smoother.pose(i), path_length[i], &keyframes[i].features});
     }
-    const int c = loops.findCandidate(kfs);
-    if (c < 0) return false;
-    ++diag.loop_candidates;
-    last_loop_attempt_t = keyframes[k].t;
-    const auto t0 = Clock::now();
-    const LoopAttempt a = loops.verify(kfs, c);
-    diag.loop_ms += msSince(t0);
-    if (!a.registered) return false;
-    ++diag.loop_registered;
-    if (a.rmse > lc.max_rmse) {
-      ++diag.loop_rejected_fitness;
-      return false;
-    }
-    if (a.correction > a.gate) {
-      ++diag.loop_rejected_gate;
-      return false;
-    }
-    if (a.ambiguous) {
-      ++diag.loop_rejected_ambiguous;
-      return false;
-    }
-    smoother.addLoopClosure(c, k, a.T_candidate_newest, lc.sigmas, lc.robust_scale);
-    ++diag.loop_closures;
-    last_loop_t = keyframes[k].t;
-    return true;
+    return loops.tryClose(smoother, kfs, diag);
   }
 
   void recordScan(const ScanResult& r) {
@@ -585,9 +453,7 @@ ImuBias Estimator::currentBias() const {
 }
 
 void Estimator::addGnss(const GnssPosition& fix) {
-  ++impl_->diag.gnss_fixes;
-  if (!impl_->gnss.empty() && fix.t <= impl_->gnss.back().t) return;  // out of order: dropped
-  impl_->gnss.push_back(fix);
+  impl_->gnss.add(fix, impl_->diag);
 }
 
 std::vector<ScanResult> Estimator::addScan(Scan scan) {

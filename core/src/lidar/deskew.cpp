@@ -54,4 +54,18 @@ void deskewScan(Scan& scan, const std::function<Pose3(double dt)>& T_ref_at, con
   }
 }
 
+void deskewScanAlongKnots(Scan& scan, const std::vector<double>& knots, const std::vector<Pose3>& world_at) {
+  const Pose3 ref_inv = world_at.front().inverse();
+  deskewScan(scan, [&](double dt) {
+    if (dt <= knots.front()) return Pose3::identity();
+    for (size_t i = 1; i < knots.size(); ++i) {
+      if (dt <= knots[i]) {
+        const double s = (dt - knots[i - 1]) / std::max(1e-9, knots[i] - knots[i - 1]);
+        return ref_inv * interpolate(world_at[i - 1], world_at[i], s);
+      }
+    }
+    return ref_inv * world_at.back();
+  });
+}
+
 }  // namespace legslam

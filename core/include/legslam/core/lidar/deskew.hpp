@@ -1,6 +1,7 @@
 #pragma once
 // Motion compensation of a LiDAR sweep.
 #include <functional>
+#include <vector>
 
 #include "legslam/core/math/pose3.hpp"
 #include "legslam/core/measurements.hpp"
@@ -17,6 +18,10 @@ struct DeskewConfig {
 /// (stamp + dt) expressed in the sensor frame at stamp (rotation and translation). Points keep their time
 /// field. Does nothing when the scan has no per-point time.
 void deskewScan(Scan& scan, const std::function<Pose3(double dt)>& T_ref_at, const DeskewConfig& config = {});
+
+/// Moves every point to the sensor frame at scan.stamp with the sensor poses `world_at` (T_world_sensor) at
+/// stamp + knots[i] (knots ascending from 0), interpolated between neighbouring knots.
+void deskewScanAlongKnots(Scan& scan, const std::vector<double>& knots, const std::vector<Pose3>& world_at);
 
 /// Constant body velocity (angular w, linear v, both in the sensor frame at stamp) as a T_ref_at function:
 /// T(dt) = Exp([w; v] dt).

@@ -1,0 +1,36 @@
+#include "legslam/core/estimator/loop_closer.hpp"
+
+#include <chrono>
+
+namespace legslam {
+
+bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& keyframes, EstimatorDiagnostics& diag) {
+  const int k = static_cast<int>(keyframes.size()) - 1;
+  const int c = detector_.findCandidate(keyframes);
+  if (c < 0) return false;
+  ++diag.loop_candidates;
+  last_attempt_t_ = keyframes[k].t;
+  const auto t0 = std::chrono::steady_clock::now();
+  const LoopAttempt a = detector_.verify(keyframes, c);
+  diag.loop_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (!a.registered) return false;
+  ++diag.loop_registered;
+  if (a.rmse > config_.max_rmse) {
+    ++diag.loop_rejected_fitness;
+    return false;
+  }
+  if (a.correction > a.gate) {
+    ++diag.loop_rejected_gate;
+    return false;
+  }
+  if (a.ambiguous) {
+    ++diag.loop_rejected_ambiguous;
+    return false;
+  }
+  smoother.addLoopClosure(c, k, a.T_candidate_newest, config_.sigmas, config_.robust_scale);
+  ++diag.loop_closures;
+  last_loop_t_ = keyframes[k].t;
+  return true;
+}
+
+}  // namespace legslam
