@@ -56,9 +56,12 @@ lines = ["# legslam results", "",
          "onboard estimator does. A leg odometry's roll/pitch error turns into climb (0.1 deg is 0.17 m per",
          "100 m), and a controller levelling with the robot's IMU inherits the accelerometer's bias and the IMU's",
          "mounting error as a tilt (`legslam sim --controller-imu-tilt`; here 0.26 deg roll, 0.19 deg pitch).",
-         "That row is the realistic controller, and the FK odometry beats it; what the FK odometry keeps is",
-         "that same IMU tilt, which neither the IMU nor the legs can observe (an outside reference can: a loop",
-         "closure, GNSS elevation, a calibrated IMU). The FK odometry's gyro bias comes from the standing start",
+         "That row is the realistic controller. The kinematic lane estimates such a tilt against the LiDAR lane's",
+         "attitude (a body-fixed odometry tilt apart from the map's world-fixed one, `kinematic.tilt_estimate`)",
+         "and takes the climb it causes out of the elevation priors; the rows marked \"paper's lane\" run",
+         "without it and without slip detection. The estimate is as good as the LiDAR lane's own body-fixed",
+         "attitude error allows (0.05-0.1 deg here), which is why it costs the ideal controller some of its",
+         "elevation. The FK odometry levels with the same IMU and gets the same correction. Its gyro bias comes from the standing start",
          "(`robot.start_gyro_bias`); the row without it shows the gyro's share of the tilt (bias /",
          "`robot.tilt_gain`), which on seed 1 happens to cancel part of the accelerometer's (seed 2, in",
          "docs/config.md, does not). Symmetric fusion improves dxy and ATE over parallel with either odometry.",
@@ -86,8 +89,13 @@ for world in ("factory", "cocopark"):
     lines.append(row("parallel, fixed-boundary window", load(os.path.join(world, "parallel_fixed_boundary"))))
     lines.append(row("baseline, seed 2", load(os.path.join(world, "seed2_off"))))
     lines.append(row("parallel, seed 2", load(os.path.join(world, "seed2_parallel"))))
+    lines.append(row("parallel, the paper's lane (no tilt estimate, no slip detection)",
+                     load(os.path.join(world, "parallel_paper_lane"))))
     lines.append(row("parallel, controller odometry levelled by the IMU (`sim --controller-imu-tilt`)",
                      load(os.path.join(world, "parallel_imu_tilt_controller"))))
+    lines.append(row("... the same with the paper's lane (no tilt estimate, no slip detection)",
+                     load(os.path.join(world, "parallel_imu_tilt_controller_paper_lane"))))
+    lines.append(row("... the same with loop closure", load(os.path.join(world, "parallel_imu_tilt_controller_loop_closure"))))
     lines.append("")
 lines += ["## park (natural terrain)", "",
           "`legslam sim --world park` (rolling grass hills, ~10 m of relief per 350 m, open tree crowns, people",

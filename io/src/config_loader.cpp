@@ -363,6 +363,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getVector<6>("symmetric_coupling_sigmas", e.kinematic.symmetric_coupling_sigmas, true);
     s.getVector<6>("min_step_sigmas", e.kinematic.min_step_sigmas, true);
     s.get("elevation_priors", e.kinematic.elevation_priors);
+    s.getNonNegative("lidar_z_sigma", e.kinematic.lidar_z_sigma);
     s.getPositive("elevation_prior_sigma", e.kinematic.elevation_prior_sigma);
     OdometryTiltConfig& tc = e.kinematic.tilt;
     s.get("tilt_estimate", tc.estimate);
@@ -563,6 +564,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  odometry_sigmas: " << listOf(e.kinematic.odometry_sigmas)
     << "\n  symmetric_coupling_sigmas: " << listOf(e.kinematic.symmetric_coupling_sigmas)
     << "\n  min_step_sigmas: " << listOf(e.kinematic.min_step_sigmas)
+    << "\n  lidar_z_sigma: " << e.kinematic.lidar_z_sigma
     << "\n  elevation_priors: " << (e.kinematic.elevation_priors ? "true" : "false")
     << "\n  elevation_prior_sigma: " << e.kinematic.elevation_prior_sigma
     << "\n  tilt_estimate: " << (e.kinematic.tilt.estimate ? "true" : "false")

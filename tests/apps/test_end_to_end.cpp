@@ -385,27 +385,33 @@ TEST(EndToEndPark, ABlindStretchInTheParkIsAnEpisodeAndTheRunComesBack) {
 TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // 100 m factory loop with 12 foot slips per minute, leg odometry from raw joints (kinematic.source joints),
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its
-  // best attitude on a run this short). Measured: max |dz| 0.130 m with slip detection, 0.299 m without
-  // (worse than the baseline's 0.232 m); with the FK odometry's own gyro bias (the default) 0.248 / 0.403 m.
+  // best attitude on a run this short). Slips are caught twice: by the FK odometry (a stance foot moving) and
+  // by the kinematic lane (a step whose height disagrees with the LiDAR's). Measured max |dz|: baseline
+  // 0.238 m; neither 0.380 m; the lane only 0.092 m; both 0.137 m.
   const SimulatedSequence seq("slip", "--world factory --seed 3 --length-m 100 --slip-rate 12");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");
   const std::string fk = "--mode parallel --set kinematic.source=joints robot.estimator_imu_bias=true";
-  const auto detect = seq.run("detect", fk);
-  const auto blind = seq.run("blind", fk + " robot.slip_velocity=1000");
-  EXPECT_GT(detect["kinematic_fk"]["slips"].get<int>(), 5);
-  EXPECT_EQ(blind["kinematic_fk"]["slips"].get<int>(), 0);
-  EXPECT_LT(metric(detect, "max_abs_dz"), 0.6 * metric(blind, "max_abs_dz"));
-  EXPECT_LT(metric(detect, "max_abs_dz"), metric(off, "max_abs_dz"));
-  EXPECT_LT(metric(detect, "dz"), 0.1);
+  const auto both = seq.run("detect", fk);
+  const auto lane_only = seq.run("blind", fk + " robot.slip_velocity=1000");
+  const auto neither = seq.run("neither", fk + " robot.slip_velocity=1000 kinematic.slip_detect=false");
+  std::printf("max |dz|: off %.3f, both %.3f, lane only %.3f, neither %.3f\n", metric(off, "max_abs_dz"),
+              metric(both, "max_abs_dz"), metric(lane_only, "max_abs_dz"), metric(neither, "max_abs_dz"));
+  EXPECT_GT(both["kinematic_fk"]["slips"].get<int>(), 5);
+  EXPECT_EQ(lane_only["kinematic_fk"]["slips"].get<int>(), 0);
+  EXPECT_GT(lane_only["diagnostics"]["kinematic_lane"]["slips"].get<int>(), 0);
+  EXPECT_LT(metric(lane_only, "max_abs_dz"), 0.6 * metric(neither, "max_abs_dz"));
+  EXPECT_LT(metric(both, "max_abs_dz"), metric(off, "max_abs_dz"));
+  EXPECT_LT(metric(lane_only, "max_abs_dz"), metric(off, "max_abs_dz"));
+  EXPECT_LT(metric(both, "dz"), 0.1);
 }
 
 TEST(EndToEndImuTilt, TheLaneEstimatesTheTiltOfOdometryLevelledByTheImu) {
   // 150 m factory loop on which the gait controller's odometry levels its attitude with the robot's IMU
   // (`sim --controller-imu-tilt`: 0.26 deg roll, 0.19 deg pitch from the accelerometer bias and the IMU
   // mounting error), as a real controller's does; legslam's own FK odometry from the joints of the same bag
-  // levels with the same IMU. Measured max |dz|: baseline 0.494 m; controller 0.071 m (0.359 m without the
-  // tilt estimate, the paper's lane); FK 0.132 m (0.249 m).
+  // levels with the same IMU. Measured max |dz|: baseline 0.494 m; controller 0.079 m (0.356 m without the
+  // tilt estimate, the paper's lane); FK 0.067 m (0.249 m).
   const SimulatedSequence seq("imu_tilt", "--world factory --seed 1 --length-m 150 --controller-imu-tilt");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");

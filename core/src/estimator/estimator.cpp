@@ -372,15 +372,27 @@ struct Estimator::Impl {
       });
       if (imu.maxGap(tK, scan.stamp) > config.imu.max_gap) ++diag.imu_gaps;
       const int k = smoother.addKeyframe(scan.stamp, pose, pred[1].velocity, bK);
+      std::optional<Eigen::Vector3d> lidar_step;  // the LiDAR-measured step from keyframe K, world frame
       if (accepted) {
         const int from = registered_keyframe;  // K itself unless K's scan was not matched
         const Pose3 Z = smoother.pose(from).inverse() * pose;
+        if (from == K) lidar_step = smoother.pose(from).R() * Z.t;
+        // Where the legs hold the elevation, the LiDAR step's own z may not: its bias would otherwise be taken up
+        // by pitching the whole lane (the coupling holds z, a common pitch leaves the relative rotations alone).
+        const double z_extra = lane.holdsElevation() ? config.kinematic.lidar_z_sigma : 0.0;
         if (with_prior && lo.tracking.information_weighted) {
           // Weakly observed directions get loose factors: the match's own covariance on top of the sigmas.
-          smoother.addLidarOdometry(from, k, Z, tracker.factorSqrtInformation(m, T_lidar_base, lo.sigmas));
+          Matrix6d S = tracker.factorSqrtInformation(m, T_lidar_base, lo.sigmas);
+          if (z_extra > 0) {
+            Matrix6d C = (S.transpose() * S).inverse();
+            C(5, 5) += z_extra * z_extra;
+            S = Eigen::LLT<Matrix6d>(C.inverse()).matrixU();
+          }
+          smoother.addLidarOdometry(from, k, Z, S);
         } else {
           Vector6d sigmas = lo.sigmas;
           if (m.degenerate) sigmas *= lo.degenerate_inflation;
+          sigmas(5) = std::hypot(sigmas(5), z_extra);
           smoother.addLidarOdometry(from, k, Z, sigmas);
         }
         registered_keyframe = k;
@@ -393,7 +405,7 @@ struct Estimator::Impl {
       kf.cloud = mapCloud(scan);
       keyframes.push_back(std::move(kf));
       path_length.push_back(path_length.back() + (pose.t - xK.t).norm());
-      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered);
+      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered, lidar_step);
       gnss.addKeyframe(smoother, k, keyframes[k].t, path_length, diag);
       if (closeLoop(k)) {
         smoother.optimizeAll(config.smoother.full_iterations);  // spread the correction over the whole loop

@@ -37,7 +37,7 @@ Vector6d KinematicLane::stepSigmas(double ti, double tj) {
   return s.cwiseMax(config_.min_step_sigmas);
 }
 
-bool KinematicLane::correct(Node& node, const Node* prev, const Pose3& x, const Pose3& x_prev) {
+bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Eigen::Vector3d>& lidar_step) {
   bool slipped = false;
   const Pose3 W = T_world_odom_ * *node.leg;
   if (prev) {
@@ -52,9 +52,9 @@ bool KinematicLane::correct(Node& node, const Node* prev, const Pose3& x, const 
     const double climb = (R * e.cross(d_body)).z();
     z_correction_ -= climb;
     const SlipDetectionConfig& sc = config_.slips;
-    if (sc.enabled && node.registered && prev->registered) {
-      const double dz = (d.z() - climb) - (x.t.z() - x_prev.t.z());
-      const double dx = (x.t - x_prev.t).head<2>().norm();
+    if (sc.enabled && lidar_step) {
+      const double dz = (d.z() - climb) - lidar_step->z();
+      const double dx = lidar_step->head<2>().norm();
       const bool z_slip = std::abs(dz) > sc.z_gate;
       const bool xy_slip = std::abs(d.head<2>().norm() - dx) > sc.xy_gate + sc.xy_fraction * dx;
       if (z_slip) {
@@ -70,7 +70,8 @@ bool KinematicLane::correct(Node& node, const Node* prev, const Pose3& x, const 
   return slipped;
 }
 
-void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool registered) {
+void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool registered,
+                                const std::optional<Eigen::Vector3d>& lidar_step) {
   const KinematicConfig& kc = config_;
   if (kc.mode == FusionMode::kOff) return;
   if (static_cast<int>(nodes_.size()) != k) throw Error("kinematic lane: keyframe " + std::to_string(k) +
@@ -89,7 +90,6 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
   ++stats_.keyframes;
   const Node* prev = k > 0 && nodes_[k - 1].leg && nodes_[k - 1].segment == node.segment ? &nodes_[k - 1] : nullptr;
   const Pose3 x = smoother.pose(k);
-  const Pose3 x_prev = k > 0 ? smoother.pose(k - 1) : x;
   if (aligned_segment_ != node.segment) {
     // Both frames are gravity-aligned: align the odometry frame by yaw and translation only, at the first
     // keyframe of every odometry segment (the corrections restart with it).
@@ -111,7 +111,7 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
     stats_.map_tilt_rad = tilt_estimator_.mapTilt();
     stats_.tilt_applied = tilt_estimator_.significant();
   }
-  const bool slipped = correct(node, prev, x, x_prev);
+  const bool slipped = correct(node, prev, lidar_step);
   const Pose3 Z = prev ? prev->corrected.inverse() * node.corrected : Pose3();
   const double inflation = slipped ? kc.slips.inflation : 1.0;
   if (kc.mode == FusionMode::kSerial) {

@@ -60,6 +60,11 @@ struct KinematicConfig {
   Vector6d min_step_sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.01, 0.01, 0.005).finished();
   /// leg-odometry between-factor sigmas per keyframe step [rot; trans]
   Vector6d odometry_sigmas = (Vector6d() << 0.01, 0.01, 0.02, 0.05, 0.05, 0.01).finished();
+  /// m, added to the z sigma of the LiDAR lane's steps while the lane holds the elevation. Without it the
+  /// smoother takes the LiDAR steps' elevation bias up by pitching the whole LiDAR lane (the coupling holds z,
+  /// and a common pitch leaves the steps' relative rotations alone), which also misleads the tilt estimate
+  /// (docs/config.md).
+  double lidar_z_sigma = 0.02;
   bool elevation_priors = true;
   double elevation_prior_sigma = 0.05;  ///< m, elevation prior on y_k from the contact-chain height
   OdometryTiltConfig tilt;
@@ -93,10 +98,17 @@ class KinematicLane {
 
   /// Adds keyframe k's kinematic factors at time t. The smoother already holds x_k (its current value is the
   /// LiDAR lane's estimate) and the earlier keyframes; `registered` says whether x_k's scan was matched to the
-  /// map (if not, the legs carry x_k in every axis).
-  void addKeyframe(Smoother& smoother, int k, double t, bool registered);
+  /// map (if not, the legs carry x_k in every axis); `lidar_step`, when the LiDAR measured the step from
+  /// keyframe k-1 to k, is that step's translation in the world frame (slip detection compares with it).
+  void addKeyframe(Smoother& smoother, int k, double t, bool registered,
+                   const std::optional<Eigen::Vector3d>& lidar_step = std::nullopt);
 
   const KinematicLaneStats& stats() const { return stats_; }
+  /// The lane gives the LiDAR lane its elevation (parallel or symmetric, with odometry at the last keyframe).
+  bool holdsElevation() const {
+    return (config_.mode == FusionMode::kParallel || config_.mode == FusionMode::kSymmetric) && !nodes_.empty() &&
+           nodes_.back().leg.has_value();
+  }
   const LegOdometryBuffer& odometry() const { return legs_; }
 
  private:
@@ -111,9 +123,9 @@ class KinematicLane {
   /// Sigmas [rot; trans] of the step between two keyframe times from the odometry's covariance growth.
   Vector6d stepSigmas(double ti, double tj);
   /// Sets node.corrected, the odometry pose in the world with the climb of its tilt and the slips so far
-  /// removed; `prev` is the previous node of the same segment (nullptr at a segment's first node), x and x_prev
-  /// the LiDAR lane's poses at both. Returns whether this step slipped.
-  bool correct(Node& node, const Node* prev, const Pose3& x, const Pose3& x_prev);
+  /// removed; `prev` is the previous node of the same segment (nullptr at a segment's first node). Returns
+  /// whether this step slipped.
+  bool correct(Node& node, const Node* prev, const std::optional<Eigen::Vector3d>& lidar_step);
 
   KinematicConfig config_;
   LegOdometryBuffer legs_;
