@@ -58,6 +58,12 @@ int runSim(const SimOptions& o) {
   if (o.no_errors) c = sim::withoutErrors(c);
   c.gnss.enabled = o.gnss;
   c.controller_tilt_from_imu = o.controller_imu_tilt;
+  if (!o.controller_tilt_deg.empty()) {
+    for (double d : o.controller_tilt_deg) {
+      if (!std::isfinite(d) || std::abs(d) > 5.0) throw Error("--controller-tilt: expected ROLL,PITCH within +-5 deg");
+    }
+    c.leg.attitude_bias_rad = Eigen::Vector2d(o.controller_tilt_deg[0], o.controller_tilt_deg[1]) * M_PI / 180.0;
+  }
   const sim::SimResult r = sim::simulate(c, o.out);
   if (!o.quiet) {
     std::printf("legslam sim: world %s seed %llu -> %s\n", o.world.c_str(), o.seed, o.out.c_str());
@@ -67,8 +73,8 @@ int runSim(const SimOptions& o) {
                 "%zu ground truth, %zu gnss\n",
                 r.messages, r.scans, r.lidar_points, r.imu, r.leg_odometry, r.joint_states, r.foot_contacts,
                 r.ground_truth, r.gnss);
-    if (o.controller_imu_tilt)
-      std::printf("  leg odometry levelled by the IMU: attitude tilt roll %.3f deg, pitch %.3f deg\n",
+    if (o.controller_imu_tilt || !o.controller_tilt_deg.empty())
+      std::printf("  leg odometry attitude tilt roll %.3f deg, pitch %.3f deg\n",
                   r.controller_tilt_rad.x() * 180.0 / M_PI, r.controller_tilt_rad.y() * 180.0 / M_PI);
     std::printf("  wall %.1f s, real-time factor %.1fx\n", r.wall_s, r.realtime_factor);
   }

@@ -71,6 +71,7 @@ struct SimOptions {
   bool gnss = false;          ///< also write a noisy GNSS topic (/gnss/fix)
   bool no_errors = false;     ///< switch every simulated error source off (ideal sensors)
   bool controller_imu_tilt = false;  ///< the controller odometry levels with the IMU
+  std::vector<double> controller_tilt_deg;  ///< or is off by this roll, pitch (deg)
   bool lz4 = false;           ///< LZ4-compressed bag chunks
   bool quiet = false;
 };

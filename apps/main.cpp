@@ -168,6 +168,10 @@ int main(int argc, char** argv) {
                   "the gait controller's leg odometry levels its attitude with the simulated IMU, as a real "
                   "controller does: the accelerometer's turn-on bias and the IMU mounting error tilt it, and its "
                   "elevation climbs by that tilt times the distance (default: it knows the true tilt)");
+    cmd->add_option("--controller-tilt", opts->controller_tilt_deg,
+                    "ROLL,PITCH: the gait controller's leg odometry reports its attitude off by this much (deg; its "
+                    "elevation climbs by it), instead of the tilt --controller-imu-tilt derives from the IMU")
+        ->expected(2)->delimiter(',')->excludes("--controller-imu-tilt");
     cmd->add_flag("--gnss", opts->gnss, "also write /gnss/fix (sensor_msgs/NavSatFix, 5 Hz, 0.3 m / 0.6 m noise)");
     cmd->add_flag("--lz4", opts->lz4, "LZ4-compress the bag chunks (~12 % smaller, ~15 % slower)");
     cmd->add_flag("--quiet,-q", opts->quiet, "no summary output");

@@ -360,6 +360,9 @@ TEST(Simulator, CliReportsBadWorldAndParametersOnOneLine) {
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   EXPECT_EQ(runCli("--world factory --occlude 20:x --out " + out.string(), err), 1);
   EXPECT_NE(err.find("START:DURATION"), std::string::npos) << err;
+  EXPECT_EQ(runCli("--world factory --controller-tilt 9,0.1 --out " + out.string(), err), 1);
+  EXPECT_NE(err.find("--controller-tilt"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   // A short valid run succeeds and writes the three outputs.
   EXPECT_EQ(runCli("--world cocopark --length-m 60 --duration-s 1.5 --quiet --out " + out.string(), err), 0) << err;
   for (const char* f : {"data.bag", "ground_truth.tum", "config.yaml"}) EXPECT_TRUE(fs::exists(out / f)) << f;
