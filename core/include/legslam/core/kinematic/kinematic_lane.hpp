@@ -4,12 +4,13 @@
 //
 // Beyond the paper, the lane corrects what a real controller's odometry gets wrong before it reaches the graph:
 // - tilt: a controller levelled by a MEMS IMU reports roll/pitch off by a body-fixed bias, and its contact
-//   chain climbs by that tilt times the distance walked (0.2 deg is 0.35 m per 100 m). The lane estimates the
-//   bias from the odometry's roll/pitch against the LiDAR-inertial lane's (which the accelerometer and the
-//   scan matches hold to gravity) and removes the climb it causes from every step and elevation prior.
-// - slips: a step whose height change disagrees with the LiDAR lane's over the same keyframe interval by more
-//   than a gate (fast, where the LiDAR lane's own drift is slow) is a slip: the lane drops its height jump
-//   from the elevation chain and down-weights the step.
+//   chain climbs by that tilt times the distance walked (0.2 deg is 0.35 m per 100 m). The lane fits the bias
+//   from the odometry's roll/pitch against the LiDAR-inertial lane's, apart from that lane's own map tilt
+//   (odometry_tilt.hpp), and removes the climb it causes from every step and elevation prior.
+// - slips: a step whose height change disagrees with the LiDAR's measured step by more than a gate (a slip is
+//   sudden, the LiDAR lane's own drift slow) is a slip: the lane drops its height jump from the elevation chain
+//   and down-weights the step.
+// docs/kinematic_lane.md has the figures and the limits.
 #include <memory>
 #include <optional>
 #include <string>
