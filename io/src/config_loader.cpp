@@ -364,6 +364,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getVector<6>("min_step_sigmas", e.kinematic.min_step_sigmas, true);
     s.get("elevation_priors", e.kinematic.elevation_priors);
     s.getNonNegative("lidar_z_sigma", e.kinematic.lidar_z_sigma);
+    s.get("loop_corrects_chain", e.kinematic.loop_corrects_chain);
     s.getPositive("elevation_prior_sigma", e.kinematic.elevation_prior_sigma);
     OdometryTiltConfig& tc = e.kinematic.tilt;
     s.get("tilt_estimate", tc.estimate);
@@ -565,6 +566,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  symmetric_coupling_sigmas: " << listOf(e.kinematic.symmetric_coupling_sigmas)
     << "\n  min_step_sigmas: " << listOf(e.kinematic.min_step_sigmas)
     << "\n  lidar_z_sigma: " << e.kinematic.lidar_z_sigma
+    << "\n  loop_corrects_chain: " << (e.kinematic.loop_corrects_chain ? "true" : "false")
     << "\n  elevation_priors: " << (e.kinematic.elevation_priors ? "true" : "false")
     << "\n  elevation_prior_sigma: " << e.kinematic.elevation_prior_sigma
     << "\n  tilt_estimate: " << (e.kinematic.tilt.estimate ? "true" : "false")

@@ -15,8 +15,12 @@ nlohmann::json kinematicLaneJson(const KinematicLaneStats& k) {
           {"tilt_samples", k.tilt_samples},
           {"tilt_outliers", k.tilt_outliers},
           {"tilt_climb_removed_m", k.tilt_climb_removed},
+          {"loop_corrections", k.loop_corrections},
+          {"loop_height_removed_m", k.loop_height_removed},
           {"slips", k.slips},
-          {"slip_height_removed_m", k.slip_height_removed}};
+          {"slip_height_removed_m", k.slip_height_removed},
+          {"loop_corrections", k.loop_corrections},
+          {"loop_height_removed_m", k.loop_height_removed}};
 }
 
 nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d) {

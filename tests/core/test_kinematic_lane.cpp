@@ -41,9 +41,11 @@ Eigen::Quaterniond yawRollPitch(double yaw, double roll, double pitch) {
 struct Result {
   KinematicLaneStats stats;
   double max_abs_z = 0;  // of the LiDAR lane after the final solve
+  double end_z = 0;
 };
 
-Result run(bool estimate_tilt) {
+/// loop_at >= 0: at that keyframe (back at the start) a loop closes to keyframe 0.
+Result run(bool estimate_tilt, int loop_at = -1) {
   KinematicConfig kc;
   kc.tilt.estimate = estimate_tilt;
   KinematicLane lane(kc);
@@ -87,6 +89,13 @@ Result run(bool estimate_tilt) {
     smoother.addPosePrior(k, x, gravity_sigmas);
     feedOdometryUntil(t + 0.5);
     lane.addKeyframe(smoother, k, t, /*registered=*/true);
+    if (k == loop_at) {
+      const Truth t0 = truthAt(0);
+      const Pose3 x0(Eigen::Quaterniond(Eigen::AngleAxisd(t0.yaw, Eigen::Vector3d::UnitZ())), t0.p);
+      const Pose3 xk(Eigen::Quaterniond(Eigen::AngleAxisd(tr.yaw, Eigen::Vector3d::UnitZ())), tr.p);
+      smoother.addLoopClosure(0, k, x0.inverse() * xk, (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished(), 3.0);
+      lane.loopClosed(smoother, 0, k, x0.inverse() * xk);
+    }
     smoother.optimizeWindow();
     prev_x = x;
   }
@@ -94,6 +103,7 @@ Result run(bool estimate_tilt) {
   Result r;
   r.stats = lane.stats();
   for (int k = 0; k < smoother.numKeyframes(); ++k) r.max_abs_z = std::max(r.max_abs_z, std::abs(smoother.pose(k).t.z()));
+  r.end_z = smoother.pose(smoother.numKeyframes() - 1).t.z();
   return r;
 }
 
@@ -108,6 +118,15 @@ TEST(KinematicLane, SeparatesTheOdometryTiltFromTheMapTiltAndHoldsTheElevation) 
   EXPECT_GT(without.max_abs_z, 0.4);
   EXPECT_LT(with.max_abs_z, 0.05);
   EXPECT_EQ(with.stats.slips, 0u);
+}
+
+TEST(KinematicLane, ALoopClosureRelevelsTheChain) {
+  // Without the tilt estimate the chain has climbed 0.2 deg x 80 m = 0.28 m when the robot is back at the
+  // start; the loop says it is at the same height, so the priors from there on drop by that much.
+  const Result plain = run(false), looped = run(false, 80);
+  EXPECT_EQ(looped.stats.loop_corrections, 1u);
+  EXPECT_NEAR(looped.stats.loop_height_removed, 80.0 * std::tan(kTilt.y()), 0.05);
+  EXPECT_LT(std::abs(looped.end_z), std::abs(plain.end_z) - 0.2);
 }
 
 TEST(OdometryTiltEstimator, OneHeadingCannotTellTheOdometryFromTheMap) {

@@ -408,6 +408,7 @@ struct Estimator::Impl {
       lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered, lidar_step);
       gnss.addKeyframe(smoother, k, keyframes[k].t, path_length, diag);
       if (closeLoop(k)) {
+        lane.loopClosed(smoother, loops.lastAccepted().candidate, k, loops.lastAccepted().T_candidate_newest);
         smoother.optimizeAll(config.smoother.full_iterations);  // spread the correction over the whole loop
       } else {
         smoother.optimizeWindow();

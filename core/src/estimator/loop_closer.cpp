@@ -30,6 +30,9 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
   smoother.addLoopClosure(c, k, a.T_candidate_newest, config_.sigmas, config_.robust_scale);
   ++diag.loop_closures;
   last_loop_t_ = keyframes[k].t;
+  last_ = a;
+  last_.candidate = c;
+  last_.accepted = true;
   return true;
 }
 

@@ -133,10 +133,26 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
     smoother.addLegOdometry(k - 1, k, Z, inflation * sigmas, /*on_lidar_lane=*/false);
   }
   if (kc.elevation_priors) {
-    const double z = (T_world_odom_ * *node.leg).t.z() + slip_correction_;
-    smoother.addElevationPrior(k, z, kc.elevation_prior_sigma, node.walked, applied_tilt_);
+    node.prior_z = (T_world_odom_ * *node.leg).t.z() + slip_correction_;
+    smoother.addElevationPrior(k, node.prior_z, kc.elevation_prior_sigma, node.walked, applied_tilt_);
   }
   stats_.tilt_climb_removed = applied_tilt_->x() * node.walked.y() - applied_tilt_->y() * node.walked.x();
+}
+
+void KinematicLane::loopClosed(const Smoother& smoother, int from, int to, const Pose3& T_from_to) {
+  if (!config_.loop_corrects_chain || from < 0 || to >= static_cast<int>(nodes_.size())) return;
+  const Node &a = nodes_[from], &b = nodes_[to];
+  if (!a.leg || !b.leg || a.segment != b.segment || b.segment != aligned_segment_) return;
+  const auto chainZ = [&](const Node& n) {
+    return n.prior_z - (applied_tilt_->x() * n.walked.y() - applied_tilt_->y() * n.walked.x());
+  };
+  const Pose3 x_from = smoother.pose(from);
+  const double loop_dz = (x_from * T_from_to).t.z() - x_from.t.z();
+  const double misclosure = (chainZ(b) - chainZ(a)) - loop_dz;
+  z_correction_ -= misclosure;
+  slip_correction_ -= misclosure;
+  ++stats_.loop_corrections;
+  stats_.loop_height_removed += std::abs(misclosure);
 }
 
 }  // namespace legslam

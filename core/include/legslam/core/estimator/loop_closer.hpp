@@ -22,11 +22,14 @@ class LoopCloser {
   /// Tries to close a loop from the newest keyframe (the last element, index in the smoother = its position);
   /// true when a loop factor was added.
   bool tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& keyframes, EstimatorDiagnostics& diag);
+  /// The last accepted loop (candidate, T_candidate_newest).
+  const LoopAttempt& lastAccepted() const { return last_; }
 
  private:
   LoopClosureConfig config_;
   LoopDetector detector_;
   double last_loop_t_ = -1e300, last_attempt_t_ = -1e300;
+  LoopAttempt last_;
 };
 
 }  // namespace legslam

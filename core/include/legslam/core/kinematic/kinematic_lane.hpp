@@ -61,12 +61,15 @@ struct KinematicConfig {
   Vector6d min_step_sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.01, 0.01, 0.005).finished();
   /// leg-odometry between-factor sigmas per keyframe step [rot; trans]
   Vector6d odometry_sigmas = (Vector6d() << 0.01, 0.01, 0.02, 0.05, 0.05, 0.01).finished();
-  /// m, added to the z sigma of the LiDAR lane's steps while the lane holds the elevation. Without it the
-  /// smoother takes the LiDAR steps' elevation bias up by pitching the whole LiDAR lane (the coupling holds z,
-  /// and a common pitch leaves the steps' relative rotations alone), which also misleads the tilt estimate
-  /// (docs/config.md).
+  /// m, added to the z sigma of the LiDAR lane's steps while the lane holds the elevation. The smoother
+  /// otherwise takes the LiDAR steps' elevation bias up partly by pitching the whole LiDAR lane (the coupling
+  /// holds z, and a common pitch leaves the steps' relative rotations alone), which also misleads the tilt
+  /// estimate. Chosen on measured elevation (docs/config.md), not derived.
   double lidar_z_sigma = 0.02;
   bool elevation_priors = true;
+  /// An accepted loop closure re-levels the contact chain from then on (its elevation misclosure between the
+  /// two keyframes is taken out of the later priors).
+  bool loop_corrects_chain = true;
   double elevation_prior_sigma = 0.05;  ///< m, elevation prior on y_k from the contact-chain height
   OdometryTiltConfig tilt;
   SlipDetectionConfig slips;
@@ -85,6 +88,8 @@ struct KinematicLaneStats {
   Eigen::Vector2d map_tilt_rad{Eigen::Vector2d::Zero()};  ///< the LiDAR lane's map tilt fitted beside it
   bool tilt_applied = false;           ///< the estimate was determined and corrects the elevation
   double tilt_climb_removed = 0;       ///< m, the height the tilt estimate took out of the contact chain (at the end)
+  size_t loop_corrections = 0;         ///< loop closures that re-levelled the chain
+  double loop_height_removed = 0;      ///< m, sum of the chain misclosures they removed
   size_t slips = 0;                    ///< steps detected as slips (height or horizontal)
   double slip_height_removed = 0;      ///< m, sum of the height jumps taken out of the elevation chain
   bool active = false;                 ///< the mode asks for leg odometry and some arrived
@@ -104,6 +109,11 @@ class KinematicLane {
   void addKeyframe(Smoother& smoother, int k, double t, bool registered,
                    const std::optional<Eigen::Vector3d>& lidar_step = std::nullopt);
 
+  /// A loop closed from keyframe `from` to `to` with the relative pose T_from_to: the chain's elevation
+  /// change between the two should be the loop's; what it is off by (its accumulated climb) is taken out of
+  /// the elevation priors from here on.
+  void loopClosed(const Smoother& smoother, int from, int to, const Pose3& T_from_to);
+
   const KinematicLaneStats& stats() const { return stats_; }
   /// The lane gives the LiDAR lane its elevation (parallel or symmetric, with odometry at the last keyframe).
   bool holdsElevation() const {
@@ -118,6 +128,7 @@ class KinematicLane {
     std::optional<Pose3> leg;  ///< interpolated T_odom_base at t, as reported
     Pose3 corrected;           ///< T_world_base of the odometry with tilt climb and slips removed
     Eigen::Vector2d walked{Eigen::Vector2d::Zero()};  ///< body-frame xy walked since the segment's alignment
+    double prior_z = 0;        ///< its elevation prior before the tilt correction
     int segment = -1;
     bool registered = false;
   };
