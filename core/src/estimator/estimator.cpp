@@ -377,22 +377,17 @@ struct Estimator::Impl {
         const int from = registered_keyframe;  // K itself unless K's scan was not matched
         const Pose3 Z = smoother.pose(from).inverse() * pose;
         if (from == K) lidar_step = smoother.pose(from).R() * Z.t;
-        // Where the legs hold the elevation, the LiDAR step's own z may not: its bias would otherwise be taken up
-        // by pitching the whole lane (the coupling holds z, a common pitch leaves the relative rotations alone).
-        const double z_extra = lane.holdsElevation() ? config.kinematic.lidar_z_sigma : 0.0;
-        if (with_prior && lo.tracking.information_weighted) {
+        // Where the legs hold the elevation, the LiDAR step's z gets a looser floor (kinematic.lidar_z_sigma): its
+        // bias is otherwise taken up partly by pitching the whole lane (the coupling holds z, and a common pitch
+        // leaves the relative rotations alone).
+        const bool weighted = with_prior && lo.tracking.information_weighted;
+        Vector6d sigmas = lo.sigmas;
+        if (!weighted && m.degenerate) sigmas *= lo.degenerate_inflation;
+        if (lane.holdsElevation()) sigmas(5) = std::hypot(sigmas(5), config.kinematic.lidar_z_sigma);
+        if (weighted) {
           // Weakly observed directions get loose factors: the match's own covariance on top of the sigmas.
-          Matrix6d S = tracker.factorSqrtInformation(m, T_lidar_base, lo.sigmas);
-          if (z_extra > 0) {
-            Matrix6d C = (S.transpose() * S).inverse();
-            C(5, 5) += z_extra * z_extra;
-            S = Eigen::LLT<Matrix6d>(C.inverse()).matrixU();
-          }
-          smoother.addLidarOdometry(from, k, Z, S);
+          smoother.addLidarOdometry(from, k, Z, tracker.factorSqrtInformation(m, T_lidar_base, sigmas));
         } else {
-          Vector6d sigmas = lo.sigmas;
-          if (m.degenerate) sigmas *= lo.degenerate_inflation;
-          sigmas(5) = std::hypot(sigmas(5), z_extra);
           smoother.addLidarOdometry(from, k, Z, sigmas);
         }
         registered_keyframe = k;
