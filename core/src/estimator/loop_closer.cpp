@@ -31,8 +31,6 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
   ++diag.loop_closures;
   last_loop_t_ = keyframes[k].t;
   last_ = a;
-  last_.candidate = c;
-  last_.accepted = true;
   return true;
 }
 

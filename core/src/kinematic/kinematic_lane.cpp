@@ -79,7 +79,6 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
   nodes_.emplace_back();
   Node& node = nodes_.back();
   node.t = t;
-  node.registered = registered;
   node.leg = legs_.interpolate(t);
   if (!node.leg) {
     ++stats_.missing;
@@ -104,12 +103,6 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
     tilt_estimator_.add(rp_leg.head<2>(), rp_x.head<2>(), rp_x.z(), prev ? t - prev->t : 0.0);
     // The elevation priors already in the graph read the tilt at their next solve; the steps take it from now.
     *applied_tilt_ = tilt_estimator_.significant() ? tilt_estimator_.tilt() : Eigen::Vector2d::Zero();
-    stats_.tilt_samples = tilt_estimator_.samples();
-    stats_.tilt_outliers = tilt_estimator_.outliers();
-    stats_.tilt_rad = tilt_estimator_.tilt();
-    stats_.tilt_sigma_rad = tilt_estimator_.sigma();
-    stats_.map_tilt_rad = tilt_estimator_.mapTilt();
-    stats_.tilt_applied = tilt_estimator_.significant();
   }
   const bool slipped = correct(node, prev, lidar_step);
   const Pose3 Z = prev ? prev->corrected.inverse() * node.corrected : Pose3();
@@ -137,6 +130,19 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
     smoother.addElevationPrior(k, node.prior_z, kc.elevation_prior_sigma, node.walked, applied_tilt_);
   }
   stats_.tilt_climb_removed = applied_tilt_->x() * node.walked.y() - applied_tilt_->y() * node.walked.x();
+}
+
+KinematicLaneStats KinematicLane::stats() const {
+  KinematicLaneStats s = stats_;
+  if (config_.tilt.estimate && tilt_estimator_.samples() > 0) {
+    s.tilt_samples = tilt_estimator_.samples();
+    s.tilt_outliers = tilt_estimator_.outliers();
+    s.tilt_rad = tilt_estimator_.tilt();
+    s.tilt_sigma_rad = tilt_estimator_.sigma();
+    s.map_tilt_rad = tilt_estimator_.mapTilt();
+    s.tilt_applied = tilt_estimator_.significant();
+  }
+  return s;
 }
 
 void KinematicLane::loopClosed(const Smoother& smoother, int from, int to, const Pose3& T_from_to) {

@@ -114,7 +114,7 @@ class KinematicLane {
   /// the elevation priors from here on.
   void loopClosed(const Smoother& smoother, int from, int to, const Pose3& T_from_to);
 
-  const KinematicLaneStats& stats() const { return stats_; }
+  KinematicLaneStats stats() const;
   /// The lane gives the LiDAR lane its elevation (parallel or symmetric, with odometry at the last keyframe).
   bool holdsElevation() const {
     return (config_.mode == FusionMode::kParallel || config_.mode == FusionMode::kSymmetric) && !nodes_.empty() &&
@@ -130,7 +130,6 @@ class KinematicLane {
     Eigen::Vector2d walked{Eigen::Vector2d::Zero()};  ///< body-frame xy walked since the segment's alignment
     double prior_z = 0;        ///< its elevation prior before the tilt correction
     int segment = -1;
-    bool registered = false;
   };
   /// Sigmas [rot; trans] of the step between two keyframe times from the odometry's covariance growth.
   Vector6d stepSigmas(double ti, double tj);
@@ -150,7 +149,7 @@ class KinematicLane {
   OdometryTiltEstimator tilt_estimator_;
   /// The tilt that corrects the elevation priors, read by them at every solve (zero until determined).
   std::shared_ptr<Eigen::Vector2d> applied_tilt_ = std::make_shared<Eigen::Vector2d>(Eigen::Vector2d::Zero());
-  KinematicLaneStats stats_;
+  KinematicLaneStats stats_;  ///< the counters; stats() adds the tilt fit's state
 };
 
 }  // namespace legslam
