@@ -8,9 +8,11 @@
 #include <cstdio>
 #include <deque>
 #include <fstream>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "percentile.hpp"
 #include "legslam/core/error.hpp"
 #include "legslam/core/lidar/deskew.hpp"
 #include "legslam/core/lidar/feature_extractor.hpp"
@@ -41,11 +43,10 @@ double rms(const std::vector<double>& v) {
   return v.empty() ? 0.0 : std::sqrt(s / v.size());
 }
 
+/// 90th percentile of |v| (v non-empty).
 double p90(std::vector<double> v) {
-  if (v.empty()) return 0.0;
   for (double& x : v) x = std::abs(x);
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(0.9 * (v.size() - 1))];
+  return percentileOf(std::move(v), 0.9);
 }
 
 }  // namespace

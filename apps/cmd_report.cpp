@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "percentile.hpp"
 #include "legslam/core/error.hpp"
 #include "legslam/eval/alignment.hpp"
 #include "legslam/eval/metrics.hpp"
@@ -185,12 +186,6 @@ io::Series groundTruthSeries(const Group& g, bool elevation) {
   s.dashed = true;
   s.line_width = 1.2;
   return s;
-}
-
-double percentileOf(std::vector<double> v, double p) {
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * static_cast<double>(v.size() - 1)));
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
-  return v[i];
 }
 
 // The lowest point of each cell (the ground, under roofs and canopies), in the plotted frame. The extent is
