@@ -364,6 +364,9 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getVector<6>("min_step_sigmas", e.kinematic.min_step_sigmas, true);
     s.get("elevation_priors", e.kinematic.elevation_priors);
     s.getNonNegative("lidar_z_sigma", e.kinematic.lidar_z_sigma);
+    s.get("lidar_climb", e.kinematic.lidar_climb);
+    s.getPositive("lidar_climb_sigma", e.kinematic.lidar_climb_sigma);
+    s.getPositive("lidar_climb_walk", e.kinematic.lidar_climb_walk);
     s.get("loop_corrects_chain", e.kinematic.loop_corrects_chain);
     s.getPositive("elevation_prior_sigma", e.kinematic.elevation_prior_sigma);
     OdometryTiltConfig& tc = e.kinematic.tilt;
@@ -566,6 +569,9 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  symmetric_coupling_sigmas: " << listOf(e.kinematic.symmetric_coupling_sigmas)
     << "\n  min_step_sigmas: " << listOf(e.kinematic.min_step_sigmas)
     << "\n  lidar_z_sigma: " << e.kinematic.lidar_z_sigma
+    << "\n  lidar_climb: " << (e.kinematic.lidar_climb ? "true" : "false")
+    << "\n  lidar_climb_sigma: " << e.kinematic.lidar_climb_sigma
+    << "\n  lidar_climb_walk: " << e.kinematic.lidar_climb_walk
     << "\n  loop_corrects_chain: " << (e.kinematic.loop_corrects_chain ? "true" : "false")
     << "\n  elevation_priors: " << (e.kinematic.elevation_priors ? "true" : "false")
     << "\n  elevation_prior_sigma: " << e.kinematic.elevation_prior_sigma

@@ -19,8 +19,8 @@ nlohmann::json kinematicLaneJson(const KinematicLaneStats& k) {
           {"loop_height_removed_m", k.loop_height_removed},
           {"slips", k.slips},
           {"slip_height_removed_m", k.slip_height_removed},
-          {"loop_corrections", k.loop_corrections},
-          {"loop_height_removed_m", k.loop_height_removed}};
+          {"tilt_applied_after_s", k.tilt_applied_after_s},
+          {"lidar_climb_percent", k.lidar_climb * 100.0}};
 }
 
 nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d) {

@@ -10,6 +10,7 @@
 #include "legslam/core/factors/between_factor.hpp"
 #include "legslam/core/factors/bias_prior_factor.hpp"
 #include "legslam/core/factors/bias_random_walk_factor.hpp"
+#include "legslam/core/factors/climbing_between_factor.hpp"
 #include "legslam/core/factors/elevation_prior_factor.hpp"
 #include "legslam/core/factors/gnss_position_factor.hpp"
 #include "legslam/core/factors/imu_factor.hpp"
@@ -102,6 +103,35 @@ TEST(BetweenFactor, ResidualAndJacobians) {
   f.Evaluate(p, r.data(), nullptr);
   EXPECT_LT(r.norm(), 1e-12);
   maxJacobianError(f, {bi, bj}, {true, true});  // at the zero residual
+}
+
+TEST(ClimbingBetweenFactor, ResidualAndJacobians) {
+  std::mt19937 rng(9);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Pose3 Ti = randomPose(rng), Tj = randomPose(rng), Z = randomPose(rng);
+    const Matrix6d S = randomSqrtInformation(rng);
+    const double c = 0.05 * (trial - 5);
+    ClimbingBetweenFactor f(Z, S);
+    auto bi = poseBlock(Ti), bj = poseBlock(Tj);
+    std::vector<double> bc{c};
+    const double* p[3] = {bi.data(), bj.data(), bc.data()};
+    Vector6d r;
+    ASSERT_TRUE(f.Evaluate(p, r.data(), nullptr));
+    // The measurement less the climb c over its horizontal length.
+    const Pose3 Zc(Z.q, Z.t - Eigen::Vector3d(0, 0, c * Z.t.head<2>().norm()));
+    EXPECT_LT((r - S * Pose3::log(Zc.inverse() * Ti.inverse() * Tj)).norm(), 1e-12);
+    maxJacobianError(f, {bi, bj, bc}, {true, true, false});
+  }
+  // A flat step measured as a 2 % climb is explained exactly by c = 0.02.
+  const Pose3 Ti = randomPose(rng);
+  const Pose3 step(Eigen::Quaterniond::Identity(), Eigen::Vector3d(3.0, 4.0, 0.0));
+  ClimbingBetweenFactor f(Pose3(step.q, step.t + Eigen::Vector3d(0, 0, 0.1)), Matrix6d::Identity());
+  auto bi = poseBlock(Ti), bj = poseBlock(Ti * step);
+  std::vector<double> bc{0.02};
+  const double* p[3] = {bi.data(), bj.data(), bc.data()};
+  Vector6d r;
+  f.Evaluate(p, r.data(), nullptr);
+  EXPECT_LT(r.norm(), 1e-12);
 }
 
 TEST(PosePriorFactor, ResidualAndJacobians) {

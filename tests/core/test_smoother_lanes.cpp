@@ -22,9 +22,10 @@ struct Lanes {
   bool serial = false;
   CouplingFrame frame = CouplingFrame::kBody;
   Vector6d coupling = kCouplingSigmas;
+  bool climb = false;  ///< the LiDAR steps' climb bias as a state (Smoother::addLidarClimb)
 };
 
-std::vector<Pose3> solve(const Lanes& lanes, bool window_only = false) {
+std::vector<Pose3> solve(const Lanes& lanes, bool window_only = false, double* last_climb = nullptr) {
   SmootherConfig cfg;
   cfg.window_keyframes = 10;
   cfg.final_iterations = 100;
@@ -36,7 +37,12 @@ std::vector<Pose3> solve(const Lanes& lanes, bool window_only = false) {
     if (k > 0) x = x * step_lidar;
     s.addKeyframe(k, x, Eigen::Vector3d::Zero(), ImuBias());
     if (k == 0) s.addPosePrior(0, Pose3(), Vector6d::Constant(1e-4));
-    if (k > 0) s.addLidarOdometry(k - 1, k, step_lidar, kLidarSigmas);
+    if (lanes.climb) s.addLidarClimb(k, 0.1, 0.001);
+    if (k > 0 && lanes.climb) {
+      s.addClimbingLidarOdometry(k - 1, k, step_lidar, Matrix6d(kLidarSigmas.cwiseInverse().asDiagonal()));
+    } else if (k > 0) {
+      s.addLidarOdometry(k - 1, k, step_lidar, kLidarSigmas);
+    }
     if (lanes.serial && k > 0) s.addLegOdometry(k - 1, k, step_leg, kLegSigmas, true);
     if (lanes.kinematic) {
       s.addKinematicNode(k, x);
@@ -47,6 +53,7 @@ std::vector<Pose3> solve(const Lanes& lanes, bool window_only = false) {
     if (window_only) s.optimizeWindow();
   }
   if (!window_only) s.optimizeAll();
+  if (last_climb) *last_climb = s.lidarClimb(kSteps - 1);
   std::vector<Pose3> out;
   for (int k = 0; k < kSteps; ++k) out.push_back(s.pose(k));
   return out;
@@ -85,6 +92,28 @@ TEST(SmootherLanes, FixedLagWindowAlsoCorrectsZ) {
   EXPECT_LT(maxAbsZ(world), 0.15);
   const auto body = solve({true, false, CouplingFrame::kBody, tight_rotation}, /*window_only=*/true);
   EXPECT_LT(maxAbsZ(body), 0.2);
+}
+
+double maxAbsPitchDeg(const std::vector<Pose3>& poses) {
+  double m = 0;
+  for (const Pose3& p : poses) m = std::max(m, std::abs(rpyFromRotation(p.R()).y()) * 180.0 / M_PI);
+  return m;
+}
+
+TEST(SmootherLanes, ClimbStateTakesTheLidarBiasInsteadOfAPitch) {
+  // Without the climb state the only way to keep z and the LiDAR's climbing steps is to pitch the lane
+  // (atan 0.05 = 2.9 deg here); with it the lane stays level, the climb is the state, and x is the LiDAR's
+  // horizontal step. Whole graph and fixed-lag window (which marginalizes the climb states too).
+  const auto pitched = solve({true, false, CouplingFrame::kWorld});
+  EXPECT_GT(maxAbsPitchDeg(pitched), 1.0);
+  for (bool window_only : {false, true}) {
+    double climb = 0;
+    const auto level = solve({true, false, CouplingFrame::kWorld, kCouplingSigmas, true}, window_only, &climb);
+    EXPECT_LT(maxAbsZ(level), 0.1) << window_only;
+    EXPECT_LT(maxAbsPitchDeg(level), 0.1) << window_only;
+    EXPECT_NEAR(climb, kZBias, 0.005) << window_only;
+    for (int k = 0; k < kSteps; ++k) EXPECT_NEAR(level[k].t.x(), k * 1.0, 0.01) << k;
+  }
 }
 
 TEST(SmootherLanes, SerialDesignDistortsHorizontalMotion) {

@@ -1,10 +1,14 @@
 #include "legslam/core/backend/smoother.hpp"
 
+#include <ceres/normal_prior.h>
+
 #include <algorithm>
+#include <stdexcept>
 
 #include "legslam/core/factors/between_factor.hpp"
 #include "legslam/core/factors/bias_prior_factor.hpp"
 #include "legslam/core/factors/bias_random_walk_factor.hpp"
+#include "legslam/core/factors/climbing_between_factor.hpp"
 #include "legslam/core/factors/elevation_prior_factor.hpp"
 #include "legslam/core/factors/gnss_position_factor.hpp"
 #include "legslam/core/factors/imu_factor.hpp"
@@ -17,6 +21,16 @@ namespace legslam {
 
 namespace {
 Matrix6d sqrtInformation(const Vector6d& sigmas) { return sigmas.cwiseInverse().asDiagonal(); }
+
+/// r = (b - a) / sigma: a scalar state's random-walk step.
+struct ScalarWalk {
+  double inv_sigma;
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    r[0] = (b[0] - a[0]) * inv_sigma;
+    return true;
+  }
+};
 }  // namespace
 
 Smoother::Smoother(const SmootherConfig& config) : config_(config), pose_manifold_(new PoseManifold) {}
@@ -49,6 +63,7 @@ double* Smoother::block(int k, Block which) {
     case Block::kV: return n.v;
     case Block::kB: return n.b;
     case Block::kY: return n.y;
+    case Block::kC: return n.c;
   }
   return nullptr;
 }
@@ -87,6 +102,28 @@ void Smoother::addLidarOdometry(int i, int j, const Pose3& Z, const Vector6d& si
 void Smoother::addLidarOdometry(int i, int j, const Pose3& Z, const Matrix6d& sqrt_information) {
   add(new BetweenFactor(Z, sqrt_information), {{i, Block::kX}, {j, Block::kX}});
 }
+
+void Smoother::addClimbingLidarOdometry(int i, int j, const Pose3& Z, const Matrix6d& sqrt_information) {
+  if (!hasLidarClimb(j)) throw std::logic_error("addClimbingLidarOdometry: keyframe without a climb bias");
+  add(new ClimbingBetweenFactor(Z, sqrt_information), {{i, Block::kX}, {j, Block::kX}, {j, Block::kC}});
+}
+
+void Smoother::addLidarClimb(int k, double start_sigma, double walk_sigma) {
+  Node& n = *nodes_[k];
+  n.has_c = true;
+  if (hasLidarClimb(k - 1)) {
+    n.c[0] = nodes_[k - 1]->c[0];
+    // c_k - c_{k-1} ~ N(0, walk_sigma^2)
+    add(new ceres::AutoDiffCostFunction<ScalarWalk, 1, 1, 1>(new ScalarWalk{1.0 / walk_sigma}),
+        {{k - 1, Block::kC}, {k, Block::kC}});
+  } else {
+    n.c[0] = 0.0;
+    const ceres::Matrix A = ceres::Matrix::Constant(1, 1, 1.0 / start_sigma);
+    add(new ceres::NormalPrior(A, ceres::Vector::Zero(1)), {{k, Block::kC}});
+  }
+}
+
+bool Smoother::hasLidarClimb(int k) const { return k >= 0 && k < numKeyframes() && nodes_[k]->has_c; }
 
 void Smoother::addImu(int i, int j, std::shared_ptr<const ImuPreintegration> preint, const Pose3& T_base_imu) {
   const double dt = preint->deltaT();
@@ -143,6 +180,7 @@ void Smoother::slideWindowTo(int first) {
     const int k = window_start_;
     std::vector<double*> eliminate{block(k, Block::kX), block(k, Block::kV), block(k, Block::kB)};
     if (nodes_[k]->has_y) eliminate.push_back(block(k, Block::kY));
+    if (nodes_[k]->has_c) eliminate.push_back(block(k, Block::kC));
     prior_ = marginalize(fold[static_cast<size_t>(k - (first - static_cast<int>(fold.size())))], prior_.get(), eliminate);
   }
 }
@@ -225,6 +263,7 @@ bool Smoother::fullSolveDue() const {
 Pose3 Smoother::pose(int k) const { return poseFromParams(nodes_[k]->x); }
 Pose3 Smoother::kinematicPose(int k) const { return poseFromParams(nodes_[k]->y); }
 Eigen::Vector3d Smoother::velocity(int k) const { return Eigen::Map<const Eigen::Vector3d>(nodes_[k]->v); }
+double Smoother::lidarClimb(int k) const { return nodes_[k]->c[0]; }
 ImuBias Smoother::bias(int k) const {
   ImuBias b;
   b.acc = Eigen::Map<const Eigen::Vector3d>(nodes_[k]->b);

@@ -372,24 +372,28 @@ struct Estimator::Impl {
       });
       if (imu.maxGap(tK, scan.stamp) > config.imu.max_gap) ++diag.imu_gaps;
       const int k = smoother.addKeyframe(scan.stamp, pose, pred[1].velocity, bK);
+      // While the legs hold the elevation, the LiDAR steps' slow climb bias is a state (kinematic.lidar_climb).
+      const KinematicConfig& kc = config.kinematic;
+      const bool climbing = kc.lidar_climb && lane.holdsElevation();
+      if (climbing) smoother.addLidarClimb(k, kc.lidar_climb_sigma, kc.lidar_climb_walk * std::sqrt(std::max(moved, 0.01)));
       std::optional<Eigen::Vector3d> lidar_step;  // the LiDAR-measured step from keyframe K, world frame
       if (accepted) {
         const int from = registered_keyframe;  // K itself unless K's scan was not matched
         const Pose3 Z = smoother.pose(from).inverse() * pose;
-        if (from == K) lidar_step = smoother.pose(from).R() * Z.t;
+        const double climb = climbing ? smoother.lidarClimb(k) * Z.t.head<2>().norm() : 0.0;
+        if (from == K) lidar_step = smoother.pose(from).R() * (Z.t - Eigen::Vector3d(0, 0, climb));
         // Where the legs hold the elevation, the LiDAR step's z gets a looser floor (kinematic.lidar_z_sigma): its
         // bias is otherwise taken up partly by pitching the whole lane (the coupling holds z, and a common pitch
         // leaves the relative rotations alone).
         const bool weighted = with_prior && lo.tracking.information_weighted;
         Vector6d sigmas = lo.sigmas;
         if (!weighted && m.degenerate) sigmas *= lo.degenerate_inflation;
-        if (lane.holdsElevation()) sigmas(5) = std::hypot(sigmas(5), config.kinematic.lidar_z_sigma);
-        if (weighted) {
-          // Weakly observed directions get loose factors: the match's own covariance on top of the sigmas.
-          smoother.addLidarOdometry(from, k, Z, tracker.factorSqrtInformation(m, T_lidar_base, sigmas));
-        } else {
-          smoother.addLidarOdometry(from, k, Z, sigmas);
-        }
+        if (lane.holdsElevation()) sigmas(5) = std::hypot(sigmas(5), kc.lidar_z_sigma);
+        // Weakly observed directions get loose factors: the match's own covariance on top of the sigmas.
+        const Matrix6d S = weighted ? tracker.factorSqrtInformation(m, T_lidar_base, sigmas)
+                                    : Matrix6d(sigmas.cwiseInverse().asDiagonal());
+        if (climbing) smoother.addClimbingLidarOdometry(from, k, Z, S);
+        else smoother.addLidarOdometry(from, k, Z, S);
         registered_keyframe = k;
       }
       smoother.addImu(K, k, preint, T_base_imu);

@@ -1,6 +1,7 @@
 #pragma once
 // The factor graph of both lanes on Ceres. Nodes per keyframe k: LiDAR-lane pose x_k (T_world_base), IMU
-// velocity v_k, IMU bias b_k, and, when the kinematic lane is on, the kinematic-lane pose y_k.
+// velocity v_k, IMU bias b_k, and, when the kinematic lane is on, the kinematic-lane pose y_k and the LiDAR
+// lane's climb bias c_k (climbing_between_factor.hpp) while the legs hold the elevation.
 //
 // Solver strategy: every keyframe update re-solves only the last `window_keyframes` keyframes (a fixed-lag
 // smoother: its cost does not grow with the graph). Factors that leave the window are folded into a Gaussian
@@ -61,6 +62,12 @@ class Smoother {
   void addLidarOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas);
   /// ... with a full square-root information matrix (residual [rot; trans] of Log(Z^-1 x_i^-1 x_j)).
   void addLidarOdometry(int i, int j, const Pose3& Z, const Matrix6d& sqrt_information);
+  /// ... whose height also carries the climb bias c_j (climbing_between_factor.hpp); j must have one.
+  void addClimbingLidarOdometry(int i, int j, const Pose3& Z, const Matrix6d& sqrt_information);
+  /// Gives keyframe k the climb bias c_k: a random walk of `walk_sigma` from c_{k-1} when k-1 has one,
+  /// otherwise a fresh start at 0 with `start_sigma` (per metre, both).
+  void addLidarClimb(int k, double start_sigma, double walk_sigma);
+  bool hasLidarClimb(int k) const;
   void addImu(int i, int j, std::shared_ptr<const ImuPreintegration> preint, const Pose3& T_base_imu);
   /// Leg-odometry relative pose between y_i and y_j (parallel lane) or x_i and x_j (serial design).
   void addLegOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas, bool on_lidar_lane);
@@ -90,6 +97,7 @@ class Smoother {
   Pose3 kinematicPose(int k) const;
   Eigen::Vector3d velocity(int k) const;
   ImuBias bias(int k) const;
+  double lidarClimb(int k) const;  ///< c_k (0 where k has none)
 
  private:
   struct Node {
@@ -98,7 +106,9 @@ class Smoother {
     double v[3];
     double b[6];
     double y[7];
+    double c[1] = {0.0};
     bool has_y = false;
+    bool has_c = false;
   };
   struct Factor {
     std::unique_ptr<ceres::CostFunction> cost;
@@ -107,7 +117,7 @@ class Smoother {
     std::vector<int> block_keyframe;  ///< keyframe owning each block
     std::vector<bool> block_is_pose;
   };
-  enum class Block { kX, kV, kB, kY };
+  enum class Block { kX, kV, kB, kY, kC };
   double* block(int k, Block which);
   void add(ceres::CostFunction* cost, std::initializer_list<std::pair<int, Block>> blocks,
            ceres::LossFunction* loss = nullptr);

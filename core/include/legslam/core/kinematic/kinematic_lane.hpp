@@ -66,6 +66,14 @@ struct KinematicConfig {
   /// holds z, and a common pitch leaves the steps' relative rotations alone), which also misleads the tilt
   /// estimate. Chosen on measured elevation (docs/config.md), not derived.
   double lidar_z_sigma = 0.02;
+  /// The LiDAR steps' climb bias as a state of the graph while the lane holds the elevation
+  /// (climbing_between_factor.hpp): the smoother then takes the LiDAR's slow apparent climb up there instead
+  /// of pitching the LiDAR lane. Per metre of horizontal step: its start sigma and its random walk per
+  /// sqrt(metre walked). Off by default: it also lets small undetected slips pile up in the elevation (the
+  /// LiDAR's steps no longer resist a slow drift of the chain); docs/kinematic_lane.md has both sides.
+  bool lidar_climb = false;
+  double lidar_climb_sigma = 0.02;
+  double lidar_climb_walk = 0.001;
   bool elevation_priors = true;
   /// An accepted loop closure re-levels the contact chain from then on (its elevation misclosure between the
   /// two keyframes is taken out of the later priors).
@@ -87,6 +95,8 @@ struct KinematicLaneStats {
   double tilt_sigma_rad = 0;           ///< its sigma
   Eigen::Vector2d map_tilt_rad{Eigen::Vector2d::Zero()};  ///< the LiDAR lane's map tilt fitted beside it
   bool tilt_applied = false;           ///< the estimate was determined and corrects the elevation
+  double tilt_applied_after_s = -1;    ///< s after the lane's first keyframe when it first did (-1: never)
+  double lidar_climb = 0;              ///< the LiDAR steps' climb bias per metre at the last keyframe
   double tilt_climb_removed = 0;       ///< m, the height the tilt estimate took out of the contact chain (at the end)
   size_t loop_corrections = 0;         ///< loop closures that re-levelled the chain
   double loop_height_removed = 0;      ///< m, sum of the chain misclosures they removed
