@@ -364,7 +364,10 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getVector<6>("min_step_sigmas", e.kinematic.min_step_sigmas, true);
     s.get("elevation_priors", e.kinematic.elevation_priors);
     s.getNonNegative("lidar_z_sigma", e.kinematic.lidar_z_sigma);
-    s.get("lidar_climb", e.kinematic.lidar_climb);
+    // true, false or auto: on when the odometry comes from the joints, whose own check catches the slips that
+    // the climb state would otherwise let pile up (docs/kinematic_lane.md).
+    std::string lidar_climb = "auto";
+    s.get("lidar_climb", lidar_climb);
     s.getPositive("lidar_climb_sigma", e.kinematic.lidar_climb_sigma);
     s.getPositive("lidar_climb_walk", e.kinematic.lidar_climb_walk);
     s.get("loop_corrects_chain", e.kinematic.loop_corrects_chain);
@@ -389,6 +392,10 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     if (c.robot.leg_odometry_source != "controller" && c.robot.leg_odometry_source != "joints") {
       s.fail("source", "expected controller or joints, got '" + c.robot.leg_odometry_source + "'");
     }
+    if (lidar_climb == "auto") e.kinematic.lidar_climb = c.robot.leg_odometry_source == "joints";
+    else if (lidar_climb == "true") e.kinematic.lidar_climb = true;
+    else if (lidar_climb == "false") e.kinematic.lidar_climb = false;
+    else s.fail("lidar_climb", "expected true, false or auto, got '" + lidar_climb + "'");
     s.done();
   }
   top.done();

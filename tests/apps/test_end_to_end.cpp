@@ -387,14 +387,17 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its
   // best attitude on a run this short). Slips are caught twice: by the FK odometry (a stance foot moving) and
   // by the kinematic lane (a step whose height disagrees with the LiDAR's). Measured max |dz|: baseline
-  // 0.238 m; neither 0.380 m; the lane only 0.092 m; both 0.137 m.
+  // 0.238 m; neither 0.309 m; the lane only 0.092 m; both (with the climb state) 0.099 m.
   const SimulatedSequence seq("slip", "--world factory --seed 3 --length-m 100 --slip-rate 12");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");
   const std::string fk = "--mode parallel --set kinematic.source=joints robot.estimator_imu_bias=true";
   const auto both = seq.run("detect", fk);
-  const auto lane_only = seq.run("blind", fk + " robot.slip_velocity=1000");
-  const auto neither = seq.run("neither", fk + " robot.slip_velocity=1000 kinematic.slip_detect=false");
+  // Without the FK odometry's own check the chain drifts by the slips the lane misses, which the climb state
+  // (on by default for FK odometry) would follow: it goes with the FK check (docs/kinematic_lane.md).
+  const std::string unchecked = " robot.slip_velocity=1000 kinematic.lidar_climb=false";
+  const auto lane_only = seq.run("blind", fk + unchecked);
+  const auto neither = seq.run("neither", fk + unchecked + " kinematic.slip_detect=false");
   std::printf("max |dz|: off %.3f, both %.3f, lane only %.3f, neither %.3f\n", metric(off, "max_abs_dz"),
               metric(both, "max_abs_dz"), metric(lane_only, "max_abs_dz"), metric(neither, "max_abs_dz"));
   EXPECT_GT(both["kinematic_fk"]["slips"].get<int>(), 5);
@@ -411,7 +414,7 @@ TEST(EndToEndImuTilt, TheLaneEstimatesTheTiltOfOdometryLevelledByTheImu) {
   // (`sim --controller-imu-tilt`: 0.26 deg roll, 0.19 deg pitch from the accelerometer bias and the IMU
   // mounting error), as a real controller's does; legslam's own FK odometry from the joints of the same bag
   // levels with the same IMU. Measured max |dz|: baseline 0.494 m; controller 0.079 m (0.356 m without the
-  // tilt estimate, the paper's lane); FK 0.067 m (0.249 m).
+  // tilt estimate, the paper's lane); FK, with the climb state its default brings, 0.085 m (0.256 m).
   const SimulatedSequence seq("imu_tilt", "--world factory --seed 1 --length-m 150 --controller-imu-tilt");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");

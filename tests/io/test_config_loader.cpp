@@ -101,5 +101,16 @@ TEST(ConfigLoader, OverridesReplaceKeysAndAreValidated) {
   }
 }
 
+TEST(ConfigLoader, LidarClimbAutoFollowsTheOdometrySource) {
+  // auto: on for the FK odometry from the joints (its own check catches slips), off for the controller's.
+  EXPECT_FALSE(parseConfig("", "a.yaml").estimator.kinematic.lidar_climb);
+  EXPECT_TRUE(parseConfig("kinematic: {source: joints}", "a.yaml").estimator.kinematic.lidar_climb);
+  EXPECT_TRUE(parseConfig("", "a.yaml", {"kinematic.lidar_climb=true"}).estimator.kinematic.lidar_climb);
+  EXPECT_FALSE(parseConfig("kinematic: {source: joints, lidar_climb: false}", "a.yaml").estimator.kinematic.lidar_climb);
+  const std::string e = errorOf("kinematic: {lidar_climb: maybe}");
+  EXPECT_NE(e.find("kinematic.lidar_climb"), std::string::npos) << e;
+  EXPECT_NE(e.find("auto"), std::string::npos) << e;
+}
+
 }  // namespace
 }  // namespace legslam::io

@@ -69,8 +69,9 @@ struct KinematicConfig {
   /// The LiDAR steps' climb bias as a state of the graph while the lane holds the elevation
   /// (climbing_between_factor.hpp): the smoother then takes the LiDAR's slow apparent climb up there instead
   /// of pitching the LiDAR lane. Per metre of horizontal step: its start sigma and its random walk per
-  /// sqrt(metre walked). Off by default: it also lets small undetected slips pile up in the elevation (the
-  /// LiDAR's steps no longer resist a slow drift of the chain); docs/kinematic_lane.md has both sides.
+  /// sqrt(metre walked). It also lets small undetected slips pile up in the elevation (the LiDAR's steps no
+  /// longer resist a slow drift of the chain), so the config's `auto` turns it on only for the FK odometry
+  /// from the joints, which catches slips at the feet; docs/kinematic_lane.md has both sides.
   bool lidar_climb = false;
   double lidar_climb_sigma = 0.02;
   double lidar_climb_walk = 0.001;
