@@ -106,7 +106,8 @@ TEST(ConfigLoader, LidarClimbAutoFollowsTheOdometrySource) {
   EXPECT_FALSE(parseConfig("", "a.yaml").estimator.kinematic.lidar_climb);
   EXPECT_TRUE(parseConfig("kinematic: {source: joints}", "a.yaml").estimator.kinematic.lidar_climb);
   EXPECT_TRUE(parseConfig("", "a.yaml", {"kinematic.lidar_climb=true"}).estimator.kinematic.lidar_climb);
-  EXPECT_FALSE(parseConfig("kinematic: {source: joints, lidar_climb: false}", "a.yaml").estimator.kinematic.lidar_climb);
+  EXPECT_FALSE(
+      parseConfig("kinematic: {source: joints, lidar_climb: false}", "a.yaml").estimator.kinematic.lidar_climb);
   const std::string e = errorOf("kinematic: {lidar_climb: maybe}");
   EXPECT_NE(e.find("kinematic.lidar_climb"), std::string::npos) << e;
   EXPECT_NE(e.find("auto"), std::string::npos) << e;

@@ -375,7 +375,9 @@ struct Estimator::Impl {
       // While the legs hold the elevation, the LiDAR steps' slow climb bias is a state (kinematic.lidar_climb).
       const KinematicConfig& kc = config.kinematic;
       const bool climbing = kc.lidar_climb && lane.holdsElevation();
-      if (climbing) smoother.addLidarClimb(k, kc.lidar_climb_sigma, kc.lidar_climb_walk * std::sqrt(std::max(moved, 0.01)));
+      if (climbing) {
+        smoother.addLidarClimb(k, kc.lidar_climb_sigma, kc.lidar_climb_walk * std::sqrt(std::max(moved, 0.01)));
+      }
       std::optional<Eigen::Vector3d> lidar_step;  // the LiDAR-measured step from keyframe K, world frame
       if (accepted) {
         const int from = registered_keyframe;  // K itself unless K's scan was not matched
