@@ -387,7 +387,7 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its
   // best attitude on a run this short). Slips are caught twice: by the FK odometry (a stance foot moving) and
   // by the kinematic lane (a step whose height disagrees with the LiDAR's). Measured max |dz|: baseline
-  // 0.238 m; neither 0.309 m; the lane only 0.092 m; both (with the climb state) 0.099 m.
+  // 0.238 m; neither 0.380 m; the lane only 0.092 m; both (with the climb state) 0.099 m.
   const SimulatedSequence seq("slip", "--world factory --seed 3 --length-m 100 --slip-rate 12");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");
