@@ -374,7 +374,8 @@ struct Estimator::Impl {
       const int k = smoother.addKeyframe(scan.stamp, pose, pred[1].velocity, bK);
       // While the legs hold the elevation, the LiDAR steps' slow climb bias is a state (kinematic.lidar_climb).
       const KinematicConfig& kc = config.kinematic;
-      const bool climbing = kc.lidar_climb && lane.holdsElevation();
+      const bool legs_hold_z = lane.holdsElevation();
+      const bool climbing = kc.lidar_climb && legs_hold_z;
       if (climbing) {
         smoother.addLidarClimb(k, kc.lidar_climb_sigma, kc.lidar_climb_walk * std::sqrt(std::max(moved, 0.01)));
       }
@@ -390,7 +391,7 @@ struct Estimator::Impl {
         const bool weighted = with_prior && lo.tracking.information_weighted;
         Vector6d sigmas = lo.sigmas;
         if (!weighted && m.degenerate) sigmas *= lo.degenerate_inflation;
-        if (lane.holdsElevation()) sigmas(5) = std::hypot(sigmas(5), kc.lidar_z_sigma);
+        if (legs_hold_z) sigmas(5) = std::hypot(sigmas(5), kc.lidar_z_sigma);
         // Weakly observed directions get loose factors: the match's own covariance on top of the sigmas.
         const Matrix6d S = weighted ? tracker.factorSqrtInformation(m, T_lidar_base, sigmas)
                                     : Matrix6d(sigmas.cwiseInverse().asDiagonal());

@@ -8,17 +8,24 @@ namespace legslam {
 BetweenFactor::BetweenFactor(const Pose3& Z, const Matrix6d& sqrt_information)
     : Z_(Z), Z_inv_(Z.inverse()), sqrt_information_(sqrt_information) {}
 
-bool BetweenFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
-  const Pose3 Ti = poseFromParams(parameters[0]);
-  const Pose3 Tj = poseFromParams(parameters[1]);
-  const Pose3 Tij = Ti.inverse() * Tj;
-  const Vector6d e = Pose3::log(Z_inv_ * Tij);
-  Eigen::Map<Vector6d>{residuals} = sqrt_information_ * e;
-  if (!jacobians) return true;
+BetweenTerms evaluateBetween(const Pose3& Z_inv, const Matrix6d& sqrt_information, const double* Ti_params,
+                             const double* Tj_params, double* residuals, double* jacobian_i, double* jacobian_j,
+                             bool need_sjr) {
+  BetweenTerms out;
+  out.Tij = poseFromParams(Ti_params).inverse() * poseFromParams(Tj_params);
+  const Vector6d e = Pose3::log(Z_inv * out.Tij);
+  Eigen::Map<Vector6d>{residuals} = sqrt_information * e;
+  if (!jacobian_i && !jacobian_j && !need_sjr) return out;
   // Ti <- Ti Exp(d): Log(E Exp(-Ad(Tij^-1) d)); Tj <- Tj Exp(d): Log(E Exp(d)).
-  const Matrix6d SJr_inv = sqrt_information_ * se3RightJacobianInverse(e);
-  if (jacobians[0]) setPoseJacobian<6>(-SJr_inv * adjoint(Tij.inverse()), jacobians[0]);
-  if (jacobians[1]) setPoseJacobian<6>(SJr_inv, jacobians[1]);
+  out.SJr_inv = sqrt_information * se3RightJacobianInverse(e);
+  if (jacobian_i) setPoseJacobian<6>(-out.SJr_inv * adjoint(out.Tij.inverse()), jacobian_i);
+  if (jacobian_j) setPoseJacobian<6>(out.SJr_inv, jacobian_j);
+  return out;
+}
+
+bool BetweenFactor::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
+  evaluateBetween(Z_inv_, sqrt_information_, parameters[0], parameters[1], residuals,
+                  jacobians ? jacobians[0] : nullptr, jacobians ? jacobians[1] : nullptr);
   return true;
 }
 
