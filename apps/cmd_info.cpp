@@ -61,6 +61,7 @@ int runInfo(const InfoOptions& options) {
   if (options.json) {
     nlohmann::json j;
     j["path"] = s.path;
+    j["format"] = s.format;
     j["start_time"] = s.start_time;
     j["end_time"] = s.end_time;
     j["duration"] = s.duration;
@@ -94,6 +95,7 @@ int runInfo(const InfoOptions& options) {
   std::ostringstream out;
   out << std::fixed << std::setprecision(3);
   out << "path:        " << s.path << "\n";
+  out << "format:      " << s.format << "\n";
   out << "duration:    " << s.duration << " s\n";
   out << "start:       " << s.start_time << "  (" << utcString(s.start_time) << ")\n";
   out << "end:         " << s.end_time << "  (" << utcString(s.end_time) << ")\n";

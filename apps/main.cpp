@@ -8,6 +8,12 @@
 #include "commands.hpp"
 #include "legslam/core/error.hpp"
 
+namespace {
+constexpr const char* kRecordingHelp =
+    "recording: a ROS 1 bag (format 2.0; uncompressed, lz4 or bz2 chunks), or a ROS 2 one: a rosbag2 folder "
+    "(metadata.yaml with .mcap or .db3 files), a .mcap or a .db3 file";
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace legslam::apps;
   CLI::App app{"legslam: LiDAR-inertial SLAM with a kinematic lane for legged robots"};
@@ -33,17 +39,17 @@ int main(int argc, char** argv) {
     auto opts = std::make_shared<InfoOptions>();
     CLI::App* cmd = app.add_subcommand(
         "info",
-        "Show what a ROS1 bag holds: path, duration, start/end, compression, and per topic its type, message "
+        "Show what a recording (ROS 1 bag or ROS 2 rosbag2/MCAP) holds: path, format, duration, start/end, compression, and per topic its type, message "
         "count and rate; for sensor_msgs/PointCloud2 topics the point fields and which ones legslam uses as "
         "ring and per-point time (or that deskewing is off / rings come from elevation).");
-    cmd->add_option("bag", opts->bag, "ROS1 bag (.bag, format 2.0; uncompressed, lz4 or bz2)")->required();
+    cmd->add_option("bag", opts->bag, kRecordingHelp)->required();
     cmd->add_flag("--json", opts->json, "print one JSON object instead of text");
     cmd->callback([opts, &exit_code] { exit_code = runInfo(*opts); });
   }
   {
     auto opts = std::make_shared<RunOptions>();
     CLI::App* cmd = app.add_subcommand("run", "Run SLAM over a ROS1 bag and write trajectory, keyframes, map and summary");
-    cmd->add_option("bag", opts->bag, "ROS1 bag")->required()->check(CLI::ExistingFile);
+    cmd->add_option("bag", opts->bag, kRecordingHelp)->required()->check(CLI::ExistingPath);
     cmd->add_option("--config,-c", opts->config, "YAML config (docs/config.md); defaults when omitted");
     cmd->add_option("--out,-o", opts->out, "output directory")->required();
     cmd->add_option("--mode,-m", opts->mode, "kinematic lane: off (baseline), serial, parallel (the paper's), symmetric (all six axes)");
@@ -66,7 +72,7 @@ int main(int argc, char** argv) {
   {
     auto opts = std::make_shared<CompareOptions>();
     CLI::App* cmd = app.add_subcommand("compare", "Run off, serial and parallel on one bag and print the paper's table");
-    cmd->add_option("bag", opts->bag, "ROS1 bag")->required()->check(CLI::ExistingFile);
+    cmd->add_option("bag", opts->bag, kRecordingHelp)->required()->check(CLI::ExistingPath);
     cmd->add_option("--config,-c", opts->config, "YAML config");
     cmd->add_option("--out,-o", opts->out, "output directory (one sub-directory per mode)")->required();
     cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file")->check(CLI::ExistingFile);
@@ -103,7 +109,7 @@ int main(int argc, char** argv) {
         "Check the LiDAR front end alone against ground truth: every scan is deskewed with the true motion and "
         "matched, from its true pose, against a map of the last seconds' keyframes at their true poses (no IMU, no "
         "back end). Prints the RMS errors of yaw, roll/pitch and position: what the scene and the features allow.");
-    cmd->add_option("bag", opts->bag, "ROS1 bag")->required()->check(CLI::ExistingFile);
+    cmd->add_option("bag", opts->bag, kRecordingHelp)->required()->check(CLI::ExistingPath);
     cmd->add_option("--config,-c", opts->config, "YAML config (docs/config.md)");
     cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file")->required()->check(CLI::ExistingFile);
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");

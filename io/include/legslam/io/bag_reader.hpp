@@ -90,9 +90,10 @@ struct TopicSummary {
 
 struct BagSummary {
   std::string path;
+  std::string format = "ROS 1 bag";  ///< or e.g. "rosbag2 mcap (2 files)"
   double start_time = 0, end_time = 0, duration = 0;
   bool compressed = false;
-  std::string compression;  ///< chunk compressions seen: "none", "lz4", "bz2", or e.g. "lz4+none"
+  std::string compression;  ///< chunk compressions seen: "none", "lz4", "bz2", "zstd" (MCAP), or e.g. "lz4+none"
   size_t messages = 0;
   std::vector<TopicSummary> topics;  ///< sorted by name
 };

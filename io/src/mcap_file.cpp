@@ -1,0 +1,338 @@
+#include "mcap_file.hpp"
+
+#include <fcntl.h>
+#include <lz4frame.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <zlib.h>
+#include <zstd.h>
+
+#include <algorithm>
+#include <cstring>
+#include <fstream>
+
+#include "legslam/core/error.hpp"
+
+namespace legslam::io::detail {
+namespace {
+
+constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
+enum Op : uint8_t {
+  kHeader = 0x01, kFooter = 0x02, kSchema = 0x03, kChannel = 0x04, kMessage = 0x05, kChunk = 0x06,
+  kChunkIndex = 0x08, kStatistics = 0x0B, kDataEnd = 0x0F
+};
+constexpr size_t kRecordHead = 9;  // opcode + u64 length
+
+// Little-endian fields of one record's content; `ok` turns false (and reads return 0) past its end.
+struct Fields {
+  const uint8_t* p;
+  size_t n, at = 0;
+  bool ok = true;
+  template <class T>
+  T num() {
+    if (!ok || n - at < sizeof(T)) return ok = false, T{};
+    T v;
+    std::memcpy(&v, p + at, sizeof(T));  // MCAP is little-endian, as is every host legslam builds for
+    at += sizeof(T);
+    return v;
+  }
+  std::string str() {
+    const uint32_t len = num<uint32_t>();
+    if (!ok || n - at < len) return ok = false, std::string();
+    std::string s(reinterpret_cast<const char*>(p + at), len);
+    at += len;
+    return s;
+  }
+  void skipMap() {
+    const uint32_t len = num<uint32_t>();
+    if (!ok || n - at < len) ok = false;
+    else at += len;
+  }
+};
+
+}  // namespace
+
+bool isMcapFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  uint8_t head[8] = {};
+  return in.read(reinterpret_cast<char*>(head), 8) && std::memcmp(head, kMagic, 8) == 0;
+}
+
+void McapFile::fail(const std::string& what, uint64_t offset) const {
+  throw Error("MCAP file '" + path_ + "': " + what + " at byte offset " + std::to_string(offset));
+}
+
+McapFile::McapFile(const std::string& path) : path_(path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) throw Error("MCAP file '" + path + "' cannot be opened: " + std::strerror(errno));
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || st.st_size < 0) {
+    ::close(fd);
+    throw Error("MCAP file '" + path + "' cannot be read");
+  }
+  size_ = static_cast<uint64_t>(st.st_size);
+  if (size_ > 0) {
+    void* m = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
+    ::close(fd);
+    if (m == MAP_FAILED) throw Error("MCAP file '" + path + "' cannot be mapped: " + std::strerror(errno));
+    map_ = static_cast<const uint8_t*>(m);
+  } else {
+    ::close(fd);
+  }
+  try {
+    if (size_ < 8 || std::memcmp(map_, kMagic, 8) != 0) fail("not an MCAP file (no MCAP magic)", 0);
+    // Header record, then (at the end) Footer record + magic: a file without them was cut short.
+    if (size_ < 8 + kRecordHead || map_[8] != kHeader) fail("no Header record", 8);
+    {
+      uint64_t len;
+      std::memcpy(&len, map_ + 9, 8);
+      if (len > size_ - 8 - kRecordHead) fail("truncated: Header record runs past the end of the file", 8);
+      Fields f{map_ + 8 + kRecordHead, len};
+      profile_ = f.str();
+    }
+    constexpr uint64_t kFooterSize = kRecordHead + 20;
+    const uint64_t footer_at = size_ >= 16 + kFooterSize ? size_ - 8 - kFooterSize : 0;
+    if (footer_at == 0 || std::memcmp(map_ + size_ - 8, kMagic, 8) != 0 || map_[footer_at] != kFooter)
+      fail("truncated or unfinished recording: no Footer record and closing magic (file of " +
+               std::to_string(size_) + " bytes)",
+           size_);
+    Fields footer{map_ + footer_at + kRecordHead, 20};
+    const uint64_t summary_start = footer.num<uint64_t>();
+    const uint64_t summary_offset_start = footer.num<uint64_t>();
+    if (summary_start != 0) {
+      if (summary_start < 8 || summary_start > footer_at) fail("Footer's summary_start is out of range", footer_at);
+      readSummary(summary_start, summary_offset_start != 0 ? std::min(summary_offset_start, footer_at) : footer_at);
+    }
+    if (!used_summary_) scanDataSection();
+    later_start_.assign(units_.size() + 1, UINT64_MAX);
+    for (size_t i = units_.size(); i-- > 0;) later_start_[i] = std::min(later_start_[i + 1], units_[i].start_time);
+  } catch (...) {
+    if (map_) ::munmap(const_cast<uint8_t*>(map_), size_);
+    throw;
+  }
+}
+
+McapFile::~McapFile() {
+  if (map_) ::munmap(const_cast<uint8_t*>(map_), size_);
+}
+
+void McapFile::readSummary(uint64_t begin, uint64_t end) {
+  uint64_t chunk_count = 0, message_count = 0;
+  bool have_statistics = false;
+  std::vector<Unit> chunks;
+  for (uint64_t at = begin; at < end;) {
+    if (end - at < kRecordHead) fail("summary record header runs past the summary", at);
+    const uint8_t op = map_[at];
+    uint64_t len;
+    std::memcpy(&len, map_ + at + 1, 8);
+    if (len > end - at - kRecordHead) fail("summary record runs past the summary", at);
+    Fields f{map_ + at + kRecordHead, len};
+    if (op == kSchema || op == kChannel) {
+      parseRecords(map_ + at, kRecordHead + len, at, false, nullptr, nullptr);
+    } else if (op == kChunkIndex) {
+      Unit u;
+      u.chunk = true;
+      u.start_time = f.num<uint64_t>();
+      u.end_time = f.num<uint64_t>();
+      u.offset = f.num<uint64_t>();
+      u.length = f.num<uint64_t>();
+      if (!f.ok || u.offset < 8 || u.offset >= size_ || u.length > size_ - u.offset || u.length < kRecordHead ||
+          map_[u.offset] != kChunk)
+        fail("ChunkIndex points at no Chunk record", at);
+      chunks.push_back(u);
+    } else if (op == kStatistics) {
+      message_count = f.num<uint64_t>();
+      f.num<uint16_t>();  // schemas
+      f.num<uint32_t>();  // channels
+      f.num<uint32_t>();  // attachments
+      f.num<uint32_t>();  // metadata
+      chunk_count = f.num<uint32_t>();
+      have_statistics = f.ok;
+    }
+    at += kRecordHead + len;
+  }
+  // The index serves only when it covers every message: all chunks listed, no loose messages.
+  if (!have_statistics || channels_.empty() || chunks.size() != chunk_count || (chunk_count == 0 && message_count > 0))
+    return;
+  std::sort(chunks.begin(), chunks.end(), [](const Unit& a, const Unit& b) { return a.offset < b.offset; });
+  for (const Unit& u : chunks) {
+    Fields f{map_ + u.offset + kRecordHead, u.length - kRecordHead};
+    for (int i = 0; i < 3; ++i) f.num<uint64_t>();
+    f.num<uint32_t>();
+    const std::string compression = f.str();
+    if (std::find(compressions_.begin(), compressions_.end(), compression.empty() ? "none" : compression) ==
+        compressions_.end())
+      compressions_.push_back(compression.empty() ? "none" : compression);
+  }
+  units_ = std::move(chunks);
+  used_summary_ = true;
+}
+
+void McapFile::scanDataSection() {
+  schemas_.clear();
+  channels_.clear();
+  units_.clear();
+  for (uint64_t at = 8; at < size_ - 8;) {
+    if (size_ - 8 - at < kRecordHead) fail("truncated record header", at);
+    const uint8_t op = map_[at];
+    uint64_t len;
+    std::memcpy(&len, map_ + at + 1, 8);
+    if (len > size_ - 8 - at - kRecordHead) fail("truncated: record (opcode " + std::to_string(op) + ") runs past the end", at);
+    if (op == kDataEnd || op == kFooter) break;
+    if (op == kChunk) {
+      Unit u{at, kRecordHead + len, 0, 0, true};
+      Fields f{map_ + at + kRecordHead, len};
+      u.start_time = f.num<uint64_t>();
+      u.end_time = f.num<uint64_t>();
+      if (!f.ok) fail("Chunk record too short", at);
+      const uint8_t* records;
+      size_t n;
+      const auto keep = chunkRecords(u, &records, &n);  // decompressed once here: it may hold schemas, channels
+      parseRecords(records, n, at, true, nullptr, keep);
+      units_.push_back(u);
+    } else if (op == kMessage) {
+      Fields f{map_ + at + kRecordHead, len};
+      f.num<uint16_t>();
+      f.num<uint32_t>();
+      const uint64_t log_time = f.num<uint64_t>();
+      if (!f.ok) fail("Message record too short", at);
+      units_.push_back({at, kRecordHead + len, log_time, log_time, false});
+    } else {
+      parseRecords(map_ + at, kRecordHead + len, at, false, nullptr, nullptr);
+    }
+    at += kRecordHead + len;
+  }
+}
+
+std::shared_ptr<const std::vector<uint8_t>> McapFile::chunkRecords(const Unit& u, const uint8_t** begin,
+                                                                   size_t* size) const {
+  Fields f{map_ + u.offset + kRecordHead, u.length - kRecordHead};
+  f.num<uint64_t>();
+  f.num<uint64_t>();
+  const uint64_t uncompressed_size = f.num<uint64_t>();
+  const uint32_t crc = f.num<uint32_t>();
+  const std::string compression = f.str();
+  const uint64_t records_len = f.num<uint64_t>();
+  if (!f.ok || records_len > f.n - f.at) fail("Chunk record's records run past the record", u.offset);
+  const uint8_t* src = f.p + f.at;
+  std::shared_ptr<std::vector<uint8_t>> out;
+  if (compression.empty()) {
+    if (records_len != uncompressed_size) fail("uncompressed Chunk's sizes disagree", u.offset);
+    *begin = src;
+    *size = records_len;
+  } else {
+    if (uncompressed_size > (uint64_t{1} << 34)) fail("Chunk claims " + std::to_string(uncompressed_size) + " bytes", u.offset);
+    out = std::make_shared<std::vector<uint8_t>>(uncompressed_size);
+    if (compression == "zstd") {
+      const size_t got = ZSTD_decompress(out->data(), out->size(), src, records_len);
+      if (ZSTD_isError(got) || got != uncompressed_size)
+        fail(std::string("zstd Chunk does not decompress: ") +
+                 (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "wrong size"),
+             u.offset);
+    } else if (compression == "lz4") {
+      LZ4F_dctx* ctx = nullptr;
+      if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) fail("lz4 context", u.offset);
+      size_t dst_at = 0, src_at = 0, hint = 1;
+      while (hint != 0 && src_at < records_len) {
+        size_t dst_n = out->size() - dst_at, src_n = records_len - src_at;
+        hint = LZ4F_decompress(ctx, out->data() + dst_at, &dst_n, src + src_at, &src_n, nullptr);
+        if (LZ4F_isError(hint)) {
+          LZ4F_freeDecompressionContext(ctx);
+          fail(std::string("lz4 Chunk does not decompress: ") + LZ4F_getErrorName(hint), u.offset);
+        }
+        dst_at += dst_n;
+        src_at += src_n;
+        if (dst_n == 0 && src_n == 0) break;
+      }
+      LZ4F_freeDecompressionContext(ctx);
+      if (dst_at != uncompressed_size) fail("lz4 Chunk decompresses to the wrong size", u.offset);
+    } else {
+      fail("Chunk compression '" + compression + "' is not supported (expected none, lz4 or zstd)", u.offset);
+    }
+    *begin = out->data();
+    *size = out->size();
+  }
+  if (crc != 0 && static_cast<uint32_t>(::crc32(0L, *begin, static_cast<uInt>(*size))) != crc)
+    fail("Chunk CRC mismatch (the records are corrupt)", u.offset);
+  return out;
+}
+
+void McapFile::parseRecords(const uint8_t* p, size_t n, uint64_t base, bool in_chunk,
+                            std::vector<McapMessage>* out,
+                            const std::shared_ptr<const std::vector<uint8_t>>& keep) {
+  for (size_t at = 0; at < n;) {
+    const uint64_t where = in_chunk ? base : base + at;
+    if (n - at < kRecordHead) fail("record header runs past its " + std::string(in_chunk ? "chunk" : "section"), where);
+    const uint8_t op = p[at];
+    uint64_t len;
+    std::memcpy(&len, p + at + 1, 8);
+    if (len > n - at - kRecordHead) fail("record runs past its " + std::string(in_chunk ? "chunk" : "section"), where);
+    Fields f{p + at + kRecordHead, len};
+    if (op == kSchema && !out) {
+      const uint16_t id = f.num<uint16_t>();
+      McapSchema s;
+      s.name = f.str();
+      s.encoding = f.str();
+      s.data = f.str();
+      if (!f.ok) fail("Schema record too short", where);
+      schemas_[id] = std::move(s);
+    } else if (op == kChannel && !out) {
+      const uint16_t id = f.num<uint16_t>();
+      McapChannel c;
+      c.schema_id = f.num<uint16_t>();
+      c.topic = f.str();
+      c.message_encoding = f.str();
+      f.skipMap();
+      if (!f.ok) fail("Channel record too short", where);
+      channels_[id] = std::move(c);
+    } else if (op == kMessage && out) {
+      McapMessage m;
+      m.channel_id = f.num<uint16_t>();
+      f.num<uint32_t>();  // sequence
+      m.log_time = f.num<uint64_t>();
+      f.num<uint64_t>();  // publish time
+      if (!f.ok) fail("Message record too short", where);
+      if (!channels_.count(m.channel_id))
+        fail("Message on channel " + std::to_string(m.channel_id) + ", which no Channel record defines", where);
+      m.data = f.p + f.at;
+      m.size = f.n - f.at;
+      m.file_offset = where;
+      m.keep = keep;
+      out->push_back(std::move(m));
+    }
+    at += kRecordHead + len;
+  }
+}
+
+std::pair<uint64_t, uint64_t> McapFile::timeSpan() const {
+  if (units_.empty()) return {0, 0};
+  uint64_t last = 0;
+  for (const Unit& u : units_) last = std::max(last, u.end_time);
+  return {later_start_.front(), last};
+}
+
+bool McapFile::Cursor::next(McapMessage& out) {
+  McapFile& file = const_cast<McapFile&>(file_);  // parseRecords(out != nullptr) only reads the file's maps
+  while (next_unit_ < file.units_.size() &&
+         (pending_.empty() || pending_.top().second.log_time > file.later_start_[next_unit_])) {
+    const Unit& u = file.units_[next_unit_++];
+    bytes_read_ = u.offset + u.length;
+    std::vector<McapMessage> msgs;
+    if (u.chunk) {
+      const uint8_t* records;
+      size_t n;
+      const auto keep = file.chunkRecords(u, &records, &n);
+      file.parseRecords(records, n, u.offset, true, &msgs, keep);
+    } else {
+      file.parseRecords(file.map_ + u.offset, u.length, u.offset, false, &msgs, nullptr);
+    }
+    for (McapMessage& m : msgs) pending_.emplace(order_++, std::move(m));
+  }
+  if (pending_.empty()) return false;
+  out = pending_.top().second;
+  pending_.pop();
+  return true;
+}
+
+}  // namespace legslam::io::detail

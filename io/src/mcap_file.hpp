@@ -1,0 +1,109 @@
+#pragma once
+// Reading MCAP files (the container of ROS 2 recordings since Iron), by the MCAP format specification:
+// records of [opcode u8][length u64][content], little-endian; messages either loose in the data section or
+// in chunks (uncompressed, lz4 frame or zstd; CRC-checked when the writer stored one). The summary section's
+// schemas, channels, statistics and chunk index are used when present and complete; otherwise the data
+// section is scanned. Messages come out in log-time order (file order for equal times), merged across
+// overlapping chunks, with only the overlapping chunks held in memory. The file is memory-mapped.
+// Private to legslam_io.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <queue>
+#include <string>
+#include <vector>
+
+namespace legslam::io::detail {
+
+struct McapSchema {
+  std::string name, encoding, data;  ///< e.g. "sensor_msgs/msg/Imu", "ros2msg", the definition text
+};
+struct McapChannel {
+  uint16_t schema_id = 0;
+  std::string topic, message_encoding;  ///< e.g. "/imu", "cdr"
+};
+
+/// One message; data points into the map or into a decompressed chunk that `keep` holds.
+struct McapMessage {
+  uint16_t channel_id = 0;
+  uint64_t log_time = 0;  ///< ns
+  const uint8_t* data = nullptr;
+  size_t size = 0;
+  uint64_t file_offset = 0;  ///< of the Message record (inside its chunk's records for chunked files)
+  std::shared_ptr<const std::vector<uint8_t>> keep;
+};
+
+class McapFile {
+ public:
+  /// Maps and indexes the file. Throws legslam::Error naming the file (and the byte offset) when it is
+  /// missing, not MCAP, truncated, or its records are inconsistent.
+  explicit McapFile(const std::string& path);
+  ~McapFile();
+  McapFile(const McapFile&) = delete;
+  McapFile& operator=(const McapFile&) = delete;
+
+  const std::string& path() const { return path_; }
+  const std::string& profile() const { return profile_; }
+  const std::map<uint16_t, McapSchema>& schemas() const { return schemas_; }
+  const std::map<uint16_t, McapChannel>& channels() const { return channels_; }
+  /// Chunk compressions seen ("none", "lz4", "zstd"); empty for a file without chunks.
+  const std::vector<std::string>& compressions() const { return compressions_; }
+  bool usedSummary() const { return used_summary_; }
+  uint64_t size() const { return size_; }
+  /// Earliest and latest log time (ns) of the file's messages; {0, 0} for a file without messages.
+  std::pair<uint64_t, uint64_t> timeSpan() const;
+
+  /// A pass over all messages in log-time order.
+  class Cursor {
+   public:
+    explicit Cursor(const McapFile& file) : file_(file) {}
+    /// The next message, false at the end. Throws legslam::Error for a corrupt chunk or record.
+    bool next(McapMessage& out);
+    /// Bytes of the file behind the units read so far (for progress).
+    uint64_t bytesRead() const { return bytes_read_; }
+
+   private:
+    struct Later {
+      bool operator()(const std::pair<uint64_t, McapMessage>& a, const std::pair<uint64_t, McapMessage>& b) const {
+        return a.second.log_time != b.second.log_time ? a.second.log_time > b.second.log_time : a.first > b.first;
+      }
+    };
+    const McapFile& file_;
+    size_t next_unit_ = 0;
+    uint64_t order_ = 0, bytes_read_ = 0;
+    std::priority_queue<std::pair<uint64_t, McapMessage>, std::vector<std::pair<uint64_t, McapMessage>>, Later>
+        pending_;
+  };
+
+ private:
+  friend class Cursor;
+  // A chunk or a loose message, in file order, with the earliest log time it holds.
+  struct Unit {
+    uint64_t offset = 0, length = 0, start_time = 0, end_time = 0;
+    bool chunk = false;
+  };
+  void readSummary(uint64_t summary_start, uint64_t summary_end);
+  void scanDataSection();
+  // The records of a chunk (decompressed and CRC-checked), or a view of the map for an uncompressed one.
+  std::shared_ptr<const std::vector<uint8_t>> chunkRecords(const Unit& u, const uint8_t** begin,
+                                                           size_t* size) const;
+  // Schema / Channel records (top level or inside a chunk); Message records are pushed when `out` is set.
+  void parseRecords(const uint8_t* p, size_t n, uint64_t base, bool in_chunk,
+                    std::vector<McapMessage>* out, const std::shared_ptr<const std::vector<uint8_t>>& keep);
+  [[noreturn]] void fail(const std::string& what, uint64_t offset) const;
+
+  std::string path_, profile_;
+  const uint8_t* map_ = nullptr;
+  uint64_t size_ = 0;
+  std::map<uint16_t, McapSchema> schemas_;
+  std::map<uint16_t, McapChannel> channels_;
+  std::vector<std::string> compressions_;
+  std::vector<Unit> units_;
+  std::vector<uint64_t> later_start_;  // smallest start_time of units_[i..]
+  bool used_summary_ = false;
+};
+
+/// True when the file at `path` begins with the MCAP magic (a content check, not the extension).
+bool isMcapFile(const std::string& path);
+
+}  // namespace legslam::io::detail

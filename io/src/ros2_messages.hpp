@@ -1,0 +1,32 @@
+#pragma once
+// ROS 2 messages (CDR, as rosbag2 records them) decoded into the ROS 1 message structs legslam already
+// converts (ros_messages.hpp), so a recording gives the same measurements whichever ROS wrote it. The two
+// ROS generations' definitions of these types differ only in the header (no seq; builtin_interfaces/Time
+// {int32 sec, uint32 nanosec}). Private to legslam_io.
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/JointState.h>
+#include <sensor_msgs/NavSatFix.h>
+#include <tf2_msgs/TFMessage.h>
+
+#include <cstdint>
+#include <string>
+
+#include "borrowed_point_cloud.hpp"
+#include "ros2_schema.hpp"
+
+namespace legslam::io::detail {
+
+/// Decoders; each throws CdrError (cdr_reader.hpp) for a message shorter than its fields.
+void decodeCdr(const uint8_t* data, size_t size, BorrowedPointCloud2& out);  ///< data borrowed from the buffer
+void decodeCdr(const uint8_t* data, size_t size, sensor_msgs::Imu& out);
+void decodeCdr(const uint8_t* data, size_t size, sensor_msgs::JointState& out);
+void decodeCdr(const uint8_t* data, size_t size, sensor_msgs::NavSatFix& out);
+void decodeCdr(const uint8_t* data, size_t size, nav_msgs::Odometry& out);
+void decodeCdr(const uint8_t* data, size_t size, geometry_msgs::PoseStamped& out);
+void decodeCdr(const uint8_t* data, size_t size, geometry_msgs::PoseWithCovarianceStamped& out);
+void decodeCdr(const uint8_t* data, size_t size, tf2_msgs::TFMessage& out);
+
+}  // namespace legslam::io::detail
