@@ -53,6 +53,7 @@ int runSim(const SimOptions& o) {
   c.seed = o.seed;
   c.duration_s = o.duration_s;
   c.lz4 = o.lz4;
+  c.mcap = o.format == "mcap";
   c.leg.slip_rate_per_min = o.slip_rate_per_min;
   for (const std::string& text : o.occlusions) c.occlusions.push_back(parseOcclusion(text));
   if (o.no_errors) c = sim::withoutErrors(c);

@@ -72,7 +72,8 @@ struct SimOptions {
   bool no_errors = false;     ///< switch every simulated error source off (ideal sensors)
   bool controller_imu_tilt = false;  ///< the controller odometry levels with the IMU
   std::vector<double> controller_tilt_deg;  ///< or is off by this roll, pitch (deg)
-  bool lz4 = false;           ///< LZ4-compressed bag chunks
+  bool lz4 = false;           ///< LZ4-compressed bag chunks (zstd in MCAP)
+  std::string format = "bag";  ///< "bag" (ROS 1, DIR/data.bag) or "mcap" (ROS 2, DIR/data.mcap)
   bool quiet = false;
 };
 int runSim(const SimOptions& options);

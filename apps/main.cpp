@@ -148,8 +148,8 @@ int main(int argc, char** argv) {
         "sim",
         "Simulate a quadruped trotting around a world's loop (16-ring LiDAR, 500 Hz IMU, leg odometry, 12 joints, "
         "foot contacts) with realistic error sources (LiDAR ring elevation bias, LiDAR-IMU misalignment and clock "
-        "lag, IMU biases, leg-odometry scale/yaw/contact-chain errors). Writes DIR/data.bag (ROS1), "
-        "DIR/ground_truth.tum (T_world_base, 100 Hz), DIR/config.yaml (nominal calibration for `legslam run`) and "
+        "lag, IMU biases, leg-odometry scale/yaw/contact-chain errors). Writes DIR/data.bag (ROS1; DIR/data.mcap "
+        "with --format mcap), DIR/ground_truth.tum (T_world_base, 100 Hz), DIR/config.yaml (nominal calibration for `legslam run`) and "
         "DIR/robot.urdf. The same seed gives the same bytes.");
     cmd->add_option("--world,-w", opts->world, "world: factory, cocopark or park")->required();
     cmd->add_option("--out,-o", opts->out, "output directory")->required();
@@ -179,7 +179,10 @@ int main(int argc, char** argv) {
                     "elevation climbs by it), instead of the tilt --controller-imu-tilt derives from the IMU")
         ->expected(2)->delimiter(',')->excludes("--controller-imu-tilt");
     cmd->add_flag("--gnss", opts->gnss, "also write /gnss/fix (sensor_msgs/NavSatFix, 5 Hz, 0.3 m / 0.6 m noise)");
-    cmd->add_flag("--lz4", opts->lz4, "LZ4-compress the bag chunks (~12 % smaller, ~15 % slower)");
+    cmd->add_flag("--lz4", opts->lz4, "compress the chunks: LZ4 in a bag (~12 % smaller, ~15 % slower), zstd in MCAP");
+    cmd->add_option("--format", opts->format,
+                    "bag: DIR/data.bag (ROS 1); mcap: DIR/data.mcap (ROS 2's MCAP, as rosbag2 writes it)")
+        ->check(CLI::IsMember({"bag", "mcap"}));
     cmd->add_flag("--quiet,-q", opts->quiet, "no summary output");
     cmd->footer(simHelpFooter());
     cmd->callback([opts, &exit_code] { exit_code = runSim(*opts); });

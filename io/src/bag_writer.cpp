@@ -1,4 +1,5 @@
-// BagWriter: legslam measurements -> ROS1 messages in a rosbag (C++17; ROS headers stay in this file).
+// BagWriter: legslam measurements -> ROS1 messages in a rosbag, or the same messages CDR-encoded in an MCAP
+// file (ROS 2's format; ros2_messages.cpp, mcap_writer.cpp). C++17; ROS headers stay in io/src.
 #include "legslam/io/bag_writer.hpp"
 
 #include <geometry_msgs/PoseStamped.h>
@@ -17,6 +18,8 @@
 
 #include "legslam/core/error.hpp"
 #include "legslam/io/ros_messages.hpp"
+#include "mcap_writer.hpp"
+#include "ros2_messages.hpp"
 
 namespace legslam::io {
 namespace {
@@ -50,6 +53,7 @@ sensor_msgs::PointField field(const std::string& name, uint32_t offset, uint8_t 
 struct BagWriter::Impl {
   std::string path;
   rosbag::Bag bag;
+  std::unique_ptr<detail::McapWriter> mcap;  // set for RecordingFormat::kMcap
   bool open = false;
   double last_time = -1.0;
   size_t messages = 0;
@@ -85,7 +89,14 @@ struct BagWriter::Impl {
   template <typename Msg>
   void write(const std::string& topic, const ros::Time& time, const Msg& msg) {
     try {
-      bag.write(topic, time, msg);
+      if (mcap) {
+        const detail::Ros2Encoded e = detail::encodeCdr(msg);
+        mcap->write(topic, e.type, uint64_t{time.sec} * 1000000000ull + time.nsec, e.cdr);
+      } else {
+        bag.write(topic, time, msg);
+      }
+    } catch (const Error&) {
+      throw;
     } catch (const std::exception& e) {
       throw Error(where(topic) + ": write failed: " + e.what());
     }
@@ -93,8 +104,13 @@ struct BagWriter::Impl {
   }
 };
 
-BagWriter::BagWriter(const std::string& path, bool lz4) : impl_(std::make_unique<Impl>()) {
+BagWriter::BagWriter(const std::string& path, bool lz4, RecordingFormat format) : impl_(std::make_unique<Impl>()) {
   impl_->path = path;
+  if (format == RecordingFormat::kMcap) {
+    impl_->mcap = std::make_unique<detail::McapWriter>(path, lz4 ? "zstd" : "");
+    impl_->open = true;
+    return;
+  }
   try {
     impl_->bag.open(path, rosbag::bagmode::Write);
     impl_->bag.setCompression(lz4 ? rosbag::compression::LZ4 : rosbag::compression::Uncompressed);
@@ -226,7 +242,10 @@ void BagWriter::close() {
   if (!impl_->open) return;
   impl_->open = false;
   try {
-    impl_->bag.close();
+    if (impl_->mcap) impl_->mcap->close();
+    else impl_->bag.close();
+  } catch (const Error&) {
+    throw;
   } catch (const std::exception& e) {
     throw Error("bag " + impl_->path + ": cannot finish writing: " + e.what());
   }

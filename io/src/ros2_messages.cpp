@@ -1,6 +1,7 @@
 #include "ros2_messages.hpp"
 
 #include "cdr_reader.hpp"
+#include "cdr_writer.hpp"
 
 namespace legslam::io::detail {
 namespace {
@@ -123,6 +124,104 @@ void decodeCdr(const uint8_t* data, size_t size, tf2_msgs::TFMessage& out) {
     readXyz(r, t.transform.translation);
     read(r, t.transform.rotation);
   }
+}
+
+namespace {
+
+void write(CdrWriter& w, const std_msgs::Header& h) {
+  w.i32(static_cast<int32_t>(h.stamp.sec));
+  w.u32(h.stamp.nsec);
+  w.string(h.frame_id);
+}
+template <class V>
+void writeXyz(CdrWriter& w, const V& v) {
+  w.f64(v.x);
+  w.f64(v.y);
+  w.f64(v.z);
+}
+void write(CdrWriter& w, const geometry_msgs::Pose& p) {
+  writeXyz(w, p.position);
+  writeXyz(w, p.orientation);
+  w.f64(p.orientation.w);
+}
+
+}  // namespace
+
+Ros2Encoded encodeCdr(const sensor_msgs::PointCloud2& msg) {
+  CdrWriter w;
+  write(w, msg.header);
+  w.u32(msg.height);
+  w.u32(msg.width);
+  w.u32(static_cast<uint32_t>(msg.fields.size()));
+  for (const sensor_msgs::PointField& f : msg.fields) {
+    w.string(f.name);
+    w.u32(f.offset);
+    w.u8(f.datatype);
+    w.u32(f.count);
+  }
+  w.u8(msg.is_bigendian);
+  w.u32(msg.point_step);
+  w.u32(msg.row_step);
+  w.u32(static_cast<uint32_t>(msg.data.size()));
+  w.bytes(msg.data.data(), msg.data.size());
+  w.u8(msg.is_dense);
+  return {"sensor_msgs/msg/PointCloud2", std::move(w.data())};
+}
+
+Ros2Encoded encodeCdr(const sensor_msgs::Imu& msg) {
+  CdrWriter w;
+  write(w, msg.header);
+  writeXyz(w, msg.orientation);
+  w.f64(msg.orientation.w);
+  w.f64Array<9>(msg.orientation_covariance);
+  writeXyz(w, msg.angular_velocity);
+  w.f64Array<9>(msg.angular_velocity_covariance);
+  writeXyz(w, msg.linear_acceleration);
+  w.f64Array<9>(msg.linear_acceleration_covariance);
+  return {"sensor_msgs/msg/Imu", std::move(w.data())};
+}
+
+Ros2Encoded encodeCdr(const sensor_msgs::JointState& msg) {
+  CdrWriter w;
+  write(w, msg.header);
+  w.u32(static_cast<uint32_t>(msg.name.size()));
+  for (const std::string& n : msg.name) w.string(n);
+  w.f64Sequence(msg.position);
+  w.f64Sequence(msg.velocity);
+  w.f64Sequence(msg.effort);
+  return {"sensor_msgs/msg/JointState", std::move(w.data())};
+}
+
+Ros2Encoded encodeCdr(const sensor_msgs::NavSatFix& msg) {
+  CdrWriter w;
+  write(w, msg.header);
+  w.i8(msg.status.status);
+  w.u16(msg.status.service);
+  w.f64(msg.latitude);
+  w.f64(msg.longitude);
+  w.f64(msg.altitude);
+  w.f64Array<9>(msg.position_covariance);
+  w.u8(msg.position_covariance_type);
+  return {"sensor_msgs/msg/NavSatFix", std::move(w.data())};
+}
+
+Ros2Encoded encodeCdr(const nav_msgs::Odometry& msg) {
+  CdrWriter w;
+  write(w, msg.header);
+  w.string(msg.child_frame_id);
+  write(w, msg.pose.pose);
+  w.f64Array<36>(msg.pose.covariance);
+  writeXyz(w, msg.twist.twist.linear);
+  writeXyz(w, msg.twist.twist.angular);
+  w.f64Array<36>(msg.twist.covariance);
+  return {"nav_msgs/msg/Odometry", std::move(w.data())};
+}
+
+Ros2Encoded encodeCdr(const geometry_msgs::PoseStamped& msg) {
+  CdrWriter w;
+  write(w, msg.header);
+  write(w, msg.pose);
+  return {"geometry_msgs/msg/PoseStamped", std::move(w.data())};
 }
 
 }  // namespace legslam::io::detail

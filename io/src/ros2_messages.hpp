@@ -30,3 +30,20 @@ void decodeCdr(const uint8_t* data, size_t size, geometry_msgs::PoseWithCovarian
 void decodeCdr(const uint8_t* data, size_t size, tf2_msgs::TFMessage& out);
 
 }  // namespace legslam::io::detail
+
+namespace legslam::io::detail {
+
+/// The ROS 2 side of a message type legslam writes: its type name, its definition (ros2msg text with its
+/// dependencies, as rosbag2 stores it) and its CDR encoding.
+struct Ros2Encoded {
+  const char* type;  ///< e.g. "sensor_msgs/msg/Imu"
+  std::vector<uint8_t> cdr;
+};
+Ros2Encoded encodeCdr(const sensor_msgs::PointCloud2& msg);
+Ros2Encoded encodeCdr(const sensor_msgs::Imu& msg);
+Ros2Encoded encodeCdr(const sensor_msgs::JointState& msg);
+Ros2Encoded encodeCdr(const sensor_msgs::NavSatFix& msg);
+Ros2Encoded encodeCdr(const nav_msgs::Odometry& msg);
+Ros2Encoded encodeCdr(const geometry_msgs::PoseStamped& msg);
+
+}  // namespace legslam::io::detail

@@ -89,7 +89,49 @@ std::string compareSection(const std::string& type, const std::vector<std::strin
   return "";
 }
 
+std::string packageOf(const std::string& type) {
+  static const std::map<std::string, std::string> packages = {
+      {"Time", "builtin_interfaces"}, {"Header", "std_msgs"},         {"PointField", "sensor_msgs"},
+      {"PointCloud2", "sensor_msgs"}, {"Imu", "sensor_msgs"},         {"JointState", "sensor_msgs"},
+      {"NavSatStatus", "sensor_msgs"}, {"NavSatFix", "sensor_msgs"}, {"Odometry", "nav_msgs"},
+      {"TFMessage", "tf2_msgs"}};
+  const auto it = packages.find(type);
+  return it == packages.end() ? "geometry_msgs" : it->second;
+}
+
+// The fields of `type` in .msg syntax, message types qualified; its message-typed fields' types appended to
+// *deps (depth first, once each).
+std::string sectionText(const std::string& type, std::vector<std::string>* deps) {
+  std::string text;
+  for (const std::string& field : expectedFields().at(type)) {
+    const std::string ftype = field.substr(0, field.find(' '));
+    const std::string base = ftype.substr(0, ftype.find('['));
+    if (expectedFields().count(base)) {
+      text += packageOf(base) + "/" + field + "\n";
+      if (std::find(deps->begin(), deps->end(), base) == deps->end()) {
+        deps->push_back(base);
+        sectionText(base, deps);
+      }
+    } else {
+      text += field + "\n";
+    }
+  }
+  return text;
+}
+
 }  // namespace
+
+std::string ros2Definition(const std::string& ros2_type) {
+  const std::string type = baseName(ros2_type);
+  if (!expectedFields().count(type)) return "";
+  std::vector<std::string> deps;
+  std::string text = sectionText(type, &deps);
+  for (const std::string& dep : deps) {
+    std::vector<std::string> more;
+    text += std::string(80, '=') + "\nMSG: " + packageOf(dep) + "/" + dep + "\n" + sectionText(dep, &more);
+  }
+  return text;
+}
 
 std::string ros1TypeName(const std::string& ros2_type) {
   const size_t at = ros2_type.find("/msg/");

@@ -15,4 +15,8 @@ std::string ros1TypeName(const std::string& ros2_type);
 /// Returns "" when they agree or the type is not one legslam decodes, else the first difference.
 std::string ros2SchemaMismatch(const std::string& ros1_type, const std::string& definition);
 
+/// The ros2msg definition of one of those types ("sensor_msgs/msg/Imu"), dependencies included, for the
+/// MCAP schemas legslam writes; "" for another type.
+std::string ros2Definition(const std::string& ros2_type);
+
 }  // namespace legslam::io::detail

@@ -249,7 +249,7 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
   fs::create_directories(out_dir, ec);
   if (ec || !fs::is_directory(out_dir)) throw Error("--out " + out_dir + ": cannot create directory: " + ec.message());
   SimResult result;
-  result.bag_path = (fs::path(out_dir) / "data.bag").string();
+  result.bag_path = (fs::path(out_dir) / (config.mcap ? "data.mcap" : "data.bag")).string();
   result.ground_truth_path = (fs::path(out_dir) / "ground_truth.tum").string();
   result.config_path = (fs::path(out_dir) / "config.yaml").string();
   const std::string urdf_path = (fs::path(out_dir) / "robot.urdf").string();
@@ -270,7 +270,8 @@ SimResult simulate(const SimConfig& config, const std::string& out_dir) {
     }
   } tum_closer{tum};
 
-  io::BagWriter bag(result.bag_path, config.lz4);
+  io::BagWriter bag(result.bag_path, config.lz4,
+                    config.mcap ? io::RecordingFormat::kMcap : io::RecordingFormat::kRos1Bag);
   const double T = traj.duration();
   const double t0 = config.start_time;
   const double sweep = 1.0 / config.lidar.rate_hz;

@@ -327,3 +327,24 @@ TEST_F(Rosbag2Reader, BadRecordingsGiveOneLineErrors) {
   EXPECT_NE(es.find("orientation_covariance"), std::string::npos) << es;
   expectError(write("garbage.mcap", std::string("\x89MCAP0\r\n", 8) + std::string(100, 'x')), "MCAP file");
 }
+
+// legslam's own MCAP writer (`sim --format mcap`): an independent reader (@mcap/core's stream and indexed
+// readers, rosmsg2-serialization's CDR decoder, in scripts/ros2-fixtures/check.mjs) accepts it message for
+// message against the ROS 1 bag of the same seed, and legslam reads the same measurements from it.
+TEST_F(Rosbag2Reader, SimulatedMcapPassesAnIndependentReader) {
+  for (const char* compress : {"", " --lz4"}) {
+    const fs::path out = dir_ / (std::string("sim_mcap") + (compress[0] ? "_zstd" : ""));
+    ASSERT_EQ(sh(std::string(LEGSLAM_BINARY) + " sim --world factory --seed 7 --duration-s 8 --format mcap" + compress +
+                 " --out " + out.string() + " > /dev/null"),
+              0);
+    const fs::path mcap = out / "data.mcap";
+    const std::string log = (dir_ / "check.log").string();
+    EXPECT_EQ(sh("node " + kSource + "/scripts/ros2-fixtures/check.mjs " + (dir_ / "sim" / "data.bag").string() + " " +
+                 mcap.string() + " > " + log + " 2>&1"),
+              0)
+        << readFile(log);
+    EXPECT_NE(readFile(log).find("summary: "), std::string::npos) << readFile(log);  // indexed reader used
+    EXPECT_EQ(firstDifference(transcript(mcap.string()), reference()), "") << compress;
+    EXPECT_EQ(summarizeBag(mcap.string()).compression, compress[0] ? "zstd" : "none");
+  }
+}

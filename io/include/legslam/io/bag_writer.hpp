@@ -1,5 +1,6 @@
 #pragma once
-// Writes legslam measurements as ROS1 messages into a bag (rosbag_storage, no ROS master). The header is free
+// Writes legslam measurements as ROS1 messages into a bag (rosbag_storage, no ROS master), or as ROS 2
+// messages into an MCAP file (RecordingFormat). The header is free
 // of ROS types; the ROS message classes live in bag_writer.cpp only.
 //
 // Receive times (the bag's record time): IMU, odometry, joint states and poses are recorded at their stamps;
@@ -16,11 +17,15 @@
 
 namespace legslam::io {
 
+/// kRos1Bag: a ROS 1 bag (format 2.0). kMcap: one MCAP file as ROS 2's rosbag2 writes it (profile ros2,
+/// ros2msg schemas, CDR messages, chunked, with summary), which legslam and ROS 2 tools read.
+enum class RecordingFormat { kRos1Bag, kMcap };
+
 class BagWriter {
  public:
-  /// Opens `path` for writing (truncates). lz4 = LZ4 chunk compression, else uncompressed.
-  /// Throws legslam::Error naming the path when it cannot be created.
-  explicit BagWriter(const std::string& path, bool lz4 = true);
+  /// Opens `path` for writing (truncates). lz4 = compressed chunks (LZ4 in a ROS 1 bag, zstd in MCAP), else
+  /// uncompressed. Throws legslam::Error naming the path when it cannot be created.
+  explicit BagWriter(const std::string& path, bool lz4 = true, RecordingFormat format = RecordingFormat::kRos1Bag);
   ~BagWriter();  ///< closes the bag (errors on close are swallowed here; call close() to see them)
   BagWriter(const BagWriter&) = delete;
   BagWriter& operator=(const BagWriter&) = delete;

@@ -86,6 +86,7 @@ struct SimConfig {
   /// attitude_bias_rad is set from controllerTiltFromImu at the start pose.
   bool controller_tilt_from_imu = false;
   bool lz4 = false;                   ///< LZ4 bag chunks: point clouds shrink only ~12 % for ~15 % more CPU
+  bool mcap = false;                  ///< write DIR/data.mcap (ROS 2's MCAP, CDR messages) instead of DIR/data.bag
   std::string urdf_path;              ///< robot.urdf path written into config.yaml; empty = "robot.urdf" (DIR/robot.urdf)
 };
 
