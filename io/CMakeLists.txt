@@ -21,17 +21,19 @@ find_path(LEGSLAM_GEOGRAPHICLIB_INCLUDE GeographicLib/LocalCartesian.hpp REQUIRE
 # Report figures (io/src/plot.cpp): Cairo draws, antialiased, with fontconfig's fonts (fonts-dejavu-core).
 find_library(LEGSLAM_CAIRO cairo REQUIRED)
 find_path(LEGSLAM_CAIRO_INCLUDE cairo/cairo.h REQUIRED)
-# ROS 2 recordings (io/src/mcap_file.cpp, rosbag2_recording.cpp): MCAP chunks in lz4 frames or zstd, CRC-32
-# from zlib, rosbag2's .db3 files through SQLite; all Debian's.
+# ROS 2 recordings (io/src/mcap_file.cpp, mcap_writer.cpp, rosbag2_recording.cpp): MCAP chunks in lz4 frames
+# or zstd, their CRC-32 from ISA-L (zlib's CRC at ~5x zlib's speed), rosbag2's .db3 files through SQLite; all
+# Debian's.
 find_library(LEGSLAM_LZ4 lz4 REQUIRED)
 find_library(LEGSLAM_ZSTD zstd REQUIRED)
 find_library(LEGSLAM_SQLITE3 sqlite3 REQUIRED)
-find_package(ZLIB REQUIRED)
+find_library(LEGSLAM_ISAL isal REQUIRED)
+find_path(LEGSLAM_ISAL_INCLUDE isa-l/crc.h REQUIRED)
 target_link_libraries(legslam_io PUBLIC legslam_core legslam_eval nlohmann_json::nlohmann_json
   PRIVATE legslam_rosbag yaml-cpp $<BUILD_INTERFACE:legslam_warnings>
   ${orocos_kdl_LIBRARIES} ${LEGSLAM_URDFDOM_MODEL} ${LEGSLAM_GEOGRAPHICLIB} ${LEGSLAM_CAIRO}
-  ${LEGSLAM_LZ4} ${LEGSLAM_ZSTD} ${LEGSLAM_SQLITE3} ${ZLIB_LIBRARIES})
+  ${LEGSLAM_LZ4} ${LEGSLAM_ZSTD} ${LEGSLAM_SQLITE3} ${LEGSLAM_ISAL})
 target_include_directories(legslam_io SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS} ${LEGSLAM_URDFDOM_INCLUDE}
-  ${LEGSLAM_GEOGRAPHICLIB_INCLUDE} ${LEGSLAM_CAIRO_INCLUDE})
+  ${LEGSLAM_GEOGRAPHICLIB_INCLUDE} ${LEGSLAM_CAIRO_INCLUDE} ${LEGSLAM_ISAL_INCLUDE})
 install(TARGETS legslam_io EXPORT legslamTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

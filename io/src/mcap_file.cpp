@@ -1,11 +1,10 @@
 #include "mcap_file.hpp"
 
 #include <fcntl.h>
+#include <isa-l/crc.h>
 #include <lz4frame.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zlib.h>
 #include <zstd.h>
 
 #include <algorithm>
@@ -64,40 +63,35 @@ void McapFile::fail(const std::string& what, uint64_t offset) const {
 }
 
 McapFile::McapFile(const std::string& path) : path_(path) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) throw Error("MCAP file '" + path + "' cannot be opened: " + std::strerror(errno));
-  struct stat st {};
-  if (::fstat(fd, &st) != 0 || st.st_size < 0) {
-    ::close(fd);
-    throw Error("MCAP file '" + path + "' cannot be read");
-  }
-  size_ = static_cast<uint64_t>(st.st_size);
-  if (size_ > 0) {
-    void* m = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE, fd, 0);
-    ::close(fd);
-    if (m == MAP_FAILED) throw Error("MCAP file '" + path + "' cannot be mapped: " + std::strerror(errno));
-    map_ = static_cast<const uint8_t*>(m);
-  } else {
-    ::close(fd);
-  }
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw Error("MCAP file '" + path + "' cannot be opened: " + std::strerror(errno));
   try {
-    if (size_ < 8 || std::memcmp(map_, kMagic, 8) != 0) fail("not an MCAP file (no MCAP magic)", 0);
+    struct stat st {};
+    if (::fstat(fd_, &st) != 0 || st.st_size < 0) throw Error("MCAP file '" + path + "' cannot be read");
+    size_ = static_cast<uint64_t>(st.st_size);
+    uint8_t head[8 + kRecordHead] = {};
+    if (size_ < 8) fail("not an MCAP file (no MCAP magic)", 0);
+    readAt(0, head, std::min<uint64_t>(size_, sizeof(head)));
+    if (std::memcmp(head, kMagic, 8) != 0) fail("not an MCAP file (no MCAP magic)", 0);
     // Header record, then (at the end) Footer record + magic: a file without them was cut short.
-    if (size_ < 8 + kRecordHead || map_[8] != kHeader) fail("no Header record", 8);
+    if (size_ < 8 + kRecordHead || head[8] != kHeader) fail("no Header record", 8);
     {
       uint64_t len;
-      std::memcpy(&len, map_ + 9, 8);
+      std::memcpy(&len, head + 9, 8);
       if (len > size_ - 8 - kRecordHead) fail("truncated: Header record runs past the end of the file", 8);
-      Fields f{map_ + 8 + kRecordHead, len};
+      const auto header = readRecord(8, kRecordHead + len);
+      Fields f{header->data() + kRecordHead, len};
       profile_ = f.str();
     }
     constexpr uint64_t kFooterSize = kRecordHead + 20;
+    uint8_t tail[kFooterSize + 8] = {};
     const uint64_t footer_at = size_ >= 16 + kFooterSize ? size_ - 8 - kFooterSize : 0;
-    if (footer_at == 0 || std::memcmp(map_ + size_ - 8, kMagic, 8) != 0 || map_[footer_at] != kFooter)
+    if (footer_at != 0) readAt(footer_at, tail, sizeof(tail));
+    if (footer_at == 0 || std::memcmp(tail + kFooterSize, kMagic, 8) != 0 || tail[0] != kFooter)
       fail("truncated or unfinished recording: no Footer record and closing magic (file of " +
                std::to_string(size_) + " bytes)",
            size_);
-    Fields footer{map_ + footer_at + kRecordHead, 20};
+    Fields footer{tail + kRecordHead, 20};
     const uint64_t summary_start = footer.num<uint64_t>();
     const uint64_t summary_offset_start = footer.num<uint64_t>();
     if (summary_start != 0) {
@@ -108,28 +102,56 @@ McapFile::McapFile(const std::string& path) : path_(path) {
     later_start_.assign(units_.size() + 1, UINT64_MAX);
     for (size_t i = units_.size(); i-- > 0;) later_start_[i] = std::min(later_start_[i + 1], units_[i].start_time);
   } catch (...) {
-    if (map_) ::munmap(const_cast<uint8_t*>(map_), size_);
+    ::close(fd_);
     throw;
   }
 }
 
 McapFile::~McapFile() {
-  if (map_) ::munmap(const_cast<uint8_t*>(map_), size_);
+  if (lz4_) LZ4F_freeDecompressionContext(static_cast<LZ4F_dctx*>(lz4_));
+  ::close(fd_);
+}
+
+void McapFile::readAt(uint64_t offset, void* out, size_t n) const {
+  for (size_t done = 0; done < n;) {
+    const ssize_t got = ::pread(fd_, static_cast<uint8_t*>(out) + done, n - done, static_cast<off_t>(offset + done));
+    if (got <= 0) fail(got == 0 ? "unexpected end of file" : std::string("read error: ") + std::strerror(errno), offset + done);
+    done += static_cast<size_t>(got);
+  }
+}
+
+std::shared_ptr<std::vector<uint8_t>> McapFile::buffer(size_t n) const {
+  for (auto& b : pool_)
+    if (b.use_count() == 1) {
+      if (b->size() < n) b->resize(n);
+      return b;
+    }
+  auto b = std::make_shared<std::vector<uint8_t>>(n);
+  if (pool_.size() < 8) pool_.push_back(b);
+  return b;
+}
+
+std::shared_ptr<std::vector<uint8_t>> McapFile::readRecord(uint64_t offset, uint64_t length) const {
+  auto buf = std::make_shared<std::vector<uint8_t>>(length);
+  readAt(offset, buf->data(), length);
+  return buf;
 }
 
 void McapFile::readSummary(uint64_t begin, uint64_t end) {
   uint64_t chunk_count = 0, message_count = 0;
   bool have_statistics = false;
   std::vector<Unit> chunks;
+  const auto summary = readRecord(begin, end - begin);
+  const uint8_t* base = summary->data() - begin;  // base + file offset = its byte in the buffer
   for (uint64_t at = begin; at < end;) {
     if (end - at < kRecordHead) fail("summary record header runs past the summary", at);
-    const uint8_t op = map_[at];
+    const uint8_t op = base[at];
     uint64_t len;
-    std::memcpy(&len, map_ + at + 1, 8);
+    std::memcpy(&len, base + at + 1, 8);
     if (len > end - at - kRecordHead) fail("summary record runs past the summary", at);
-    Fields f{map_ + at + kRecordHead, len};
+    Fields f{base + at + kRecordHead, len};
     if (op == kSchema || op == kChannel) {
-      parseRecords(map_ + at, kRecordHead + len, at, false, nullptr, nullptr);
+      parseRecords(base + at, kRecordHead + len, at, false, nullptr, nullptr);
     } else if (op == kChunkIndex) {
       Unit u;
       u.chunk = true;
@@ -137,9 +159,10 @@ void McapFile::readSummary(uint64_t begin, uint64_t end) {
       u.end_time = f.num<uint64_t>();
       u.offset = f.num<uint64_t>();
       u.length = f.num<uint64_t>();
-      if (!f.ok || u.offset < 8 || u.offset >= size_ || u.length > size_ - u.offset || u.length < kRecordHead ||
-          map_[u.offset] != kChunk)
-        fail("ChunkIndex points at no Chunk record", at);
+      uint8_t op_at = 0;
+      if (f.ok && u.offset >= 8 && u.offset < size_ && u.length <= size_ - u.offset && u.length >= kRecordHead + 40)
+        readAt(u.offset, &op_at, 1);
+      if (op_at != kChunk) fail("ChunkIndex points at no Chunk record", at);
       chunks.push_back(u);
     } else if (op == kStatistics) {
       message_count = f.num<uint64_t>();
@@ -157,10 +180,13 @@ void McapFile::readSummary(uint64_t begin, uint64_t end) {
     return;
   std::sort(chunks.begin(), chunks.end(), [](const Unit& a, const Unit& b) { return a.offset < b.offset; });
   for (const Unit& u : chunks) {
-    Fields f{map_ + u.offset + kRecordHead, u.length - kRecordHead};
+    uint8_t head[kRecordHead + 64] = {};
+    readAt(u.offset, head, std::min<uint64_t>(sizeof(head), u.length));
+    Fields f{head + kRecordHead, std::min<uint64_t>(sizeof(head), u.length) - kRecordHead};
     for (int i = 0; i < 3; ++i) f.num<uint64_t>();
     f.num<uint32_t>();
     const std::string compression = f.str();
+    if (!f.ok) fail("Chunk record's compression name is cut off", u.offset);
     if (std::find(compressions_.begin(), compressions_.end(), compression.empty() ? "none" : compression) ==
         compressions_.end())
       compressions_.push_back(compression.empty() ? "none" : compression);
@@ -175,14 +201,16 @@ void McapFile::scanDataSection() {
   units_.clear();
   for (uint64_t at = 8; at < size_ - 8;) {
     if (size_ - 8 - at < kRecordHead) fail("truncated record header", at);
-    const uint8_t op = map_[at];
+    uint8_t head[kRecordHead + 16];
+    readAt(at, head, std::min<uint64_t>(sizeof(head), size_ - 8 - at));
+    const uint8_t op = head[0];
     uint64_t len;
-    std::memcpy(&len, map_ + at + 1, 8);
+    std::memcpy(&len, head + 1, 8);
     if (len > size_ - 8 - at - kRecordHead) fail("truncated: record (opcode " + std::to_string(op) + ") runs past the end", at);
     if (op == kDataEnd || op == kFooter) break;
     if (op == kChunk) {
       Unit u{at, kRecordHead + len, 0, 0, true};
-      Fields f{map_ + at + kRecordHead, len};
+      Fields f{head + kRecordHead, std::min<uint64_t>(len, 16)};
       u.start_time = f.num<uint64_t>();
       u.end_time = f.num<uint64_t>();
       if (!f.ok) fail("Chunk record too short", at);
@@ -192,14 +220,15 @@ void McapFile::scanDataSection() {
       parseRecords(records, n, at, true, nullptr, keep);
       units_.push_back(u);
     } else if (op == kMessage) {
-      Fields f{map_ + at + kRecordHead, len};
+      Fields f{head + kRecordHead, std::min<uint64_t>(len, 16)};
       f.num<uint16_t>();
       f.num<uint32_t>();
       const uint64_t log_time = f.num<uint64_t>();
       if (!f.ok) fail("Message record too short", at);
       units_.push_back({at, kRecordHead + len, log_time, log_time, false});
-    } else {
-      parseRecords(map_ + at, kRecordHead + len, at, false, nullptr, nullptr);
+    } else if (op == kSchema || op == kChannel) {
+      const auto rec = readRecord(at, kRecordHead + len);
+      parseRecords(rec->data(), rec->size(), at, false, nullptr, nullptr);
     }
     at += kRecordHead + len;
   }
@@ -207,7 +236,9 @@ void McapFile::scanDataSection() {
 
 std::shared_ptr<const std::vector<uint8_t>> McapFile::chunkRecords(const Unit& u, const uint8_t** begin,
                                                                    size_t* size) const {
-  Fields f{map_ + u.offset + kRecordHead, u.length - kRecordHead};
+  std::shared_ptr<std::vector<uint8_t>> record = buffer(u.length);
+  readAt(u.offset, record->data(), u.length);
+  Fields f{record->data() + kRecordHead, u.length - kRecordHead};
   f.num<uint64_t>();
   f.num<uint64_t>();
   const uint64_t uncompressed_size = f.num<uint64_t>();
@@ -221,39 +252,49 @@ std::shared_ptr<const std::vector<uint8_t>> McapFile::chunkRecords(const Unit& u
     if (records_len != uncompressed_size) fail("uncompressed Chunk's sizes disagree", u.offset);
     *begin = src;
     *size = records_len;
+    out = std::move(record);
   } else {
     if (uncompressed_size > (uint64_t{1} << 34)) fail("Chunk claims " + std::to_string(uncompressed_size) + " bytes", u.offset);
-    out = std::make_shared<std::vector<uint8_t>>(uncompressed_size);
+    out = buffer(uncompressed_size);
     if (compression == "zstd") {
-      const size_t got = ZSTD_decompress(out->data(), out->size(), src, records_len);
+      const size_t got = ZSTD_decompress(out->data(), uncompressed_size, src, records_len);
       if (ZSTD_isError(got) || got != uncompressed_size)
         fail(std::string("zstd Chunk does not decompress: ") +
                  (ZSTD_isError(got) ? ZSTD_getErrorName(got) : "wrong size"),
              u.offset);
     } else if (compression == "lz4") {
-      LZ4F_dctx* ctx = nullptr;
-      if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) fail("lz4 context", u.offset);
+      if (!lz4_) {
+        LZ4F_dctx* created = nullptr;
+        if (LZ4F_isError(LZ4F_createDecompressionContext(&created, LZ4F_VERSION))) fail("lz4 context", u.offset);
+        lz4_ = created;
+      }
+      LZ4F_dctx* ctx = static_cast<LZ4F_dctx*>(lz4_);
+      LZ4F_resetDecompressionContext(ctx);
       size_t dst_at = 0, src_at = 0, hint = 1;
       while (hint != 0 && src_at < records_len) {
-        size_t dst_n = out->size() - dst_at, src_n = records_len - src_at;
-        hint = LZ4F_decompress(ctx, out->data() + dst_at, &dst_n, src + src_at, &src_n, nullptr);
+        size_t dst_n = uncompressed_size - dst_at, src_n = records_len - src_at;
+        // The whole output buffer stays put: lz4 then decodes straight into it, with no internal copies. The
+        // frame's own content checksum is skipped where the chunk's CRC checks the same bytes.
+        LZ4F_decompressOptions_t opts{};
+        opts.stableDst = 1;
+        opts.skipChecksums = crc != 0;
+        hint = LZ4F_decompress(ctx, out->data() + dst_at, &dst_n, src + src_at, &src_n, &opts);
         if (LZ4F_isError(hint)) {
-          LZ4F_freeDecompressionContext(ctx);
           fail(std::string("lz4 Chunk does not decompress: ") + LZ4F_getErrorName(hint), u.offset);
         }
         dst_at += dst_n;
         src_at += src_n;
         if (dst_n == 0 && src_n == 0) break;
       }
-      LZ4F_freeDecompressionContext(ctx);
       if (dst_at != uncompressed_size) fail("lz4 Chunk decompresses to the wrong size", u.offset);
     } else {
       fail("Chunk compression '" + compression + "' is not supported (expected none, lz4 or zstd)", u.offset);
     }
     *begin = out->data();
-    *size = out->size();
+    *size = uncompressed_size;
   }
-  if (crc != 0 && static_cast<uint32_t>(::crc32(0L, *begin, static_cast<uInt>(*size))) != crc)
+  // MCAP's CRC is zlib's CRC-32; ISA-L computes it with carry-less multiplication, ~5x zlib's speed.
+  if (crc != 0 && crc32_gzip_refl(0, *begin, *size) != crc)
     fail("Chunk CRC mismatch (the records are corrupt)", u.offset);
   return out;
 }
@@ -325,7 +366,8 @@ bool McapFile::Cursor::next(McapMessage& out) {
       const auto keep = file.chunkRecords(u, &records, &n);
       file.parseRecords(records, n, u.offset, true, &msgs, keep);
     } else {
-      file.parseRecords(file.map_ + u.offset, u.length, u.offset, false, &msgs, nullptr);
+      const auto record = file.readRecord(u.offset, u.length);
+      file.parseRecords(record->data(), record->size(), u.offset, false, &msgs, record);
     }
     for (McapMessage& m : msgs) pending_.emplace(order_++, std::move(m));
   }

@@ -4,7 +4,8 @@
 // in chunks (uncompressed, lz4 frame or zstd; CRC-checked when the writer stored one). The summary section's
 // schemas, channels, statistics and chunk index are used when present and complete; otherwise the data
 // section is scanned. Messages come out in log-time order (file order for equal times), merged across
-// overlapping chunks, with only the overlapping chunks held in memory. The file is memory-mapped.
+// overlapping chunks, with only the overlapping chunks held in memory. Chunks are read with pread into
+// buffers (not memory-mapped: mapping a file page by page costs more than copying it, most of all in VMs).
 // Private to legslam_io.
 #include <cstdint>
 #include <map>
@@ -23,7 +24,7 @@ struct McapChannel {
   std::string topic, message_encoding;  ///< e.g. "/imu", "cdr"
 };
 
-/// One message; data points into the map or into a decompressed chunk that `keep` holds.
+/// One message; data points into the chunk (or record) buffer that `keep` holds.
 struct McapMessage {
   uint16_t channel_id = 0;
   uint64_t log_time = 0;  ///< ns
@@ -35,7 +36,7 @@ struct McapMessage {
 
 class McapFile {
  public:
-  /// Maps and indexes the file. Throws legslam::Error naming the file (and the byte offset) when it is
+  /// Opens and indexes the file. Throws legslam::Error naming the file (and the byte offset) when it is
   /// missing, not MCAP, truncated, or its records are inconsistent.
   explicit McapFile(const std::string& path);
   ~McapFile();
@@ -84,16 +85,23 @@ class McapFile {
   };
   void readSummary(uint64_t summary_start, uint64_t summary_end);
   void scanDataSection();
-  // The records of a chunk (decompressed and CRC-checked), or a view of the map for an uncompressed one.
+  // The records of a chunk (read, decompressed and CRC-checked), in the returned buffer at [*begin, +*size).
   std::shared_ptr<const std::vector<uint8_t>> chunkRecords(const Unit& u, const uint8_t** begin,
                                                            size_t* size) const;
+  // n bytes at offset (n must lie within the file).
+  void readAt(uint64_t offset, void* out, size_t n) const;
+  std::shared_ptr<std::vector<uint8_t>> readRecord(uint64_t offset, uint64_t length) const;
+  // A buffer of at least n bytes, reused once no message holds it (fresh megabytes cost page faults).
+  std::shared_ptr<std::vector<uint8_t>> buffer(size_t n) const;
   // Schema / Channel records (top level or inside a chunk); Message records are pushed when `out` is set.
   void parseRecords(const uint8_t* p, size_t n, uint64_t base, bool in_chunk,
                     std::vector<McapMessage>* out, const std::shared_ptr<const std::vector<uint8_t>>& keep);
   [[noreturn]] void fail(const std::string& what, uint64_t offset) const;
 
   std::string path_, profile_;
-  const uint8_t* map_ = nullptr;
+  int fd_ = -1;
+  mutable void* lz4_ = nullptr;
+  mutable std::vector<std::shared_ptr<std::vector<uint8_t>>> pool_;  // one LZ4F decompression context for all chunks (its buffers are megabytes)
   uint64_t size_ = 0;
   std::map<uint16_t, McapSchema> schemas_;
   std::map<uint16_t, McapChannel> channels_;

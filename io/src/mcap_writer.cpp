@@ -1,7 +1,7 @@
 #include "mcap_writer.hpp"
 
+#include <isa-l/crc.h>
 #include <lz4frame.h>
-#include <zlib.h>
 #include <zstd.h>
 
 #include <algorithm>
@@ -124,8 +124,7 @@ void McapWriter::flushChunk() {
   num<uint64_t>(c, chunk_start_);
   num<uint64_t>(c, chunk_end_);
   num<uint64_t>(c, chunk_.size());
-  num<uint32_t>(c, static_cast<uint32_t>(
-                       ::crc32(0L, reinterpret_cast<const Bytef*>(chunk_.data()), static_cast<uInt>(chunk_.size()))));
+  num<uint32_t>(c, crc32_gzip_refl(0, reinterpret_cast<const unsigned char*>(chunk_.data()), chunk_.size()));
   str(c, compression_);
   num<uint64_t>(c, records.size());
   c += records;
