@@ -17,6 +17,13 @@ struct InfoOptions {
 };
 int runInfo(const InfoOptions& options);
 
+/// `legslam convert`: a ROS 1 bag into an MCAP file (ROS 2).
+struct ConvertOptions {
+  std::string bag, out;
+  bool compress = false;  ///< zstd chunks
+};
+int runConvert(const ConvertOptions& options);
+
 /// `legslam eval`: metrics of an estimated trajectory against ground truth (or alone).
 struct EvalOptionsCli {
   std::string estimate;      ///< TUM or KITTI file

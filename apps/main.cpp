@@ -46,6 +46,18 @@ int main(int argc, char** argv) {
     cmd->add_flag("--json", opts->json, "print one JSON object instead of text");
     cmd->callback([opts, &exit_code] { exit_code = runInfo(*opts); });
   }
+  {  // convert
+    auto opts = std::make_shared<ConvertOptions>();
+    CLI::App* cmd = app.add_subcommand(
+        "convert",
+        "Convert a ROS 1 bag into an MCAP file as ROS 2's rosbag2 writes it (CDR messages, ros2msg schemas), for "
+        "ROS 2 tools and Foxglove: PointCloud2, Imu, JointState, NavSatFix, Odometry, PoseStamped, "
+        "PoseWithCovarianceStamped and TFMessage topics; other topics are skipped and listed.");
+    cmd->add_option("bag", opts->bag, "ROS 1 bag")->required()->check(CLI::ExistingFile);
+    cmd->add_option("out", opts->out, "output .mcap file")->required();
+    cmd->add_flag("--zstd", opts->compress, "zstd-compress the chunks");
+    cmd->callback([opts, &exit_code] { exit_code = runConvert(*opts); });
+  }
   {
     auto opts = std::make_shared<RunOptions>();
     CLI::App* cmd = app.add_subcommand("run", "Run SLAM over a ROS1 bag and write trajectory, keyframes, map and summary");

@@ -224,4 +224,25 @@ Ros2Encoded encodeCdr(const geometry_msgs::PoseStamped& msg) {
   return {"geometry_msgs/msg/PoseStamped", std::move(w.data())};
 }
 
+Ros2Encoded encodeCdr(const geometry_msgs::PoseWithCovarianceStamped& msg) {
+  CdrWriter w;
+  write(w, msg.header);
+  write(w, msg.pose.pose);
+  w.f64Array<36>(msg.pose.covariance);
+  return {"geometry_msgs/msg/PoseWithCovarianceStamped", std::move(w.data())};
+}
+
+Ros2Encoded encodeCdr(const tf2_msgs::TFMessage& msg) {
+  CdrWriter w;
+  w.u32(static_cast<uint32_t>(msg.transforms.size()));
+  for (const geometry_msgs::TransformStamped& t : msg.transforms) {
+    write(w, t.header);
+    w.string(t.child_frame_id);
+    writeXyz(w, t.transform.translation);
+    writeXyz(w, t.transform.rotation);
+    w.f64(t.transform.rotation.w);
+  }
+  return {"tf2_msgs/msg/TFMessage", std::move(w.data())};
+}
+
 }  // namespace legslam::io::detail

@@ -45,5 +45,7 @@ Ros2Encoded encodeCdr(const sensor_msgs::JointState& msg);
 Ros2Encoded encodeCdr(const sensor_msgs::NavSatFix& msg);
 Ros2Encoded encodeCdr(const nav_msgs::Odometry& msg);
 Ros2Encoded encodeCdr(const geometry_msgs::PoseStamped& msg);
+Ros2Encoded encodeCdr(const geometry_msgs::PoseWithCovarianceStamped& msg);
+Ros2Encoded encodeCdr(const tf2_msgs::TFMessage& msg);
 
 }  // namespace legslam::io::detail

@@ -35,8 +35,8 @@ async function readRos1(file) {
   const byTopic = new Map();
   for await (const ev of bag.messageIterator()) {
     const t = BigInt(ev.timestamp.sec) * 1000000000n + BigInt(ev.timestamp.nsec);
-    if (!byTopic.has(ev.topic)) byTopic.set(ev.topic, Object.assign([], { type: bag.connections.get(ev.connectionId).type }));
-    byTopic.get(ev.topic).push({ t, msg: ev.message });
+    if (!byTopic.has(slash(ev.topic))) byTopic.set(slash(ev.topic), Object.assign([], { type: bag.connections.get(ev.connectionId).type }));
+    byTopic.get(slash(ev.topic)).push({ t, msg: ev.message });
   }
   await fileReader.close();
   return byTopic;

@@ -348,3 +348,28 @@ TEST_F(Rosbag2Reader, SimulatedMcapPassesAnIndependentReader) {
     EXPECT_EQ(summarizeBag(mcap.string()).compression, compress[0] ? "zstd" : "none");
   }
 }
+
+// `legslam convert` on real public bags (evo's examples: PoseStamped topics; /tf and /tf_static): the
+// independent reader accepts every message field by field, and legslam reads the same poses back.
+TEST_F(Rosbag2Reader, ConvertedRealBagsPassAnIndependentReader) {
+  for (const char* name : {"tf_example", "ROS_example"}) {
+    const std::string bag = kData + "/rosbag/" + name + ".bag";
+    const fs::path mcap = dir_ / (std::string(name) + "_converted.mcap");
+    ASSERT_EQ(sh(std::string(LEGSLAM_BINARY) + " convert " + bag + " " + mcap.string() + " --zstd > /dev/null"), 0);
+    const std::string log = (dir_ / "check.log").string();
+    EXPECT_EQ(sh("node " + kSource + "/scripts/ros2-fixtures/check.mjs " + bag + " " + mcap.string() + " > " + log +
+                 " 2>&1"),
+              0)
+        << readFile(log);
+  }
+  const Trajectory a = readPoseTopic(kData + "/rosbag/ROS_example.bag", "S-PTAM");
+  const Trajectory b = readPoseTopic((dir_ / "ROS_example_converted.mcap").string(), "S-PTAM");
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a[i].pose.t, b[i].pose.t) << i;
+  // An output that cannot be written: one line, exit 1, nothing left behind.
+  const fs::path bad = dir_ / "no_such_dir" / "x.mcap";
+  EXPECT_NE(sh(std::string(LEGSLAM_BINARY) + " convert " + kData + "/rosbag/tf_example.bag " + bad.string() +
+               " 2> /dev/null"),
+            0);
+  EXPECT_FALSE(fs::exists(bad));
+}
