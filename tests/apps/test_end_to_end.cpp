@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -287,6 +288,29 @@ TEST_F(EndToEnd, TwoThreadsSameAnswer) {
     EXPECT_EQ(a[i].pose.t, b[i].pose.t) << i;
     EXPECT_EQ(a[i].pose.q.coeffs(), b[i].pose.q.coeffs()) << i;
   }
+}
+
+TEST_F(EndToEnd, Ros2RecordingSameAnswer) {
+  // The same simulated run recorded as ROS 2 MCAP (`sim --format mcap`, zstd chunks): the same trajectory bytes.
+  run("parallel");
+  const fs::path mcap_dir = dir_ / "sim_mcap";
+  const std::string bin = LEGSLAM_BINARY;
+  ASSERT_EQ(sh(bin + " sim --world factory --seed 7 --length-m 50 --format mcap --lz4 --out " + mcap_dir.string() +
+               " > /dev/null"),
+            0);
+  const fs::path out = dir_ / "run_parallel_mcap";
+  const std::string cmd = bin + " run " + (mcap_dir / "data.mcap").string() + " --config " +
+                          (mcap_dir / "config.yaml").string() + " --out " + out.string() + " --mode parallel --gt " +
+                          (mcap_dir / "ground_truth.tum").string() + " --quiet";
+  ASSERT_EQ(sh(cmd), 0) << cmd;
+  auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  const std::string a = bytes(dir_ / "run_parallel" / "trajectory.tum"), b = bytes(out / "trajectory.tum");
+  EXPECT_GT(a.size(), 1000u);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(bytes(dir_ / "sim" / "ground_truth.tum"), bytes(mcap_dir / "ground_truth.tum"));
 }
 
 double metric(const nlohmann::json& s, const char* key) { return s["metrics"][key].get<double>(); }
