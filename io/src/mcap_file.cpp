@@ -151,7 +151,7 @@ void McapFile::readSummary(uint64_t begin, uint64_t end) {
     if (len > end - at - kRecordHead) fail("summary record runs past the summary", at);
     Fields f{base + at + kRecordHead, len};
     if (op == kSchema || op == kChannel) {
-      parseRecords(base + at, kRecordHead + len, at, false, nullptr, nullptr);
+      parseDefinitions(base + at, kRecordHead + len, at, false);
     } else if (op == kChunkIndex) {
       Unit u;
       u.chunk = true;
@@ -217,7 +217,7 @@ void McapFile::scanDataSection() {
       const uint8_t* records;
       size_t n;
       const auto keep = chunkRecords(u, &records, &n);  // decompressed once here: it may hold schemas, channels
-      parseRecords(records, n, at, true, nullptr, keep);
+      parseDefinitions(records, n, at, true);
       units_.push_back(u);
     } else if (op == kMessage) {
       Fields f{head + kRecordHead, std::min<uint64_t>(len, 16)};
@@ -228,7 +228,7 @@ void McapFile::scanDataSection() {
       units_.push_back({at, kRecordHead + len, log_time, log_time, false});
     } else if (op == kSchema || op == kChannel) {
       const auto rec = readRecord(at, kRecordHead + len);
-      parseRecords(rec->data(), rec->size(), at, false, nullptr, nullptr);
+      parseDefinitions(rec->data(), rec->size(), at, false);
     }
     at += kRecordHead + len;
   }
@@ -299,9 +299,8 @@ std::shared_ptr<const std::vector<uint8_t>> McapFile::chunkRecords(const Unit& u
   return out;
 }
 
-void McapFile::parseRecords(const uint8_t* p, size_t n, uint64_t base, bool in_chunk,
-                            std::vector<McapMessage>* out,
-                            const std::shared_ptr<const std::vector<uint8_t>>& keep) {
+template <class OnRecord>
+void McapFile::forEachRecord(const uint8_t* p, size_t n, uint64_t base, bool in_chunk, OnRecord on_record) const {
   for (size_t at = 0; at < n;) {
     const uint64_t where = in_chunk ? base : base + at;
     if (n - at < kRecordHead) fail("record header runs past its " + std::string(in_chunk ? "chunk" : "section"), where);
@@ -310,7 +309,14 @@ void McapFile::parseRecords(const uint8_t* p, size_t n, uint64_t base, bool in_c
     std::memcpy(&len, p + at + 1, 8);
     if (len > n - at - kRecordHead) fail("record runs past its " + std::string(in_chunk ? "chunk" : "section"), where);
     Fields f{p + at + kRecordHead, len};
-    if (op == kSchema && !out) {
+    on_record(op, f, where);
+    at += kRecordHead + len;
+  }
+}
+
+void McapFile::parseDefinitions(const uint8_t* p, size_t n, uint64_t base, bool in_chunk) {
+  forEachRecord(p, n, base, in_chunk, [&](uint8_t op, Fields& f, uint64_t where) {
+    if (op == kSchema) {
       const uint16_t id = f.num<uint16_t>();
       McapSchema s;
       s.name = f.str();
@@ -318,7 +324,7 @@ void McapFile::parseRecords(const uint8_t* p, size_t n, uint64_t base, bool in_c
       s.data = f.str();
       if (!f.ok) fail("Schema record too short", where);
       schemas_[id] = std::move(s);
-    } else if (op == kChannel && !out) {
+    } else if (op == kChannel) {
       const uint16_t id = f.num<uint16_t>();
       McapChannel c;
       c.schema_id = f.num<uint16_t>();
@@ -327,23 +333,28 @@ void McapFile::parseRecords(const uint8_t* p, size_t n, uint64_t base, bool in_c
       f.skipMap();
       if (!f.ok) fail("Channel record too short", where);
       channels_[id] = std::move(c);
-    } else if (op == kMessage && out) {
-      McapMessage m;
-      m.channel_id = f.num<uint16_t>();
-      f.num<uint32_t>();  // sequence
-      m.log_time = f.num<uint64_t>();
-      f.num<uint64_t>();  // publish time
-      if (!f.ok) fail("Message record too short", where);
-      if (!channels_.count(m.channel_id))
-        fail("Message on channel " + std::to_string(m.channel_id) + ", which no Channel record defines", where);
-      m.data = f.p + f.at;
-      m.size = f.n - f.at;
-      m.file_offset = where;
-      m.keep = keep;
-      out->push_back(std::move(m));
     }
-    at += kRecordHead + len;
-  }
+  });
+}
+
+void McapFile::parseMessages(const uint8_t* p, size_t n, uint64_t base, bool in_chunk, std::vector<McapMessage>* out,
+                             const std::shared_ptr<const std::vector<uint8_t>>& keep) const {
+  forEachRecord(p, n, base, in_chunk, [&](uint8_t op, Fields& f, uint64_t where) {
+    if (op != kMessage) return;
+    McapMessage m;
+    m.channel_id = f.num<uint16_t>();
+    f.num<uint32_t>();  // sequence
+    m.log_time = f.num<uint64_t>();
+    f.num<uint64_t>();  // publish time
+    if (!f.ok) fail("Message record too short", where);
+    if (!channels_.count(m.channel_id))
+      fail("Message on channel " + std::to_string(m.channel_id) + ", which no Channel record defines", where);
+    m.data = f.p + f.at;
+    m.size = f.n - f.at;
+    m.file_offset = where;
+    m.keep = keep;
+    out->push_back(std::move(m));
+  });
 }
 
 std::pair<uint64_t, uint64_t> McapFile::timeSpan() const {
@@ -354,7 +365,7 @@ std::pair<uint64_t, uint64_t> McapFile::timeSpan() const {
 }
 
 bool McapFile::Cursor::next(McapMessage& out) {
-  McapFile& file = const_cast<McapFile&>(file_);  // parseRecords(out != nullptr) only reads the file's maps
+  const McapFile& file = file_;
   while (next_unit_ < file.units_.size() &&
          (pending_.empty() || pending_.top().second.log_time > file.later_start_[next_unit_])) {
     const Unit& u = file.units_[next_unit_++];
@@ -364,10 +375,10 @@ bool McapFile::Cursor::next(McapMessage& out) {
       const uint8_t* records;
       size_t n;
       const auto keep = file.chunkRecords(u, &records, &n);
-      file.parseRecords(records, n, u.offset, true, &msgs, keep);
+      file.parseMessages(records, n, u.offset, true, &msgs, keep);
     } else {
       const auto record = file.readRecord(u.offset, u.length);
-      file.parseRecords(record->data(), record->size(), u.offset, false, &msgs, record);
+      file.parseMessages(record->data(), record->size(), u.offset, false, &msgs, record);
     }
     for (McapMessage& m : msgs) pending_.emplace(order_++, std::move(m));
   }

@@ -93,9 +93,15 @@ class McapFile {
   std::shared_ptr<std::vector<uint8_t>> readRecord(uint64_t offset, uint64_t length) const;
   // A buffer of at least n bytes, reused once no message holds it (fresh megabytes cost page faults).
   std::shared_ptr<std::vector<uint8_t>> buffer(size_t n) const;
-  // Schema / Channel records (top level or inside a chunk); Message records are pushed when `out` is set.
-  void parseRecords(const uint8_t* p, size_t n, uint64_t base, bool in_chunk,
-                    std::vector<McapMessage>* out, const std::shared_ptr<const std::vector<uint8_t>>& keep);
+  // Calls on_record(opcode, fields, offset) for each record of [p, p + n), bounds-checked; `base` is the file
+  // offset of p (of the chunk, for in_chunk records).
+  template <class OnRecord>
+  void forEachRecord(const uint8_t* p, size_t n, uint64_t base, bool in_chunk, OnRecord on_record) const;
+  // Schema and Channel records (top level or inside a chunk) into schemas_ / channels_.
+  void parseDefinitions(const uint8_t* p, size_t n, uint64_t base, bool in_chunk);
+  // Message records appended to *out, each holding `keep` (the buffer p lies in).
+  void parseMessages(const uint8_t* p, size_t n, uint64_t base, bool in_chunk, std::vector<McapMessage>* out,
+                     const std::shared_ptr<const std::vector<uint8_t>>& keep) const;
   [[noreturn]] void fail(const std::string& what, uint64_t offset) const;
 
   std::string path_, profile_;

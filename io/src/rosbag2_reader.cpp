@@ -68,7 +68,7 @@ struct Ros2MessageRef {
 }  // namespace
 
 BagReadStats readRosbag2(const std::string& path, const BagTopics& topics, const MeasurementSink& sink) {
-  const OpenedRecording opened(path);
+  OpenedRecording opened(path);
   BagReadStats stats;
   stats.warnings = opened.rec.warnings();
   const std::map<std::string, std::vector<Role>> roles_of_topic = configureRoles(opened.table, topics, stats);
@@ -82,7 +82,7 @@ BagReadStats readRosbag2(const std::string& path, const BagTopics& topics, const
   const auto [t0, t1] = opened.rec.timeSpan();
   const double span = std::max(seconds(t1) - seconds(t0), 1e-9);
   bool in_callback = false;
-  Rosbag2Recording::Cursor cursor(const_cast<Rosbag2Recording&>(opened.rec), wanted);
+  Rosbag2Recording::Cursor cursor(opened.rec, wanted);
   Ros2Message m;
   size_t n = 0;
   try {
@@ -111,7 +111,7 @@ BagReadStats readRosbag2(const std::string& path, const BagTopics& topics, const
 }
 
 Trajectory readRosbag2PoseTopic(const std::string& path, const std::string& topic) {
-  const OpenedRecording opened(path);
+  OpenedRecording opened(path);
   const std::string resolved = opened.table.resolve(topic, "pose");
   const std::string& type = opened.table.topic_types.at(resolved);
   if (!isPoseType(type))
@@ -121,7 +121,7 @@ Trajectory readRosbag2PoseTopic(const std::string& path, const std::string& topi
   BagReadStats stats;
   ReadContext ctx{stats, opened.table.prefix()};
   Trajectory traj;
-  Rosbag2Recording::Cursor cursor(const_cast<Rosbag2Recording&>(opened.rec), {resolved});
+  Rosbag2Recording::Cursor cursor(opened.rec, {resolved});
   Ros2Message m;
   while (cursor.next(m)) {
     StampedPose p;
@@ -133,7 +133,7 @@ Trajectory readRosbag2PoseTopic(const std::string& path, const std::string& topi
 }
 
 BagSummary summarizeRosbag2(const std::string& path) {
-  const OpenedRecording opened(path);
+  OpenedRecording opened(path);
   BagSummary s;
   s.path = path;
   s.format = "rosbag2 " + opened.rec.storage() + " (" + std::to_string(opened.rec.files()) + " file" +
@@ -149,7 +149,7 @@ BagSummary summarizeRosbag2(const std::string& path) {
     ts.name = t.name;
     ts.type = opened.table.topic_types.at(t.name);
   }
-  Rosbag2Recording::Cursor cursor(const_cast<Rosbag2Recording&>(opened.rec), {});
+  Rosbag2Recording::Cursor cursor(opened.rec, {});
   Ros2Message m;
   while (cursor.next(m)) {
     TopicSummary& ts = topics.at(m.topic->name);

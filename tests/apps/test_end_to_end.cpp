@@ -18,6 +18,14 @@ namespace {
 
 int sh(const std::string& cmd) { return std::system(cmd.c_str()); }
 
+// LEGSLAM_E2E_FORMAT=mcap runs every scenario on ROS 2 recordings (`sim --format mcap`) instead of ROS 1 bags.
+bool mcapScenarios() {
+  const char* f = std::getenv("LEGSLAM_E2E_FORMAT");
+  return f && std::string(f) == "mcap";
+}
+std::string simFormat() { return mcapScenarios() ? " --format mcap" : ""; }
+std::string recording() { return mcapScenarios() ? "data.mcap" : "data.bag"; }
+
 nlohmann::json readJson(const fs::path& p) {
   std::ifstream in(p);
   nlohmann::json j;
@@ -32,7 +40,9 @@ class EndToEnd : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     const std::string bin = LEGSLAM_BINARY;
-    ASSERT_EQ(sh(bin + " sim --world factory --seed 7 --length-m 50 --out " + (dir_ / "sim").string() + " > /dev/null"), 0);
+    ASSERT_EQ(sh(bin + " sim --world factory --seed 7 --length-m 50" + simFormat() + " --out " + (dir_ / "sim").string() +
+                     " > /dev/null"),
+              0);
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
@@ -42,7 +52,7 @@ class EndToEnd : public ::testing::Test {
         dir_ / (extra_args.empty() ? "run_" + mode
                                    : "run_" + mode + "_" + std::to_string(std::hash<std::string>{}(extra_args)));
     if (!fresh && fs::exists(out / "summary.json")) return readJson(out / "summary.json");
-    const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() +
+    const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / recording()).string() +
                             " --config " + (dir_ / "sim" / "config.yaml").string() + " --out " + out.string() +
                             " --mode " + mode + " --gt " + (dir_ / "sim" / "ground_truth.tum").string() +
                             " --quiet " + extra_args;
@@ -104,7 +114,7 @@ TEST_F(EndToEnd, MapSavingKeepsTheUsersFilesAndWritesKeyframeClouds) {
   { std::ofstream(out / "notes.txt") << "mine"; }
   { std::ofstream(out / "keyframe_clouds" / "README") << "mine too"; }
   const std::string sim = (dir_ / "sim").string();
-  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + sim + "/data.bag --config " + sim +
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + sim + "/" + recording() + " --config " + sim +
                           "/config.yaml --mode off --quiet --keyframe-clouds --map-leaf 0.5 --out " + out.string();
   ASSERT_EQ(sh(cmd), 0) << cmd;
   EXPECT_TRUE(fs::exists(out / "notes.txt"));
@@ -157,7 +167,7 @@ TEST_F(EndToEnd, MissingLegOdometryDegradesToTheBaseline) {
     std::ofstream(patched) << text;
   }
   const fs::path out = dir_ / "run_missing";
-  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() + " --config " +
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / recording()).string() + " --config " +
                           patched.string() + " --out " + out.string() + " --mode parallel --no-map --quiet";
   ASSERT_EQ(sh(cmd), 0);
   const auto s = readJson(out / "summary.json");
@@ -212,7 +222,7 @@ TEST_F(EndToEnd, BadGroundTruthFileFailsBeforeTheRun) {
   std::ofstream(gt) << "0.0 1 2 3\n";
   const fs::path out = dir_ / "run_bad_gt";
   const fs::path err = dir_ / "bad_gt.err";
-  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / "data.bag").string() + " --config " +
+  const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + (dir_ / "sim" / recording()).string() + " --config " +
                           (dir_ / "sim" / "config.yaml").string() + " --out " + out.string() + " --gt " + gt.string() +
                           " --quiet 2> " + err.string();
   EXPECT_NE(sh(cmd), 0);
@@ -323,7 +333,7 @@ class SimulatedSequence {
       : dir_(fs::temp_directory_path() / ("legslam_e2e_" + name + "_" + std::to_string(::getpid()))),
         sim_((dir_ / "sim").string()) {
     fs::remove_all(dir_);
-    ok_ = sh(std::string(LEGSLAM_BINARY) + " sim " + sim_args + " --quiet --out " + sim_) == 0;
+    ok_ = sh(std::string(LEGSLAM_BINARY) + " sim " + sim_args + simFormat() + " --quiet --out " + sim_) == 0;
   }
   ~SimulatedSequence() { fs::remove_all(dir_); }
   bool ok() const { return ok_; }
@@ -331,7 +341,7 @@ class SimulatedSequence {
   /// `legslam run` on the bag with its ground truth; returns summary.json.
   nlohmann::json run(const std::string& name, const std::string& args) const {
     const std::string out = (dir_ / name).string();
-    const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + sim_ + "/data.bag --config " + sim_ +
+    const std::string cmd = std::string(LEGSLAM_BINARY) + " run " + sim_ + "/" + recording() + " --config " + sim_ +
                             "/config.yaml --gt " + sim_ + "/ground_truth.tum --quiet --no-map --out " + out + " " +
                             args;
     EXPECT_EQ(sh(cmd), 0) << cmd;
