@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <map>
+#include <memory>
 
 #include "bag_file_check.hpp"
 #include "legslam/core/error.hpp"
@@ -39,8 +40,12 @@ bool encode(const rosbag::MessageInstance& m, detail::Ros2Encoded* out) {
 
 ConvertStats convertBagToMcap(const std::string& bag_path, const std::string& mcap_path, bool compress) {
   detail::checkBagFile(bag_path);
+  std::error_code ec;
+  if (std::filesystem::equivalent(bag_path, mcap_path, ec))
+    throw Error("convert: the output '" + mcap_path + "' is the input bag itself");
   ConvertStats stats;
   std::map<std::string, size_t> skipped;  // "topic (type)" -> count
+  std::unique_ptr<detail::McapWriter> out;
   try {
     rosbag::Bag bag;
     try {
@@ -48,7 +53,7 @@ ConvertStats convertBagToMcap(const std::string& bag_path, const std::string& mc
     } catch (const std::exception& e) {
       throw Error("bag file '" + bag_path + "' cannot be read: " + e.what());
     }
-    detail::McapWriter out(mcap_path, compress ? "zstd" : "");
+    out = std::make_unique<detail::McapWriter>(mcap_path, compress ? "zstd" : "");
     rosbag::View view(bag);
     for (const rosbag::MessageInstance& m : view) {
       detail::Ros2Encoded e;
@@ -63,13 +68,15 @@ ConvertStats convertBagToMcap(const std::string& bag_path, const std::string& mc
         continue;
       }
       const ros::Time t = m.getTime();
-      out.write(m.getTopic(), e.type, uint64_t{t.sec} * 1000000000ull + t.nsec, e.cdr);
+      out->write(m.getTopic(), e.type, uint64_t{t.sec} * 1000000000ull + t.nsec, e.cdr);
       ++stats.messages;
     }
-    out.close();
+    out->close();
   } catch (...) {
-    std::error_code ec;
-    std::filesystem::remove(mcap_path, ec);  // no half-written recording left behind
+    if (out) {  // a half-written recording is removed; a file the writer never opened is not touched
+      out.reset();
+      std::filesystem::remove(mcap_path, ec);
+    }
     throw;
   }
   for (const auto& [what, n] : skipped) stats.skipped.push_back(what + ": " + std::to_string(n) + " messages");

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <new>
 
 #include "legslam/core/error.hpp"
 
@@ -96,15 +97,54 @@ McapFile::McapFile(const std::string& path) : path_(path) {
     const uint64_t summary_offset_start = footer.num<uint64_t>();
     if (summary_start != 0) {
       if (summary_start < 8 || summary_start > footer_at) fail("Footer's summary_start is out of range", footer_at);
-      readSummary(summary_start, summary_offset_start != 0 ? std::min(summary_offset_start, footer_at) : footer_at);
+      if (summary_offset_start != 0 && (summary_offset_start < summary_start || summary_offset_start > footer_at))
+        fail("Footer's summary_offset_start is out of range", footer_at);
+      readSummary(summary_start, summary_offset_start != 0 ? summary_offset_start : footer_at);
     }
     if (!used_summary_) scanDataSection();
+    resolveEmptyChunkTimes();
     later_start_.assign(units_.size() + 1, UINT64_MAX);
     for (size_t i = units_.size(); i-- > 0;) later_start_[i] = std::min(later_start_[i + 1], units_[i].start_time);
   } catch (...) {
+    if (lz4_) LZ4F_freeDecompressionContext(static_cast<LZ4F_dctx*>(lz4_));
     ::close(fd_);
     throw;
   }
+}
+
+void McapFile::resolveEmptyChunkTimes() {
+  // The specification gives a chunk without messages the times 0 and 0; taken at its word such a chunk would
+  // make every chunk before it load at once. Its real times come from its records; an empty one is dropped.
+  std::vector<Unit> kept;
+  for (Unit u : units_) {
+    if (u.chunk && u.start_time == 0 && u.end_time == 0) {
+      const uint8_t* records;
+      size_t n;
+      std::vector<McapMessage> msgs;
+      const auto keep = chunkRecords(u, &records, &n);
+      parseMessages(records, n, u.offset, true, &msgs, keep);
+      if (msgs.empty()) continue;
+      u.start_time = UINT64_MAX;
+      for (const McapMessage& m : msgs) {
+        u.start_time = std::min(u.start_time, m.log_time);
+        u.end_time = std::max(u.end_time, m.log_time);
+      }
+    }
+    kept.push_back(u);
+  }
+  units_ = std::move(kept);
+}
+
+std::string McapFile::chunkCompression(uint64_t offset, uint64_t length) const {
+  uint8_t head[kRecordHead + 64] = {};
+  const uint64_t n = std::min<uint64_t>(sizeof(head), length);
+  readAt(offset, head, n);
+  Fields f{head + kRecordHead, n - kRecordHead};
+  for (int i = 0; i < 3; ++i) f.num<uint64_t>();
+  f.num<uint32_t>();
+  const std::string compression = f.str();
+  if (!f.ok) fail("Chunk record's compression name is cut off", offset);
+  return compression.empty() ? "none" : compression;
 }
 
 McapFile::~McapFile() {
@@ -132,7 +172,12 @@ std::shared_ptr<std::vector<uint8_t>> McapFile::buffer(size_t n) const {
 }
 
 std::shared_ptr<std::vector<uint8_t>> McapFile::readRecord(uint64_t offset, uint64_t length) const {
-  auto buf = std::make_shared<std::vector<uint8_t>>(length);
+  std::shared_ptr<std::vector<uint8_t>> buf;
+  try {
+    buf = std::make_shared<std::vector<uint8_t>>(length);
+  } catch (const std::bad_alloc&) {
+    fail("cannot allocate the " + std::to_string(length) + "-byte record", offset);
+  }
   readAt(offset, buf->data(), length);
   return buf;
 }
@@ -179,18 +224,7 @@ void McapFile::readSummary(uint64_t begin, uint64_t end) {
   if (!have_statistics || channels_.empty() || chunks.size() != chunk_count || (chunk_count == 0 && message_count > 0))
     return;
   std::sort(chunks.begin(), chunks.end(), [](const Unit& a, const Unit& b) { return a.offset < b.offset; });
-  for (const Unit& u : chunks) {
-    uint8_t head[kRecordHead + 64] = {};
-    readAt(u.offset, head, std::min<uint64_t>(sizeof(head), u.length));
-    Fields f{head + kRecordHead, std::min<uint64_t>(sizeof(head), u.length) - kRecordHead};
-    for (int i = 0; i < 3; ++i) f.num<uint64_t>();
-    f.num<uint32_t>();
-    const std::string compression = f.str();
-    if (!f.ok) fail("Chunk record's compression name is cut off", u.offset);
-    if (std::find(compressions_.begin(), compressions_.end(), compression.empty() ? "none" : compression) ==
-        compressions_.end())
-      compressions_.push_back(compression.empty() ? "none" : compression);
-  }
+  for (const Unit& u : chunks) noteCompression(chunkCompression(u.offset, u.length));
   units_ = std::move(chunks);
   used_summary_ = true;
 }
@@ -216,6 +250,7 @@ void McapFile::scanDataSection() {
       if (!f.ok) fail("Chunk record too short", at);
       const uint8_t* records;
       size_t n;
+      noteCompression(chunkCompression(u.offset, u.length));
       const auto keep = chunkRecords(u, &records, &n);  // decompressed once here: it may hold schemas, channels
       parseDefinitions(records, n, at, true);
       units_.push_back(u);
@@ -236,7 +271,12 @@ void McapFile::scanDataSection() {
 
 std::shared_ptr<const std::vector<uint8_t>> McapFile::chunkRecords(const Unit& u, const uint8_t** begin,
                                                                    size_t* size) const {
-  std::shared_ptr<std::vector<uint8_t>> record = buffer(u.length);
+  std::shared_ptr<std::vector<uint8_t>> record;
+  try {
+    record = buffer(u.length);
+  } catch (const std::bad_alloc&) {
+    fail("cannot allocate the " + std::to_string(u.length) + "-byte Chunk", u.offset);
+  }
   readAt(u.offset, record->data(), u.length);
   Fields f{record->data() + kRecordHead, u.length - kRecordHead};
   f.num<uint64_t>();
@@ -254,8 +294,27 @@ std::shared_ptr<const std::vector<uint8_t>> McapFile::chunkRecords(const Unit& u
     *size = records_len;
     out = std::move(record);
   } else {
-    if (uncompressed_size > (uint64_t{1} << 34)) fail("Chunk claims " + std::to_string(uncompressed_size) + " bytes", u.offset);
-    out = buffer(uncompressed_size);
+    if (compression != "zstd" && compression != "lz4")
+      fail("Chunk compression '" + compression + "' is not supported (expected none, lz4 or zstd)", u.offset);
+    // A claimed size beyond what the compressed bytes can expand to is corruption, not a reason to allocate:
+    // a zstd frame that states its size must state this one; otherwise a zstd block of 128 KiB takes at least
+    // 4 bytes, an lz4 byte expands to at most 255.
+    uint64_t bound = 255 * records_len + 64;
+    if (compression == "zstd") {
+      const unsigned long long stated = ZSTD_getFrameContentSize(src, records_len);
+      bound = stated == ZSTD_CONTENTSIZE_UNKNOWN ? records_len * 32768 + 131072
+              : stated == ZSTD_CONTENTSIZE_ERROR ? 0
+                                                 : stated;
+    }
+    if (uncompressed_size > bound || uncompressed_size > (uint64_t{1} << 34))
+      fail("Chunk claims " + std::to_string(uncompressed_size) + " uncompressed bytes from " +
+               std::to_string(records_len) + " " + compression + " bytes",
+           u.offset);
+    try {
+      out = buffer(uncompressed_size);
+    } catch (const std::bad_alloc&) {
+      fail("cannot allocate the Chunk's " + std::to_string(uncompressed_size) + " uncompressed bytes", u.offset);
+    }
     if (compression == "zstd") {
       const size_t got = ZSTD_decompress(out->data(), uncompressed_size, src, records_len);
       if (ZSTD_isError(got) || got != uncompressed_size)
@@ -380,7 +439,12 @@ bool McapFile::Cursor::next(McapMessage& out) {
       const auto record = file.readRecord(u.offset, u.length);
       file.parseMessages(record->data(), record->size(), u.offset, false, &msgs, record);
     }
-    for (McapMessage& m : msgs) pending_.emplace(order_++, std::move(m));
+    for (McapMessage& m : msgs) {
+      // The merge relies on the chunk's declared times: a message outside them would come out of order.
+      if (m.log_time < u.start_time || m.log_time > u.end_time)
+        file.fail("Message log time " + std::to_string(m.log_time) + " outside its Chunk's declared range", u.offset);
+      pending_.emplace(order_++, std::move(m));
+    }
   }
   if (pending_.empty()) return false;
   out = pending_.top().second;

@@ -7,6 +7,7 @@
 // overlapping chunks, with only the overlapping chunks held in memory. Chunks are read with pread into
 // buffers (not memory-mapped: mapping a file page by page costs more than copying it, most of all in VMs).
 // Private to legslam_io.
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -84,6 +85,11 @@ class McapFile {
     bool chunk = false;
   };
   void readSummary(uint64_t summary_start, uint64_t summary_end);
+  void resolveEmptyChunkTimes();
+  std::string chunkCompression(uint64_t offset, uint64_t length) const;  // "none", "lz4", "zstd", ...
+  void noteCompression(const std::string& c) {
+    if (std::find(compressions_.begin(), compressions_.end(), c) == compressions_.end()) compressions_.push_back(c);
+  }
   void scanDataSection();
   // The records of a chunk (read, decompressed and CRC-checked), in the returned buffer at [*begin, +*size).
   std::shared_ptr<const std::vector<uint8_t>> chunkRecords(const Unit& u, const uint8_t** begin,

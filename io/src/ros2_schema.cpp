@@ -139,11 +139,13 @@ std::string ros1TypeName(const std::string& ros2_type) {
 }
 
 std::string ros2SchemaMismatch(const std::string& ros1_type, const std::string& definition) {
+  if (definition.find_first_not_of(" \t\r\n") == std::string::npos) return "";  // no definition: nothing to check
   // Sections: the type itself, then "MSG: pkg/Type" after each line of '='.
   std::vector<std::pair<std::string, std::string>> sections{{baseName(ros1_type), ""}};
   std::istringstream in(definition);
   std::string line;
   while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();  // written on Windows
     if (line.size() >= 3 && line.find_first_not_of('=') == std::string::npos) {
       sections.emplace_back("", "");
       continue;

@@ -65,9 +65,22 @@ struct Ros2MessageRef {
   }
 };
 
-}  // namespace
+// Runs fn, turning anything but legslam::Error (a filesystem error, an allocation failure) into one; the
+// sink's own exceptions (*in_callback) pass unchanged.
+template <class Fn>
+auto guarded(const std::string& path, const bool* in_callback, Fn fn) {
+  try {
+    return fn();
+  } catch (const Error&) {
+    throw;
+  } catch (const std::exception& e) {
+    if (in_callback && *in_callback) throw;
+    throw Error("recording '" + path + "': cannot be read: " + e.what());
+  }
+}
 
-BagReadStats readRosbag2(const std::string& path, const BagTopics& topics, const MeasurementSink& sink) {
+BagReadStats readRecording(const std::string& path, const BagTopics& topics, const MeasurementSink& sink,
+                           bool& in_callback) {
   OpenedRecording opened(path);
   BagReadStats stats;
   stats.warnings = opened.rec.warnings();
@@ -81,36 +94,28 @@ BagReadStats readRosbag2(const std::string& path, const BagTopics& topics, const
   }
   const auto [t0, t1] = opened.rec.timeSpan();
   const double span = std::max(seconds(t1) - seconds(t0), 1e-9);
-  bool in_callback = false;
   Rosbag2Recording::Cursor cursor(opened.rec, wanted);
   Ros2Message m;
   size_t n = 0;
-  try {
-    while (cursor.next(m)) {
-      const std::vector<Role>& roles = roles_of_topic.at(m.topic->name);
-      if (sink.on_progress && ((++n % 256) == 0 || roles.front() == Role::kLidar)) {
-        in_callback = true;
-        const bool go_on = sink.on_progress(std::clamp((seconds(m.log_time) - seconds(t0)) / span, 0.0, 1.0));
-        in_callback = false;
-        if (!go_on) {
-          stats.stopped_early = true;
-          break;
-        }
+  while (cursor.next(m)) {
+    const std::vector<Role>& roles = roles_of_topic.at(m.topic->name);
+    if (sink.on_progress && ((++n % 256) == 0 || roles.front() == Role::kLidar)) {
+      in_callback = true;
+      const bool go_on = sink.on_progress(std::clamp((seconds(m.log_time) - seconds(t0)) / span, 0.0, 1.0));
+      in_callback = false;
+      if (!go_on) {
+        stats.stopped_early = true;
+        break;
       }
-      deliver(ctx, Ros2MessageRef{opened, m}, roles, sink, &in_callback);
     }
-  } catch (const Error&) {
-    throw;
-  } catch (const std::exception& e) {
-    if (in_callback) throw;  // the caller's exception, not a recording problem
-    throw Error(opened.table.prefix() + ": cannot read message: " + e.what());
+    deliver(ctx, Ros2MessageRef{opened, m}, roles, sink, &in_callback);
   }
   if (!stats.stopped_early && sink.on_progress) sink.on_progress(1.0);
   ctx.finish();
   return stats;
 }
 
-Trajectory readRosbag2PoseTopic(const std::string& path, const std::string& topic) {
+Trajectory readPoses(const std::string& path, const std::string& topic) {
   OpenedRecording opened(path);
   const std::string resolved = opened.table.resolve(topic, "pose");
   const std::string& type = opened.table.topic_types.at(resolved);
@@ -132,7 +137,7 @@ Trajectory readRosbag2PoseTopic(const std::string& path, const std::string& topi
   return traj;
 }
 
-BagSummary summarizeRosbag2(const std::string& path) {
+BagSummary summarize(const std::string& path) {
   OpenedRecording opened(path);
   BagSummary s;
   s.path = path;
@@ -175,6 +180,21 @@ BagSummary summarizeRosbag2(const std::string& path) {
     s.topics.push_back(ts);
   }
   return s;
+}
+
+}  // namespace
+
+BagReadStats readRosbag2(const std::string& path, const BagTopics& topics, const MeasurementSink& sink) {
+  bool in_callback = false;
+  return guarded(path, &in_callback, [&] { return readRecording(path, topics, sink, in_callback); });
+}
+
+Trajectory readRosbag2PoseTopic(const std::string& path, const std::string& topic) {
+  return guarded(path, nullptr, [&] { return readPoses(path, topic); });
+}
+
+BagSummary summarizeRosbag2(const std::string& path) {
+  return guarded(path, nullptr, [&] { return summarize(path); });
 }
 
 }  // namespace legslam::io::detail

@@ -71,25 +71,11 @@ class McapSource : public Ros2File {
 class SqliteSource : public Ros2File {
  public:
   explicit SqliteSource(const std::string& path) : path_(path) {
-    if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) fail("cannot be opened");
-    std::map<std::string, std::pair<std::string, std::string>> definitions;  // type -> encoding, text
-    if (hasTable("message_definitions")) {
-      Statement s(*this, "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions");
-      while (s.step()) definitions[s.text(0)] = {s.text(1), s.text(2)};
-    }
-    if (!hasTable("topics") || !hasTable("messages")) fail("is not a rosbag2 database (no topics/messages tables)");
-    Statement s(*this, "SELECT id, name, type, serialization_format FROM topics ORDER BY id");
-    while (s.step()) {
-      Ros2Topic t;
-      t.name = s.text(1);
-      t.type = s.text(2);
-      t.encoding = s.text(3);
-      if (const auto d = definitions.find(t.type); d != definitions.end()) {
-        t.definition_encoding = d->second.first;
-        t.definition = d->second.second;
-      }
-      index_of_id_[sqlite3_column_int64(s.stmt, 0)] = topics_.size();
-      topics_.push_back(std::move(t));
+    try {
+      open();
+    } catch (...) {
+      sqlite3_close(db_);  // the destructor does not run for a constructor that throws
+      throw;
     }
   }
   ~SqliteSource() override {
@@ -114,8 +100,8 @@ class SqliteSource : public Ros2File {
     const auto topic = index_of_id_.find(sqlite3_column_int64(st, 0));
     const int64_t id = sqlite3_column_int64(st, 3);
     if (topic == index_of_id_.end())
-      fail("message id " + std::to_string(id) + " names topic id " + std::to_string(sqlite3_column_int64(st, 0)) +
-           ", which the topics table does not have");
+      throw Error("rosbag2 database '" + path_ + "': message id " + std::to_string(id) + " names topic id " +
+                  std::to_string(sqlite3_column_int64(st, 0)) + ", which the topics table does not have");
     out.topic = &topics_[topic->second];
     out.log_time = static_cast<uint64_t>(sqlite3_column_int64(st, 1));
     out.data = static_cast<const uint8_t*>(sqlite3_column_blob(st, 2));
@@ -128,6 +114,29 @@ class SqliteSource : public Ros2File {
   }
 
  private:
+  void open() {
+    if (sqlite3_open_v2(path_.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) fail("cannot be opened");
+    std::map<std::string, std::pair<std::string, std::string>> definitions;  // type -> encoding, text
+    if (hasTable("message_definitions")) {
+      Statement s(*this, "SELECT topic_type, encoding, encoded_message_definition FROM message_definitions");
+      while (s.step()) definitions[s.text(0)] = {s.text(1), s.text(2)};
+    }
+    if (!hasTable("topics") || !hasTable("messages"))
+      throw Error("rosbag2 database '" + path_ + "' is not a rosbag2 database (no topics/messages tables)");
+    Statement s(*this, "SELECT id, name, type, serialization_format FROM topics ORDER BY id");
+    while (s.step()) {
+      Ros2Topic t;
+      t.name = s.text(1);
+      t.type = s.text(2);
+      t.encoding = s.text(3);
+      if (const auto d = definitions.find(t.type); d != definitions.end()) {
+        t.definition_encoding = d->second.first;
+        t.definition = d->second.second;
+      }
+      index_of_id_[sqlite3_column_int64(s.stmt, 0)] = topics_.size();
+      topics_.push_back(std::move(t));
+    }
+  }
   struct Statement {
     Statement(SqliteSource& src, const char* sql) : src(src) {
       if (sqlite3_prepare_v2(src.db_, sql, -1, &stmt, nullptr) != SQLITE_OK) src.fail("cannot be queried");
@@ -164,7 +173,8 @@ class SqliteSource : public Ros2File {
 };
 
 std::unique_ptr<Ros2File> openFile(const std::string& path) {
-  if (!fs::is_regular_file(path)) throw Error("rosbag2 file '" + path + "' does not exist");
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) throw Error("rosbag2 file '" + path + "' does not exist");
   if (isMcapFile(path)) return std::make_unique<McapSource>(path);
   if (isSqliteFile(path)) return std::make_unique<SqliteSource>(path);
   throw Error("rosbag2 file '" + path + "' is neither MCAP nor SQLite (by its first bytes)");
@@ -195,12 +205,22 @@ std::vector<std::string> filesOfMetadata(const fs::path& dir) {
       for (const YAML::Node& p : paths) files.push_back((dir / p.as<std::string>()).string());
     if (files.empty()) throw Error("rosbag2 metadata '" + meta + "': relative_file_paths lists no file");
     for (const std::string& f : files)
-      if (!fs::is_regular_file(f))
+      if (std::error_code ec; !fs::is_regular_file(f, ec))
         throw Error("rosbag2 metadata '" + meta + "': relative_file_paths names '" + f + "', which does not exist");
     return files;
   } catch (const YAML::Exception& e) {
     throw Error("rosbag2 metadata '" + meta + "': unexpected content: " + e.what());
   }
+}
+
+// The .mcap and .db3 files of a folder, in name order (no exceptions: an unreadable folder has none).
+std::vector<std::string> recordingFiles(const fs::path& dir) {
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (it->path().extension() == ".mcap" || it->path().extension() == ".db3") files.push_back(it->path().string());
+  std::sort(files.begin(), files.end());
+  return files;
 }
 
 }  // namespace
@@ -209,9 +229,7 @@ bool isRosbag2(const std::string& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
     if (fs::is_regular_file(fs::path(path) / "metadata.yaml", ec)) return true;
-    for (const auto& e : fs::directory_iterator(path, ec))
-      if (e.path().extension() == ".mcap" || e.path().extension() == ".db3") return true;
-    return false;
+    return !recordingFiles(path).empty();
   }
   if (fs::path(path).filename() == "metadata.yaml") return true;
   return isMcapFile(path) || isSqliteFile(path);
@@ -220,16 +238,14 @@ bool isRosbag2(const std::string& path) {
 Rosbag2Recording::Rosbag2Recording(const std::string& path) : path_(path) {
   std::vector<std::string> files;
   fs::path p(path);
-  if (p.filename() == "metadata.yaml") p = p.parent_path();
+  if (p.filename() == "metadata.yaml") p = p.has_parent_path() ? p.parent_path() : fs::path(".");
   std::error_code ec;
   if (fs::is_directory(p, ec)) {
     if (fs::is_regular_file(p / "metadata.yaml", ec)) {
       files = filesOfMetadata(p);
     } else {
       // An interrupted `ros2 bag record` leaves its files without metadata.yaml: read them in name order.
-      for (const auto& e : fs::directory_iterator(p, ec))
-        if (e.path().extension() == ".mcap" || e.path().extension() == ".db3") files.push_back(e.path().string());
-      std::sort(files.begin(), files.end());
+      files = recordingFiles(p);
       if (files.empty()) throw Error("rosbag2 folder '" + path + "' has neither metadata.yaml nor .mcap/.db3 files");
       warnings_.push_back("rosbag2 folder '" + path + "' has no metadata.yaml; read its " +
                           std::to_string(files.size()) + " recording file(s) in name order");

@@ -372,4 +372,9 @@ TEST_F(Rosbag2Reader, ConvertedRealBagsPassAnIndependentReader) {
                " 2> /dev/null"),
             0);
   EXPECT_FALSE(fs::exists(bad));
+  // The input as the output is refused before anything is written.
+  const fs::path copy = dir_ / "self.bag";
+  fs::copy_file(kData + "/rosbag/tf_example.bag", copy);
+  EXPECT_NE(sh(std::string(LEGSLAM_BINARY) + " convert " + copy.string() + " " + copy.string() + " 2> /dev/null"), 0);
+  EXPECT_EQ(readFile(copy), readFile(kData + "/rosbag/tf_example.bag"));
 }
