@@ -1,8 +1,11 @@
 #pragma once
-// Reading ROS1 bags (format 2.0; uncompressed, lz4 or bz2 chunks) without a ROS master, through Debian's
-// rosbag_storage. No ROS type appears here: messages are delivered as legslam measurements.
+// Reading recordings without ROS: ROS1 bags (format 2.0; uncompressed, lz4 or bz2 chunks) through Debian's
+// rosbag_storage, and ROS 2 recordings (a rosbag2 folder with metadata.yaml and .mcap or .db3 files, a single
+// .mcap or .db3; MCAP chunks uncompressed, lz4 or zstd; CDR messages), recognised by content. Every function
+// below takes either; both go through the same conversions and give the same measurements. No ROS type
+// appears here: messages are delivered as legslam measurements.
 //
-// Accepted message types per role:
+// Accepted message types per role (ROS 2's sensor_msgs/msg/Imu etc. serve where sensor_msgs/Imu does):
 //   lidar          sensor_msgs/PointCloud2          -> Scan (decodePointCloud2 rules, see pointcloud2.hpp)
 //   imu            sensor_msgs/Imu                  -> ImuSample
 //   leg_odometry   nav_msgs/Odometry                -> LegOdometry
@@ -65,7 +68,9 @@ struct BagReadStats {
 /// Delivers the configured topics' messages in bag time order as typed measurements. Throws legslam::Error
 /// (message names file and topic) for: missing file, not a bag, truncated/corrupt bag, a configured non-empty
 /// topic absent from the bag (unless optional, see BagTopics), a topic whose type is not one of the accepted
-/// types for that role.
+/// types for that role; for ROS 2 recordings also a bad chunk CRC, an unknown compression or message encoding,
+/// a metadata.yaml naming a missing file, a message shorter than its type, a definition that disagrees with
+/// the decoder (then the message names the file, topic and byte offset or message id).
 BagReadStats readBag(const std::string& path, const BagTopics& topics, const MeasurementSink& sink);
 
 /// readBag with the reading and decoding on a second thread (at most queue_items messages ahead) and the sink
