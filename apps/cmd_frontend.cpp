@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "percentile.hpp"
+#include "legslam/eval/percentile.hpp"
 #include "legslam/core/error.hpp"
 #include "legslam/core/lidar/deskew.hpp"
 #include "legslam/core/lidar/feature_extractor.hpp"
@@ -46,7 +46,7 @@ double rms(const std::vector<double>& v) {
 /// 90th percentile of |v| (v non-empty).
 double p90(std::vector<double> v) {
   for (double& x : v) x = std::abs(x);
-  return percentileOf(std::move(v), 0.9);
+  return eval::percentileOf(std::move(v), 0.9);
 }
 
 }  // namespace

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "percentile.hpp"
+#include "legslam/eval/percentile.hpp"
 #include "legslam/core/error.hpp"
 #include "legslam/eval/alignment.hpp"
 #include "legslam/eval/metrics.hpp"
@@ -201,8 +201,8 @@ io::ElevationImage mapImage(const Scan& map, const Pose3& alignment) {
     xs.push_back(pts.back().x());
     ys.push_back(pts.back().y());
   }
-  Eigen::Vector3d lo(percentileOf(xs, 0.005), percentileOf(ys, 0.005), 0);
-  Eigen::Vector3d hi(percentileOf(xs, 0.995), percentileOf(ys, 0.995), 0);
+  Eigen::Vector3d lo(eval::percentileOf(xs, 0.005), eval::percentileOf(ys, 0.005), 0);
+  Eigen::Vector3d hi(eval::percentileOf(xs, 0.995), eval::percentileOf(ys, 0.995), 0);
   const Eigen::Vector3d margin = 0.03 * (hi - lo);
   lo -= margin;
   hi += margin;

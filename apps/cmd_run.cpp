@@ -37,6 +37,7 @@ int runRun(const RunOptions& o) {
   req.config = loadRunConfig(o.config, o.mode, o.coupling_frame, o.overrides, o.loop_closure);
   req.out_dir = o.out;
   req.ground_truth_file = o.ground_truth;
+  req.only_scans_file = o.only_scans;
   req.quiet = o.quiet;
   req.write_map = !o.no_map;
   req.map_leaf = o.map_leaf;

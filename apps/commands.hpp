@@ -42,6 +42,7 @@ struct RunOptions {
   std::string mode;            ///< off | serial | parallel; empty: the config's kinematic.mode
   std::string coupling_frame;  ///< body | world; empty: the config's
   std::string ground_truth;    ///< TUM file
+  std::string only_scans;      ///< --only-scans: TUM file of the scan stamps to process
   std::vector<std::string> overrides;  ///< --set section.key=value
   bool loop_closure = false;   ///< --loop-closure: switch loop closure on
   double map_leaf = 0.0;       ///< --map-leaf: map.pcd voxel, m (0: the config's)

@@ -67,6 +67,10 @@ int main(int argc, char** argv) {
     cmd->add_option("--mode,-m", opts->mode, "kinematic lane: off (baseline), serial, parallel (the paper's), symmetric (all six axes)");
     cmd->add_option("--coupling-frame", opts->coupling_frame, "coupling z in the body frame (paper) or world frame");
     cmd->add_option("--gt", opts->ground_truth, "ground-truth TUM file for metrics")->check(CLI::ExistingFile);
+    cmd->add_option("--only-scans", opts->only_scans,
+                    "process only the scans stamped in this TUM file (e.g. legslam_node's trajectory_online.tum, "
+                    "to reproduce an online run that dropped scans)")
+        ->check(CLI::ExistingFile);
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
     cmd->add_flag("--loop-closure", opts->loop_closure, "close loops (loop_closure.enabled: true)");
     cmd->add_option("--map-leaf", opts->map_leaf, "voxel of map.pcd in m (default: the config's map.map_leaf)")

@@ -14,6 +14,7 @@
 #include "legslam/core/error.hpp"
 #include "legslam/core/estimator/estimator.hpp"
 #include "legslam/eval/metrics.hpp"
+#include "legslam/eval/percentile.hpp"
 #include "legslam/io/atomic_file.hpp"
 #include "legslam/io/bag_reader.hpp"
 #include "legslam/io/gnss.hpp"
@@ -30,13 +31,6 @@ namespace {
 std::atomic<bool> g_interrupted{false};  // the one process-wide flag a signal handler can set
 
 void onSigint(int) { g_interrupted = true; }
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
-  return v[i];
-}
 
 double peakRssMb() {
   std::ifstream in("/proc/self/status");
@@ -115,12 +109,28 @@ nlohmann::json runPipeline(const RunRequest& req) {
   io::EstimatorFeed feed(estimator, req.config, inputs);
   sink.on_imu = [&](const ImuSample& s) { feed.addImu(s); };
   sink.on_leg_odometry = [&](const LegOdometry& o) { feed.addLegOdometry(o); };
-  sink.on_scan = [&](Scan&& s) { feed.addScan(std::move(s)); };
+  // --only-scans: the stamps of the scans to keep (sorted), matched to 1 us (TUM files hold 9 decimals).
+  std::vector<double> only_scans;
+  if (!req.only_scans_file.empty()) {
+    for (const StampedPose& p : io::readTum(req.only_scans_file)) only_scans.push_back(p.t);
+    std::sort(only_scans.begin(), only_scans.end());
+  }
+  size_t scans_skipped = 0;
+  sink.on_scan = [&](Scan&& s) {
+    if (!req.only_scans_file.empty()) {
+      const auto it = std::lower_bound(only_scans.begin(), only_scans.end(), s.stamp - 1e-6);
+      if (it == only_scans.end() || *it > s.stamp + 1e-6) {
+        ++scans_skipped;
+        return;
+      }
+    }
+    feed.addScan(std::move(s));
+  };
   sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
   io::EnuConverter enu;  // GNSS: the first valid fix is the ENU origin
   size_t gnss_no_fix = 0;
   sink.on_gnss = [&](const GnssFix& f) {
-    if (auto p = enu.convert(f, ec_cfg.gnss.default_sigma)) estimator.addGnss(*p);
+    if (auto p = enu.convert(f, ec_cfg.gnss.default_sigma)) feed.addGnss(*p);
     else ++gnss_no_fix;
   };
   if (fk) {  // FK leg odometry: joint states become leg-odometry samples
@@ -173,10 +183,11 @@ nlohmann::json runPipeline(const RunRequest& req) {
                  {"imu", stats.imu},
                  {"leg_odometry", stats.leg_odometry},
                  {"map_points", map_points}};
-  j["timing"] = {{"scan_median_ms", percentile(d.scan_ms, 0.5)},
-                 {"scan_p99_ms", percentile(d.scan_ms, 0.99)},
-                 {"backend_median_ms", percentile(d.backend_ms, 0.5)},
-                 {"backend_p99_ms", percentile(d.backend_ms, 0.99)},
+  if (!req.only_scans_file.empty()) j["counts"]["scans_skipped_by_only_scans"] = scans_skipped;
+  j["timing"] = {{"scan_median_ms", eval::percentileOf(d.scan_ms, 0.5)},
+                 {"scan_p99_ms", eval::percentileOf(d.scan_ms, 0.99)},
+                 {"backend_median_ms", eval::percentileOf(d.backend_ms, 0.5)},
+                 {"backend_p99_ms", eval::percentileOf(d.backend_ms, 0.99)},
                  {"wall_s", wall_s},
                  {"data_s", data_s},
                  {"realtime_factor", wall_s > 0 ? data_s / wall_s : 0.0},
@@ -193,7 +204,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
     nlohmann::json growth = nlohmann::json::array();
     for (size_t b = 0; b < d.backend_ms.size(); b += 250) {
       const size_t e = std::min(d.backend_ms.size(), b + 250);
-      growth.push_back({{"keyframes", e}, {"median_ms", percentile({d.backend_ms.begin() + b, d.backend_ms.begin() + e}, 0.5)}});
+      growth.push_back({{"keyframes", e}, {"median_ms", eval::percentileOf({d.backend_ms.begin() + b, d.backend_ms.begin() + e}, 0.5)}});
     }
     j["timing"]["backend_by_graph_size"] = growth;
   }
@@ -201,6 +212,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   j["diagnostics"] = io::estimatorDiagnosticsJson(d);
   j["diagnostics"]["dropped_points"] = stats.dropped_points;
   j["diagnostics"]["dropped_messages"] = stats.dropped_messages;
+  j["diagnostics"]["input_order"] = io::inputOrderJson(feed.ordering(), req.config.input.reorder_window);
   if (!topics.gnss.empty()) j["gnss"] = io::gnssJson(d, stats.gnss, gnss_no_fix);
   j["loop_closure"] = io::loopClosureJson(d, estimator.config().loop.enabled);
   if (fk) j["kinematic_fk"] = io::kinematicFkJson(fk->stats());  // FK leg odometry

@@ -15,6 +15,9 @@ struct RunRequest {
   io::RunConfig config;
   std::string out_dir;
   std::string ground_truth_file;  ///< TUM; empty: the config's ground_truth topic if any
+  /// TUM file whose stamps are the only scans to process (e.g. a node's trajectory_online.tum, to reproduce a
+  /// run that dropped scans); empty: every scan
+  std::string only_scans_file;
   double divergence_error_m = 20.0;  ///< with ground truth: a position error beyond this marks the run diverged
   bool quiet = false;
   bool write_map = true;

@@ -1,13 +1,17 @@
 #include "online_slam.hpp"
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <nav_msgs/Path.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <sstream>
 
 #include "legslam/core/error.hpp"
 #include "legslam/eval/metrics.hpp"
+#include "legslam/eval/percentile.hpp"
 #include "legslam/io/atomic_file.hpp"
 #include "legslam/io/metrics_json.hpp"
 #include "legslam/io/ros_messages.hpp"
@@ -22,6 +26,10 @@ namespace {
 constexpr uint32_t kScanQueue = 50, kFastQueue = 5000;
 
 ros::Time rosTime(double t) { return ros::Time(t); }
+
+double wallNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 // Points (x y z intensity) moved by T into a PointCloud2 of four float32 fields.
 sensor_msgs::PointCloud2 cloudMsg(const std::vector<Eigen::Vector4f>& points, const Pose3& T, double t,
@@ -88,7 +96,9 @@ OnlineSlam::OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOpt
   path_pub_ = private_nh.advertise<nav_msgs::Path>("path", 2, true);
   cloud_pub_ = private_nh.advertise<sensor_msgs::PointCloud2>("cloud_registered", 5);
   tf_pub_ = nh.advertise<tf2_msgs::TFMessage>("/tf", 100);
+  diagnostics_pub_ = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
   save_service_ = private_nh.advertiseService("save", &OnlineSlam::onSave, this);
+  worker_ = std::thread([this] { work(); });
   if (!options_.quiet) {
     const std::string legs =
         inputs_.fk ? "FK from " + t.joint_states : (t.leg_odometry.empty() ? "(none)" : t.leg_odometry);
@@ -96,6 +106,16 @@ OnlineSlam::OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOpt
              toString(options_.config.estimator.kinematic.mode), t.lidar.c_str(), t.imu.c_str(), legs.c_str(),
              options_.out_dir.c_str());
   }
+}
+
+OnlineSlam::~OnlineSlam() {
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    feed_.finish();
+    stop_ = true;
+  }
+  input_ready_.notify_one();
+  if (worker_.joinable()) worker_.join();
 }
 
 double OnlineSlam::stamp(const ros::Time& header, const std::string& topic) {
@@ -116,6 +136,7 @@ void OnlineSlam::fail(const std::string& what) {
 
 void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
   if (finished_) return;
+  const double arrived = wallNow();
   const std::string& topic = inputs_.topics.lidar;
   // A gap in the publisher's sequence numbers: scans were dropped before reaching the node, usually because it
   // fell behind the data and the subscriber queue overflowed. Counted and said once.
@@ -135,7 +156,16 @@ void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     return;
   }
   ++scans_;
-  publish(feed_.addScan(std::move(scan)));
+  // From the last point to now by the ROS clock: meaningful on a live robot (or `rosbag play --clock` with
+  // use_sim_time), not when a bag is played against the wall clock.
+  const double transport = ros::Time::now().toSec() - io::sweepEnd(scan);
+  Arrival a{arrived, transport >= 0.0 && transport < 10.0 ? transport : std::nan("")};
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    arrivals_[scan.stamp] = a;
+    feed_.pushScan(std::move(scan));
+  }
+  input_ready_.notify_one();
 }
 
 void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
@@ -143,11 +173,11 @@ void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
   const std::optional<ImuSample> s = io::imuFromMsg(*msg, stamp(msg->header.stamp, inputs_.topics.imu));
   if (!s) return dropped(inputs_.topics.imu);
   ++imu_;
-  try {
-    feed_.addImu(*s);
-  } catch (const Error& e) {
-    fail(e.what());
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    feed_.pushImu(*s);
   }
+  input_ready_.notify_one();
 }
 
 void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
@@ -156,7 +186,11 @@ void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
   const std::optional<LegOdometry> o = io::legOdometryFromMsg(*msg, stamp(msg->header.stamp, topic));
   if (!o) return dropped(topic);
   ++leg_odometry_;
-  feed_.addLegOdometry(*o);
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    feed_.pushLegOdometry(*o);
+  }
+  input_ready_.notify_one();
 }
 
 std::optional<JointState> OnlineSlam::jointsFrom(const sensor_msgs::JointState& msg, const std::string& topic) {
@@ -170,20 +204,75 @@ void OnlineSlam::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
   const std::optional<JointState> j = jointsFrom(*msg, inputs_.topics.joint_states);
   if (!j) return;
   ++joint_states_;
-  feed_.addJointState(*j);
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    feed_.pushJointState(*j);
+  }
+  input_ready_.notify_one();
 }
 
 void OnlineSlam::onFootContacts(const sensor_msgs::JointState::ConstPtr& msg) {
   if (finished_) return;
-  if (const std::optional<JointState> j = jointsFrom(*msg, inputs_.topics.foot_contacts)) feed_.addFootContacts(*j);
+  const std::optional<JointState> j = jointsFrom(*msg, inputs_.topics.foot_contacts);
+  if (!j) return;
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    feed_.pushFootContacts(*j);
+  }
+  input_ready_.notify_one();
 }
 
 void OnlineSlam::onGnss(const sensor_msgs::NavSatFix::ConstPtr& msg) {
   if (finished_) return;
   const GnssFix f = io::gnssFromMsg(*msg, stamp(msg->header.stamp, inputs_.topics.gnss));
   ++gnss_;
-  if (auto p = enu_.convert(f, options_.config.estimator.gnss.default_sigma)) estimator_.addGnss(*p);
-  else ++gnss_no_fix_;
+  const std::optional<GnssPosition> p = enu_.convert(f, options_.config.estimator.gnss.default_sigma);
+  if (!p) {
+    ++gnss_no_fix_;
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    feed_.pushGnss(*p);
+  }
+  input_ready_.notify_one();
+}
+
+void OnlineSlam::work() {
+  const double max_lag = options_.config.input.max_scan_lag;
+  while (true) {
+    std::optional<io::FeedItem> item;
+    bool drop = false;
+    {
+      std::unique_lock<std::mutex> lock(input_mutex_);
+      input_ready_.wait(lock, [&] {
+        item = feed_.next();
+        return item.has_value() || stop_;
+      });
+      if (!item) return;  // stopped, and everything delivered
+      // Too far behind the data: the scan is dropped whole (the IMU and the legs carry the pose across it).
+      if (item->kind == io::FeedItem::Kind::kScan && max_lag > 0.0) {
+        const Scan& scan = std::get<Scan>(item->data);
+        drop = feed_.ordering().newestArrival() - io::sweepEnd(scan) > max_lag;
+        if (drop) arrivals_.erase(scan.stamp);
+      }
+    }
+    std::lock_guard<std::mutex> lock(estimator_mutex_);
+    if (drop) {
+      if (scans_dropped_++ == 0) {
+        ROS_WARN("legslam: the node is more than input.max_scan_lag = %.2f s behind the data: dropping scans "
+                 "(counted in summary.json and /diagnostics)", max_lag);
+      }
+      continue;
+    }
+    if (!error_.empty()) continue;  // an input error ended the run: the rest is not processed
+    try {
+      publish(feed_.deliver(std::move(*item)));
+    } catch (const Error& e) {
+      fail(e.what());
+    }
+    if (wallNow() - last_diagnostics_ >= 1.0) publishDiagnostics();
+  }
 }
 
 void OnlineSlam::publish(const std::vector<ScanResult>& results) {
@@ -219,6 +308,18 @@ void OnlineSlam::publish(const std::vector<ScanResult>& results) {
     tf.transforms.push_back(ts);
     tf_pub_.publish(tf);
     last_published_ = r;
+    std::optional<Arrival> arrival;
+    {
+      std::lock_guard<std::mutex> lock(input_mutex_);
+      const auto it = arrivals_.find(r.t);
+      if (it != arrivals_.end()) arrival = it->second;
+      arrivals_.erase(arrivals_.begin(), arrivals_.upper_bound(r.t));  // this scan's and any skipped before it
+    }
+    if (arrival) {
+      const double ms = 1e3 * (wallNow() - arrival->wall);
+      latency_ms_.push_back(ms);
+      if (std::isfinite(arrival->transport)) latency_last_point_ms_.push_back(ms + 1e3 * arrival->transport);
+    }
     new_keyframe = new_keyframe || r.keyframe;
   }
   if (!new_keyframe) return;
@@ -245,6 +346,7 @@ void OnlineSlam::publish(const std::vector<ScanResult>& results) {
 }
 
 bool OnlineSlam::onSave(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+  std::lock_guard<std::mutex> lock(estimator_mutex_);  // a snapshot between two scans
   try {
     response.message = writeOutputs(false);
     response.success = true;
@@ -281,15 +383,27 @@ std::string OnlineSlam::writeOutputs(bool final) {
   j["diagnostics"] = io::estimatorDiagnosticsJson(d);
   j["diagnostics"]["dropped_points"] = dropped_points_;
   j["diagnostics"]["scans_lost"] = scans_lost_;
+  std::vector<std::string> warnings;
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    j["diagnostics"]["online"] = onlineJson();
+    j["diagnostics"]["input_order"] = io::inputOrderJson(feed_.ordering(), options_.config.input.reorder_window);
+    warnings = feed_.warnings();
+  }
   j["diagnostics"]["dropped_messages"] = dropped_messages_;
   j["diagnostics"]["zero_stamps"] = zero_stamps_;
   if (!inputs_.topics.gnss.empty()) j["gnss"] = io::gnssJson(d, gnss_, gnss_no_fix_);
   j["loop_closure"] = io::loopClosureJson(d, estimator_.config().loop.enabled);
   if (inputs_.fk) j["kinematic_fk"] = io::kinematicFkJson(inputs_.fk->stats());
-  j["warnings"] = feed_.warnings();
+  j["warnings"] = warnings;
   if (scans_lost_ > 0) {
     j["warnings"].push_back(std::to_string(scans_lost_) + " scan(s) on " + inputs_.topics.lidar +
                             " lost before reaching the node (it fell behind the data: fewer scans were matched)");
+  }
+  if (scans_dropped_ > 0) {
+    j["warnings"].push_back(std::to_string(scans_dropped_) + " scan(s) dropped: the node was more than "
+                            "input.max_scan_lag behind the data (legslam run --only-scans trajectory_online.tum "
+                            "reproduces this estimate)");
   }
   if (trajectory.size() >= 2) {
     try {
@@ -312,14 +426,83 @@ std::string OnlineSlam::writeOutputs(bool final) {
 void OnlineSlam::shutdown() {
   if (finished_) return;
   finished_ = true;
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    feed_.finish();  // nothing more arrives: the ordering hands out everything it holds
+    stop_ = true;
+  }
+  input_ready_.notify_one();
+  worker_.join();
+  std::lock_guard<std::mutex> lock(estimator_mutex_);
   try {
-    publish(feed_.flush());
+    publish(feed_.flush());  // the IMU checks conclude
   } catch (const Error& e) {
     fail(e.what());
   }
   publish(estimator_.finish());
+  publishDiagnostics();
   const std::string account = writeOutputs(true);
   if (!options_.quiet) std::fprintf(stderr, "legslam_node: %s\n", account.c_str());
+}
+
+nlohmann::json OnlineSlam::onlineJson() const {
+  auto quantiles = [](const std::vector<double>& v) -> nlohmann::json {
+    if (v.empty()) return nullptr;
+    return {{"p50", eval::percentileOf(v, 0.5)}, {"p99", eval::percentileOf(v, 0.99)},
+            {"max", *std::max_element(v.begin(), v.end())}};
+  };
+  const io::InputOrdering& o = feed_.ordering();
+  return {{"scans_dropped", scans_dropped_},
+          {"max_scan_lag_s", options_.config.input.max_scan_lag},
+          {"late_inputs", o.late()},
+          {"held_inputs", o.held()},
+          {"latency_ms", quantiles(latency_ms_)},
+          {"latency_from_last_point_ms", quantiles(latency_last_point_ms_)}};
+}
+
+void OnlineSlam::publishDiagnostics() {
+  last_diagnostics_ = wallNow();
+  diagnostic_msgs::DiagnosticArray array;
+  array.header.stamp = ros::Time::now();
+  diagnostic_msgs::DiagnosticStatus status;
+  status.name = "legslam: online SLAM";
+  status.hardware_id = options_.config.source;
+  const EstimatorDiagnostics& d = estimator_.diagnostics();
+  nlohmann::json online;
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    online = onlineJson();
+  }
+  std::ostringstream msg;
+  msg << d.scans << " scans processed, " << scans_dropped_ << " dropped, " << scans_lost_ << " lost";
+  if (!error_.empty()) {
+    status.level = diagnostic_msgs::DiagnosticStatus::ERROR;
+    msg << "; " << error_;
+  } else if (d.lost) {
+    status.level = diagnostic_msgs::DiagnosticStatus::WARN;
+    msg << "; the LiDAR lane is lost (the pose is carried by the IMU and the legs)";
+  } else if (scans_dropped_ > 0 || scans_lost_ > 0) {
+    status.level = diagnostic_msgs::DiagnosticStatus::WARN;
+  } else {
+    status.level = diagnostic_msgs::DiagnosticStatus::OK;
+  }
+  status.message = msg.str();
+  auto add = [&](const std::string& key, const std::string& value) {
+    diagnostic_msgs::KeyValue kv;
+    kv.key = key;
+    kv.value = value;
+    status.values.push_back(kv);
+  };
+  add("scans_processed", std::to_string(d.scans));
+  add("keyframes", std::to_string(d.keyframes));
+  add("scans_dropped", std::to_string(scans_dropped_));
+  add("scans_lost", std::to_string(scans_lost_));
+  add("late_inputs", online["late_inputs"].dump());
+  add("held_inputs", online["held_inputs"].dump());
+  add("latency_ms", online["latency_ms"].dump());
+  add("lidar_lane_lost", d.lost ? "true" : "false");
+  array.status.push_back(status);
+  diagnostics_pub_.publish(array);
 }
 
 }  // namespace legslam::ros_node

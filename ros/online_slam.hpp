@@ -1,20 +1,28 @@
 #pragma once
 // legslam online: the Estimator behind ROS1 subscribers and publishers. Messages go through the same
-// conversions and checks as a bag's (io/ros_messages.hpp); every processed scan is published as odometry and
-// TF, every keyframe as the path and the registered cloud; outputs are written on request (~save) and by
-// shutdown(), in the layout of `legslam run`.
+// conversions, checks and stamp ordering as a bag's (io/ros_messages.hpp, io/estimator_feed.hpp), so the node
+// gives `legslam run`'s estimate whatever the CPU load and the arrival order. The ROS callbacks only convert
+// and queue; one worker thread runs the estimator and publishes every processed scan as odometry and TF,
+// every keyframe as the path and the registered cloud, and /diagnostics once a second. When the worker falls
+// behind by more than input.max_scan_lag seconds of data it drops whole scans (counted, like scans lost before
+// reaching the node); `legslam run --only-scans trajectory_online.tum` reproduces the estimate on the scans
+// kept. Outputs are written on request (~save) and by shutdown(), in the layout of `legslam run`.
 #include <ros/ros.h>
 
 #include <nav_msgs/Odometry.h>
+#include <nlohmann/json.hpp>
 #include <sensor_msgs/Imu.h>
 #include <sensor_msgs/NavSatFix.h>
 #include <sensor_msgs/JointState.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_srvs/Trigger.h>
 
+#include <condition_variable>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 
 #include "legslam/core/estimator/estimator.hpp"
 #include "legslam/io/config_loader.hpp"
@@ -35,14 +43,15 @@ struct NodeOptions {
 
 class OnlineSlam {
  public:
-  /// Subscribes to the config's topics (global names), advertises ~odometry, ~path, ~cloud_registered, /tf
-  /// and the ~save service on `private_nh`.
+  /// Subscribes to the config's topics (global names), advertises ~odometry, ~path, ~cloud_registered, /tf,
+  /// /diagnostics and the ~save service on `private_nh`, and starts the worker.
   OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOptions options);
+  ~OnlineSlam();
 
-  /// Processes what is queued, runs the final optimization and writes the outputs and summary.json.
+  /// Processes what is queued, runs the final optimization and writes the outputs and summary.json. Call from
+  /// the thread that spins the callbacks, after they stopped.
   void shutdown();
 
-  const EstimatorDiagnostics& diagnostics() const { return estimator_.diagnostics(); }
   /// The input error that ended the run (empty: none).
   const std::string& error() const { return error_; }
 
@@ -55,7 +64,13 @@ class OnlineSlam {
   void onGnss(const sensor_msgs::NavSatFix::ConstPtr& msg);
   bool onSave(std_srvs::Trigger::Request& request, std_srvs::Trigger::Response& response);
 
+  /// The worker: delivers the inputs in stamp order, drops scans it is too far behind for, publishes.
+  void work();
   void publish(const std::vector<ScanResult>& results);
+  void publishDiagnostics();
+  /// summary.json's diagnostics.online: drops, the ordering's backlog and late inputs, latency quantiles.
+  /// Needs input_mutex_ (the ordering) and the worker's figures (estimator_mutex_ or the worker itself).
+  nlohmann::json onlineJson() const;
   /// Writes the outputs of the estimate so far (final: after finish()); returns a one-line account.
   std::string writeOutputs(bool final);
   double stamp(const ros::Time& header, const std::string& topic);
@@ -68,17 +83,34 @@ class OnlineSlam {
   NodeOptions options_;
   Estimator estimator_;
   io::RunInputs inputs_;
-  io::EstimatorFeed feed_;  ///< the checks and FK between messages and the estimator, as for a bag
+  io::EstimatorFeed feed_;  ///< the checks, the stamp order and the FK between messages and the estimator
   io::EnuConverter enu_;    ///< GNSS: the first valid fix is the ENU origin
   std::vector<ros::Subscriber> subscribers_;
-  ros::Publisher odometry_pub_, path_pub_, cloud_pub_, tf_pub_;
+  ros::Publisher odometry_pub_, path_pub_, cloud_pub_, tf_pub_, diagnostics_pub_;
   ros::ServiceServer save_service_;
+
+  // Between the callbacks (push side of feed_, arrivals_) and the worker (feed_.next()).
+  std::mutex input_mutex_;
+  std::condition_variable input_ready_;
+  bool stop_ = false;  ///< the worker ends once the ordering is empty
+  struct Arrival {
+    double wall;       ///< steady clock, s, when the scan reached the node
+    double transport;  ///< s from its last point to then, by the ROS clock; NaN when that clock is not the stamps'
+  };
+  std::map<double, Arrival> arrivals_;  ///< scans waiting to be published, by stamp
+
+  // The worker's: the estimator, the publishing and its figures; save and shutdown take the same lock.
+  std::mutex estimator_mutex_;
+  std::thread worker_;
+  std::vector<double> latency_ms_, latency_last_point_ms_;  ///< per published scan
+  size_t scans_dropped_ = 0;  ///< by input.max_scan_lag
+  double last_diagnostics_ = 0;
   std::optional<ScanResult> last_published_;
   std::optional<uint32_t> last_scan_seq_;  ///< header.seq of the last scan: gaps are scans dropped on the way
   size_t scans_lost_ = 0;                  ///< (the subscriber queue overflows when the node is slower than the data)
   size_t scans_ = 0, imu_ = 0, leg_odometry_ = 0, joint_states_ = 0, gnss_ = 0, gnss_no_fix_ = 0, dropped_points_ = 0;
   std::map<std::string, size_t> dropped_messages_, zero_stamps_;  ///< per topic
-  std::string error_;  ///< the input error that ended the run, if any
+  std::string error_;  ///< the input error that ended the run, if any (set under estimator_mutex_)
   bool finished_ = false;
 };
 

@@ -150,6 +150,12 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     if (c.topics.lidar.empty()) s.fail("lidar", "expected a topic name");
     if (c.topics.imu.empty()) s.fail("imu", "expected a topic name");
   }
+  {
+    Section s = top.child("input");
+    s.getPositive("reorder_window", c.input.reorder_window);
+    s.getNonNegative("max_scan_lag", c.input.max_scan_lag);
+    s.done();
+  }
   EstimatorConfig& e = c.estimator;
   {
     Section s = top.child("extrinsics");
@@ -491,6 +497,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  foot_contacts: " << quoted(c.topics.foot_contacts) << "\n  ground_truth: " << quoted(c.topics.ground_truth)
     << "\n  gnss: " << quoted(c.topics.gnss)
     << "\n";
+  o << "input:\n  reorder_window: " << c.input.reorder_window << "\n  max_scan_lag: " << c.input.max_scan_lag << "\n";
   o << "extrinsics:\n  lidar: " << poseYaml(e.extrinsics.base_lidar) << "\n  imu: " << poseYaml(e.extrinsics.base_imu)
     << "\n  gnss: " << listOf(e.extrinsics.base_gnss) << "  # antenna in the base frame, m\n";
   o << "lidar:\n  rings: " << e.lidar.rings << "\n  columns: " << e.lidar.columns << "\n  vertical_fov_deg: ["

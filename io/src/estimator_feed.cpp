@@ -8,6 +8,12 @@ ImuUnitCheckConfig unitCheckConfig(const RunConfig& config) {
   c.max_gap_s = config.estimator.imu.max_gap;
   return c;
 }
+
+std::array<bool, FeedItem::kKinds> waitedFor(const RunInputs& inputs) {
+  const BagTopics& t = inputs.topics;
+  const bool fk = inputs.fk.has_value();
+  return waitedKinds(!fk && !t.leg_odometry.empty(), fk && !t.joint_states.empty(), fk && !t.foot_contacts.empty());
+}
 }  // namespace
 
 EstimatorFeed::EstimatorFeed(Estimator& estimator, const RunConfig& config, RunInputs& inputs)
@@ -16,62 +22,97 @@ EstimatorFeed::EstimatorFeed(Estimator& estimator, const RunConfig& config, RunI
       fk_imu_bias_(config.robot.estimator_imu_bias),
       imu_units_(inputs.topics.imu, unitCheckConfig(config)),
       imu_jumps_(inputs.topics.imu),
-      leg_jumps_(inputs.topics.leg_odometry.empty() ? inputs.topics.joint_states : inputs.topics.leg_odometry),
-      scan_jumps_(inputs.topics.lidar) {}
+      leg_jumps_(inputs.topics.leg_odometry),
+      joint_jumps_(inputs.topics.joint_states),
+      scan_jumps_(inputs.topics.lidar),
+      ordering_(waitedFor(inputs), config.input.reorder_window) {}
 
-void EstimatorFeed::deliverImu(const ImuSample& s) {
-  imu_units_.add(s);
-  estimator_.addImu(s);
-  if (inputs_.fk) inputs_.fk->addImu(s);
+void EstimatorFeed::pushImu(const ImuSample& sample) {
+  imu_jumps_.push(sample, sample.t, [this](ImuSample&& s) { ordering_.push(std::move(s)); });
 }
 
-void EstimatorFeed::addImu(const ImuSample& sample) {
-  imu_jumps_.push(sample, sample.t, [this](const ImuSample& s) { deliverImu(s); });
+void EstimatorFeed::pushLegOdometry(const LegOdometry& odometry) {
+  leg_jumps_.push(odometry, odometry.t, [this](LegOdometry&& o) { ordering_.push(std::move(o)); });
 }
 
-void EstimatorFeed::addLegOdometry(const LegOdometry& odometry) {
-  leg_jumps_.push(odometry, odometry.t, [this](const LegOdometry& o) { estimator_.addLegOdometry(o); });
-}
-
-void EstimatorFeed::addJointState(const JointState& joints) {
+void EstimatorFeed::pushJointState(const JointState& joints) {
   if (!inputs_.fk) return;
-  if (auto o = inputs_.fk->addJointState(joints)) addLegOdometry(*o);
+  joint_jumps_.push(joints, joints.t, [this](JointState&& j) { ordering_.pushJointState(std::move(j)); });
 }
 
-void EstimatorFeed::addFootContacts(const JointState& contacts) {
-  if (inputs_.fk) inputs_.fk->addFootContacts(contacts);
+void EstimatorFeed::pushFootContacts(const JointState& contacts) {
+  if (inputs_.fk) ordering_.pushFootContacts(contacts);
 }
 
-void EstimatorFeed::deliverScan(Scan&& scan, std::vector<ScanResult>* out) {
+void EstimatorFeed::pushScan(Scan scan) {
+  const double stamp = scan.stamp;
+  scan_jumps_.push(std::move(scan), stamp, [this](Scan&& s) { ordering_.push(std::move(s)); });
+}
+
+void EstimatorFeed::pushGnss(const GnssPosition& fix) { ordering_.push(fix); }
+
+void EstimatorFeed::finish() {
+  imu_jumps_.flush([this](ImuSample&& s) { ordering_.push(std::move(s)); });
+  leg_jumps_.flush([this](LegOdometry&& o) { ordering_.push(std::move(o)); });
+  joint_jumps_.flush([this](JointState&& j) { ordering_.pushJointState(std::move(j)); });
+  scan_jumps_.flush([this](Scan&& s) { ordering_.push(std::move(s)); });
+  ordering_.finish();
+}
+
+std::vector<ScanResult> EstimatorFeed::deliver(FeedItem&& item) {
+  switch (item.kind) {
+    case FeedItem::Kind::kImu: {
+      const ImuSample& s = std::get<ImuSample>(item.data);
+      imu_units_.add(s);
+      estimator_.addImu(s);
+      if (inputs_.fk) inputs_.fk->addImu(s);
+      return {};
+    }
+    case FeedItem::Kind::kLegOdometry:
+      estimator_.addLegOdometry(std::get<LegOdometry>(item.data));
+      return {};
+    case FeedItem::Kind::kJointState:
+      if (auto o = inputs_.fk->addJointState(std::get<JointState>(item.data))) estimator_.addLegOdometry(*o);
+      return {};
+    case FeedItem::Kind::kFootContacts:
+      inputs_.fk->addFootContacts(std::get<JointState>(item.data));
+      return {};
+    case FeedItem::Kind::kGnss:
+      estimator_.addGnss(std::get<GnssPosition>(item.data));
+      return {};
+    case FeedItem::Kind::kScan: break;
+  }
+  Scan& scan = std::get<Scan>(item.data);
   if (first_scan_ < 0) first_scan_ = scan.stamp;
   last_scan_ = scan.stamp;
   std::vector<ScanResult> r = estimator_.addScan(std::move(scan));
-  out->insert(out->end(), r.begin(), r.end());
   // FK attitude from the estimator's bias-corrected IMU (robot.estimator_imu_bias, off by default: the
   // estimator's biases are not independent of the LiDAR lane's tilt, and feeding them made the FK
   // elevation worse on the full simulated loops, see docs/config.md).
   if (inputs_.fk && fk_imu_bias_) inputs_.fk->setImuBias(estimator_.currentBias());
+  return r;
 }
 
-std::vector<ScanResult> EstimatorFeed::addScan(Scan scan) {
+std::vector<ScanResult> EstimatorFeed::deliverReady() {
   std::vector<ScanResult> out;
-  const double stamp = scan.stamp;
-  scan_jumps_.push(std::move(scan), stamp, [&](Scan&& s) { deliverScan(std::move(s), &out); });
+  while (std::optional<FeedItem> item = ordering_.pop()) {
+    std::vector<ScanResult> r = deliver(std::move(*item));
+    out.insert(out.end(), r.begin(), r.end());
+  }
   return out;
 }
 
 std::vector<ScanResult> EstimatorFeed::flush() {
-  std::vector<ScanResult> out;
-  imu_jumps_.flush([this](const ImuSample& s) { deliverImu(s); });
-  leg_jumps_.flush([this](const LegOdometry& o) { estimator_.addLegOdometry(o); });
-  scan_jumps_.flush([&](Scan&& s) { deliverScan(std::move(s), &out); });
+  finish();
+  std::vector<ScanResult> out = deliverReady();
   imu_units_.finish();
   return out;
 }
 
 std::vector<std::string> EstimatorFeed::warnings() const {
   std::vector<std::string> w = imu_units_.warnings();
-  for (const std::string& s : {imu_jumps_.warning(), leg_jumps_.warning(), scan_jumps_.warning()}) {
+  for (const std::string& s : {imu_jumps_.warning(), leg_jumps_.warning(), joint_jumps_.warning(),
+                               scan_jumps_.warning(), ordering_.warning()}) {
     if (!s.empty()) w.push_back(s);
   }
   return w;

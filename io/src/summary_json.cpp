@@ -72,4 +72,11 @@ nlohmann::json kinematicFkJson(const KinematicOdometryStats& k) {
           {"contact_switches", k.contact_switches}};
 }
 
+nlohmann::json inputOrderJson(const InputOrdering& o, double reorder_window) {
+  return {{"reorder_window_s", reorder_window},
+          {"reordered", o.reordered()},
+          {"late", o.late()},
+          {"max_held", o.maxHeld()}};
+}
+
 }  // namespace legslam::io

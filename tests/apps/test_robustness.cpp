@@ -348,20 +348,27 @@ TEST_F(Robustness, DuplicatedStampsAreDroppedAndCounted) {
   EXPECT_TRUE(hasWarning(o.summary, "not after the previous one"));
 }
 
-TEST_F(Robustness, OutOfOrderStampsAreDroppedAndCounted) {
+TEST_F(Robustness, OutOfOrderStampsAreReorderedOrDroppedAndCounted) {
   Recording v = rec_;
-  // Some IMU samples arrive 3 ms late (after the next one), scan 50 arrives after scan 51.
+  // Some IMU samples arrive 3 ms late (after the next one): within the input ordering's window, so put back in
+  // stamp order (io/input_ordering.hpp), nothing lost.
   size_t late_imu = 0;
   for (size_t i = 700; i + 1 < v.imu.size(); i += 200) {
     v.imu_delay[i] = 0.003;
     ++late_imu;
   }
+  // One IMU sample 3 s late, beyond input.reorder_window (2 s), and scan 50 after scan 51 (whose arrival let
+  // the IMU across scan 50's sweep go on): passed on out of order, dropped by the estimator's checks, counted.
+  v.imu_delay[1601] = 3.0;
   v.scan_delay[50] = 0.15;
   const RunOutcome o = runVariant("out_of_order", v);
   expectGraceful(o);
-  EXPECT_EQ(o.summary["diagnostics"]["imu_out_of_order"].get<size_t>(), late_imu);
+  EXPECT_EQ(o.summary["diagnostics"]["input_order"]["reordered"].get<size_t>(), late_imu);
+  EXPECT_EQ(o.summary["diagnostics"]["input_order"]["late"].get<size_t>(), 2u);
+  EXPECT_EQ(o.summary["diagnostics"]["imu_out_of_order"].get<size_t>(), 1u);
   EXPECT_EQ(o.summary["counts"]["scans"].get<size_t>(), rec_.scans.size() - 1);
   EXPECT_TRUE(hasWarning(o.summary, "not after the previous one"));
+  EXPECT_TRUE(hasWarning(o.summary, "2 message(s) arrived behind inputs already passed on (first: scan"));
 }
 
 // --- IMU ---------------------------------------------------------------------------------------------

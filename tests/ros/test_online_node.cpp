@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <diagnostic_msgs/DiagnosticArray.h>
 #include <nav_msgs/Odometry.h>
 #include <nav_msgs/Path.h>
 #include <sensor_msgs/PointCloud2.h>
@@ -119,10 +120,19 @@ struct Received {
   std::mutex m;
   legslam::Trajectory odometry;
   std::string odometry_frame, odometry_child;
-  size_t tf = 0, clouds = 0, cloud_points = 0;
-  std::string tf_child, cloud_frame;
+  size_t tf = 0, clouds = 0, cloud_points = 0, diagnostics = 0;
+  std::string tf_child, cloud_frame, diagnostics_message;
   size_t path_poses = 0;
   Clock::time_point last = Clock::now();
+};
+
+/// One run of the node on the bag: what it published, and how it ended.
+struct NodeRun {
+  Received received;
+  bool save_called = false, ended = false;
+  int status = -1;
+  std_srvs::Trigger::Response save_response;
+  nlohmann::json snapshot;  ///< summary.json written by ~save while the run was going
 };
 
 class OnlineNode : public ::testing::Test {
@@ -136,7 +146,7 @@ class OnlineNode : public ::testing::Test {
     ASSERT_EQ(sh(bin + " run " + sim + "/data.bag --config " + sim + "/config.yaml --mode parallel --quiet --out " +
                  (dir_ / "offline").string()),
               0);
-    const legslam::io::RunConfig config = legslam::io::loadConfig(sim + "/config.yaml");
+    config_ = legslam::io::loadConfig(sim + "/config.yaml");
 
     // A private ROS world: master on a free loopback port, logs under the test directory.
     const std::string uri = "http://127.0.0.1:" + std::to_string(freeLoopbackPort());
@@ -151,132 +161,182 @@ class OnlineNode : public ::testing::Test {
     const auto deadline = Clock::now() + std::chrono::seconds(30);
     while (!ros::master::check() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(200));
     ASSERT_TRUE(ros::master::check()) << "roscore did not start; see " << (dir_ / "roscore.log");
-
-    node_ = std::make_unique<Process>(
-        std::vector<std::string>{LEGSLAM_NODE_BINARY, "--config", sim + "/config.yaml", "--mode", "parallel", "--out",
-                                 (dir_ / "online").string()},
-        dir_ / "node.log");
-    ASSERT_TRUE(ros::service::waitForService("/legslam/save", ros::Duration(30.0)))
-        << "legslam_node did not come up; see " << (dir_ / "node.log");
-
-    ros::NodeHandle nh;
-    subscribers_.push_back(nh.subscribe<nav_msgs::Odometry>("/legslam/odometry", 10000, boost::function<void(const nav_msgs::Odometry::ConstPtr&)>([](const nav_msgs::Odometry::ConstPtr& m) {
-      std::lock_guard<std::mutex> lock(received_.m);
-      const auto& p = m->pose.pose;
-      received_.odometry.push_back(
-          {m->header.stamp.toSec(), legslam::Pose3(Eigen::Quaterniond(p.orientation.w, p.orientation.x, p.orientation.y,
-                                                                      p.orientation.z),
-                                                   Eigen::Vector3d(p.position.x, p.position.y, p.position.z))});
-      received_.odometry_frame = m->header.frame_id;
-      received_.odometry_child = m->child_frame_id;
-      received_.last = Clock::now();
-    })));
-    subscribers_.push_back(nh.subscribe<tf2_msgs::TFMessage>("/tf", 10000, boost::function<void(const tf2_msgs::TFMessage::ConstPtr&)>([](const tf2_msgs::TFMessage::ConstPtr& m) {
-      std::lock_guard<std::mutex> lock(received_.m);
-      ++received_.tf;
-      if (!m->transforms.empty()) received_.tf_child = m->transforms[0].child_frame_id;
-    })));
-    subscribers_.push_back(nh.subscribe<sensor_msgs::PointCloud2>("/legslam/cloud_registered", 100, boost::function<void(const sensor_msgs::PointCloud2::ConstPtr&)>([](const sensor_msgs::PointCloud2::ConstPtr& m) {
-      std::lock_guard<std::mutex> lock(received_.m);
-      ++received_.clouds;
-      received_.cloud_points += m->width * m->height;
-      received_.cloud_frame = m->header.frame_id;
-    })));
-    subscribers_.push_back(nh.subscribe<nav_msgs::Path>("/legslam/path", 10, boost::function<void(const nav_msgs::Path::ConstPtr&)>([](const nav_msgs::Path::ConstPtr& m) {
-      std::lock_guard<std::mutex> lock(received_.m);
-      received_.path_poses = m->poses.size();
-    })));
+    subscribe();
     spinner_ = std::make_unique<ros::AsyncSpinner>(1);
     spinner_->start();
 
-    // Only the topics the node reads: --wait-for-subscribers waits for a subscriber on every played topic.
-    // Twice real time, or a fifth of it in a sanitizer build, whose node is about five times slower and
-    // would otherwise lose scans (which the test rightly counts as a failure).
+    // Run 1, an idle machine: twice real time, or a fifth of it in a sanitizer build, whose node is about five
+    // times slower and would otherwise drop scans.
 #ifdef LEGSLAM_SANITIZED_BUILD
-    const std::string rate = "0.4";
+    const std::string rate = "0.4", loaded_rate = "0.6";
 #else
-    const std::string rate = "2";
+    const std::string rate = "2", loaded_rate = "3";
 #endif
-    const auto& t = config.topics;
+    playThroughNode(idle_, "online", rate, {}, true);
+    // Run 2, a busy machine: two processes spinning at a higher priority than the node (nice 0 against its
+    // 10) keep both cores busy, and the bag plays at three times real time. The node may drop scans; it must
+    // count them, and its estimate must be `legslam run`'s on the scans it kept.
+    {
+      std::vector<std::unique_ptr<Process>> busy;
+      for (int i = 0; i < 2; ++i) {
+        busy.push_back(std::make_unique<Process>(std::vector<std::string>{"sh", "-c", "while :; do :; done"},
+                                                 dir_ / ("busy" + std::to_string(i) + ".log")));
+      }
+      playThroughNode(loaded_, "online_loaded", loaded_rate, {"nice", "-n", "10"}, false);
+    }
+    spinner_->stop();
+    ASSERT_EQ(sh(bin + " run " + sim + "/data.bag --config " + sim + "/config.yaml --mode parallel --quiet " +
+                 "--only-scans " + (dir_ / "online_loaded" / "trajectory_online.tum").string() + " --out " +
+                 (dir_ / "offline_loaded").string()),
+              0);
+  }
+
+  static void subscribe() {
+    ros::NodeHandle nh;
+    subscribers_.push_back(nh.subscribe<nav_msgs::Odometry>("/legslam/odometry", 10000, boost::function<void(const nav_msgs::Odometry::ConstPtr&)>([](const nav_msgs::Odometry::ConstPtr& m) {
+      Received& r = *current_;
+      std::lock_guard<std::mutex> lock(r.m);
+      const auto& p = m->pose.pose;
+      r.odometry.push_back(
+          {m->header.stamp.toSec(), legslam::Pose3(Eigen::Quaterniond(p.orientation.w, p.orientation.x, p.orientation.y,
+                                                                      p.orientation.z),
+                                                   Eigen::Vector3d(p.position.x, p.position.y, p.position.z))});
+      r.odometry_frame = m->header.frame_id;
+      r.odometry_child = m->child_frame_id;
+      r.last = Clock::now();
+    })));
+    subscribers_.push_back(nh.subscribe<tf2_msgs::TFMessage>("/tf", 10000, boost::function<void(const tf2_msgs::TFMessage::ConstPtr&)>([](const tf2_msgs::TFMessage::ConstPtr& m) {
+      Received& r = *current_;
+      std::lock_guard<std::mutex> lock(r.m);
+      ++r.tf;
+      if (!m->transforms.empty()) r.tf_child = m->transforms[0].child_frame_id;
+    })));
+    subscribers_.push_back(nh.subscribe<sensor_msgs::PointCloud2>("/legslam/cloud_registered", 100, boost::function<void(const sensor_msgs::PointCloud2::ConstPtr&)>([](const sensor_msgs::PointCloud2::ConstPtr& m) {
+      Received& r = *current_;
+      std::lock_guard<std::mutex> lock(r.m);
+      ++r.clouds;
+      r.cloud_points += m->width * m->height;
+      r.cloud_frame = m->header.frame_id;
+    })));
+    subscribers_.push_back(nh.subscribe<nav_msgs::Path>("/legslam/path", 10, boost::function<void(const nav_msgs::Path::ConstPtr&)>([](const nav_msgs::Path::ConstPtr& m) {
+      Received& r = *current_;
+      std::lock_guard<std::mutex> lock(r.m);
+      r.path_poses = m->poses.size();
+    })));
+    subscribers_.push_back(nh.subscribe<diagnostic_msgs::DiagnosticArray>("/diagnostics", 100, boost::function<void(const diagnostic_msgs::DiagnosticArray::ConstPtr&)>([](const diagnostic_msgs::DiagnosticArray::ConstPtr& m) {
+      Received& r = *current_;
+      std::lock_guard<std::mutex> lock(r.m);
+      for (const auto& st : m->status) {
+        if (st.name != "legslam: online SLAM") continue;
+        ++r.diagnostics;
+        r.diagnostics_message = st.message;
+      }
+    })));
+  }
+
+  /// Starts the node (behind `prefix`, e.g. nice), plays the bag at `rate` into it, waits until it has caught
+  /// up, optionally calls ~save, and interrupts it.
+  static void playThroughNode(NodeRun& run, const std::string& out, const std::string& rate,
+                              const std::vector<std::string>& prefix, bool save) {
+    current_ = &run.received;
+    const std::string sim = (dir_ / "sim").string();
+    std::vector<std::string> args = prefix;
+    for (const std::string& a : {std::string(LEGSLAM_NODE_BINARY), std::string("--config"), sim + "/config.yaml",
+                                 std::string("--mode"), std::string("parallel"), std::string("--out"),
+                                 (dir_ / out).string()}) {
+      args.push_back(a);
+    }
+    Process node(args, dir_ / (out + ".log"));
+    ASSERT_TRUE(ros::service::waitForService("/legslam/save", ros::Duration(30.0)))
+        << "legslam_node did not come up; see " << (dir_ / (out + ".log"));
+    // Only the topics the node reads: --wait-for-subscribers waits for a subscriber on every played topic.
+    const auto& t = config_.topics;
     Process play({"rosbag", "play", "--quiet", "--wait-for-subscribers", "--delay", "1", "--rate", rate,
                   sim + "/data.bag", "--topics", t.lidar, t.imu, t.leg_odometry},
-                 dir_ / "play.log");
-    ASSERT_TRUE(play.wait(240.0)) << "rosbag play did not end";
-    ASSERT_EQ(play.status(), 0) << "see " << (dir_ / "play.log");
+                 dir_ / (out + "_play.log"));
+    ASSERT_TRUE(play.wait(300.0)) << "rosbag play did not end";
+    ASSERT_EQ(play.status(), 0) << "see " << (dir_ / (out + "_play.log"));
     // The node has caught up when nothing has been published for 2 s.
     while (true) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
-      std::lock_guard<std::mutex> lock(received_.m);
-      if (Clock::now() - received_.last > std::chrono::seconds(2)) break;
+      std::lock_guard<std::mutex> lock(run.received.m);
+      if (Clock::now() - run.received.last > std::chrono::seconds(2)) break;
     }
-    std_srvs::Trigger save;
-    save_called_ = ros::service::call("/legslam/save", save);
-    save_response_ = save.response;
-    snapshot_ = fs::exists(dir_ / "online" / "summary.json") ? readJson(dir_ / "online" / "summary.json")
-                                                               : nlohmann::json::object();
-    node_->interrupt();
-    node_ended_ = node_->wait(120.0);
-    spinner_->stop();
+    if (save) {
+      std_srvs::Trigger trigger;
+      run.save_called = ros::service::call("/legslam/save", trigger);
+      run.save_response = trigger.response;
+      run.snapshot = fs::exists(dir_ / out / "summary.json") ? readJson(dir_ / out / "summary.json")
+                                                            : nlohmann::json::object();
+    }
+    node.interrupt();
+    run.ended = node.wait(120.0);
+    run.status = node.status();
   }
 
   static void TearDownTestSuite() {
     subscribers_.clear();
     spinner_.reset();
     if (ros::isInitialized()) ros::shutdown();
-    node_.reset();
     roscore_.reset();
     fs::remove_all(dir_);
   }
 
   static fs::path dir_;
-  static std::unique_ptr<Process> roscore_, node_;
+  static legslam::io::RunConfig config_;
+  static std::unique_ptr<Process> roscore_;
   static std::unique_ptr<ros::AsyncSpinner> spinner_;
   static std::vector<ros::Subscriber> subscribers_;
-  static Received received_;
-  static bool save_called_, node_ended_;
-  static std_srvs::Trigger::Response save_response_;
-  static nlohmann::json snapshot_;
+  static Received* current_;
+  static NodeRun idle_, loaded_;
 };
 fs::path OnlineNode::dir_;
-std::unique_ptr<Process> OnlineNode::roscore_, OnlineNode::node_;
+legslam::io::RunConfig OnlineNode::config_;
+std::unique_ptr<Process> OnlineNode::roscore_;
 std::unique_ptr<ros::AsyncSpinner> OnlineNode::spinner_;
 std::vector<ros::Subscriber> OnlineNode::subscribers_;
-Received OnlineNode::received_;
-bool OnlineNode::save_called_ = false, OnlineNode::node_ended_ = false;
-std_srvs::Trigger::Response OnlineNode::save_response_;
-nlohmann::json OnlineNode::snapshot_;
+Received* OnlineNode::current_ = nullptr;
+NodeRun OnlineNode::idle_, OnlineNode::loaded_;
+
+// The node's estimate must be the offline one to rounding: the same inputs in the same stamp order.
+constexpr double kSameEstimate = 1e-6;  // m
 
 TEST_F(OnlineNode, PublishesOdometryAndTfForEveryScan) {
   const nlohmann::json offline = readJson(dir_ / "offline" / "summary.json");
   const size_t scans = offline["counts"]["scans"];
-  std::lock_guard<std::mutex> lock(received_.m);
+  Received& r = idle_.received;
+  std::lock_guard<std::mutex> lock(r.m);
   EXPECT_GT(scans, 250u);
-  EXPECT_EQ(received_.odometry.size(), scans);
-  EXPECT_EQ(received_.tf, scans);
-  EXPECT_EQ(received_.odometry_frame, "world");
-  EXPECT_EQ(received_.odometry_child, "base");
-  EXPECT_EQ(received_.tf_child, "base");
+  EXPECT_EQ(r.odometry.size(), scans);
+  EXPECT_EQ(r.tf, scans);
+  EXPECT_EQ(r.odometry_frame, "world");
+  EXPECT_EQ(r.odometry_child, "base");
+  EXPECT_EQ(r.tf_child, "base");
 }
 
 TEST_F(OnlineNode, PublishedOdometryMatchesOfflineRun) {
-  // The node sees the bag's messages over TCP in nearly the bag's order; the estimate must be the offline one.
+  // The node sees the bag's messages over TCP, one connection per topic, in whatever order they arrive; the
+  // stamp order makes the estimate the offline one.
   const legslam::Trajectory offline = legslam::io::readTum((dir_ / "offline" / "trajectory_online.tum").string());
-  std::lock_guard<std::mutex> lock(received_.m);
+  Received& r = idle_.received;
+  std::lock_guard<std::mutex> lock(r.m);
   size_t matched = 0;
-  const double worst = maxPositionDifference(received_.odometry, offline, &matched);
+  const double worst = maxPositionDifference(r.odometry, offline, &matched);
   EXPECT_EQ(matched, offline.size());
-  EXPECT_LT(worst, 0.05) << "largest position difference between published odometry and legslam run, m";
+  EXPECT_LT(worst, kSameEstimate) << "largest position difference between published odometry and legslam run, m";
   std::printf("published odometry vs legslam run: %zu poses matched, largest difference %.2e m\n", matched, worst);
 }
 
 TEST_F(OnlineNode, SavedTrajectoryAtShutdownMatchesOfflineRun) {
-  ASSERT_TRUE(node_ended_) << "legslam_node did not end within 120 s of SIGINT";
-  EXPECT_EQ(node_->status(), 0) << "see " << (dir_ / "node.log");
+  ASSERT_TRUE(idle_.ended) << "legslam_node did not end within 120 s of SIGINT";
+  EXPECT_EQ(idle_.status, 0) << "see " << (dir_ / "online.log");
   const nlohmann::json s = readJson(dir_ / "online" / "summary.json");
   EXPECT_TRUE(s["completed"].get<bool>());
   EXPECT_EQ(s["mode"], "parallel");
   EXPECT_TRUE(s["diagnostics"]["kinematic_lane_active"].get<bool>());
   EXPECT_EQ(s["diagnostics"]["scans_lost"], 0);
+  EXPECT_EQ(s["diagnostics"]["online"]["scans_dropped"], 0);
+  EXPECT_EQ(s["diagnostics"]["online"]["late_inputs"], 0);
   const nlohmann::json offline = readJson(dir_ / "offline" / "summary.json");
   EXPECT_EQ(s["counts"]["keyframes"], offline["counts"]["keyframes"]);
   // The estimator's own diagnostics and the loop-closure counters are written by the same code as legslam
@@ -291,30 +351,95 @@ TEST_F(OnlineNode, SavedTrajectoryAtShutdownMatchesOfflineRun) {
   size_t matched = 0;
   const double worst = maxPositionDifference(a, b, &matched);
   EXPECT_EQ(matched, b.size());
-  EXPECT_LT(worst, 0.05);
+  EXPECT_LT(worst, kSameEstimate);
   std::printf("saved trajectory vs legslam run: %zu poses matched, largest difference %.2e m\n", matched, worst);
   EXPECT_TRUE(fs::exists(dir_ / "online" / "map.pcd"));
   EXPECT_TRUE(fs::exists(dir_ / "online" / "keyframes.tum"));
   EXPECT_TRUE(fs::exists(dir_ / "online" / "kinematic_lane.tum"));
 }
 
+TEST_F(OnlineNode, ReportsLatencyAndDiagnostics) {
+  const nlohmann::json s = readJson(dir_ / "online" / "summary.json");
+  const nlohmann::json& lat = s["diagnostics"]["online"]["latency_ms"];
+  ASSERT_TRUE(lat.is_object()) << s["diagnostics"]["online"].dump();
+  EXPECT_GT(lat["p50"].get<double>(), 0.0);
+  EXPECT_GE(lat["p99"].get<double>(), lat["p50"].get<double>());
+  // Played against the wall clock, the stamps are not the ROS clock's: no latency from the last point.
+  EXPECT_TRUE(s["diagnostics"]["online"]["latency_from_last_point_ms"].is_null());
+  std::printf("latency from arrival to published pose, idle: p50 %.1f ms, p99 %.1f ms\n", lat["p50"].get<double>(),
+              lat["p99"].get<double>());
+  Received& r = idle_.received;
+  std::lock_guard<std::mutex> lock(r.m);
+  EXPECT_GT(r.diagnostics, 3u);  // once a second
+  EXPECT_NE(r.diagnostics_message.find("scans processed"), std::string::npos) << r.diagnostics_message;
+}
+
 TEST_F(OnlineNode, SaveServiceWritesASnapshotOfTheRunningEstimate) {
-  ASSERT_TRUE(save_called_);
-  EXPECT_TRUE(save_response_.success) << save_response_.message;
-  EXPECT_NE(save_response_.message.find("keyframes"), std::string::npos) << save_response_.message;
-  ASSERT_TRUE(snapshot_.contains("completed"));
-  EXPECT_FALSE(snapshot_["completed"].get<bool>());  // a snapshot of a run still going
-  EXPECT_GT(snapshot_["counts"]["keyframes"].get<size_t>(), 10u);
+  ASSERT_TRUE(idle_.save_called);
+  EXPECT_TRUE(idle_.save_response.success) << idle_.save_response.message;
+  EXPECT_NE(idle_.save_response.message.find("keyframes"), std::string::npos) << idle_.save_response.message;
+  ASSERT_TRUE(idle_.snapshot.contains("completed"));
+  EXPECT_FALSE(idle_.snapshot["completed"].get<bool>());  // a snapshot of a run still going
+  EXPECT_GT(idle_.snapshot["counts"]["keyframes"].get<size_t>(), 10u);
 }
 
 TEST_F(OnlineNode, PublishesPathAndRegisteredCloudPerKeyframe) {
   const nlohmann::json offline = readJson(dir_ / "offline" / "summary.json");
   const size_t keyframes = offline["counts"]["keyframes"];
-  std::lock_guard<std::mutex> lock(received_.m);
-  EXPECT_EQ(received_.path_poses, keyframes);
-  EXPECT_GE(received_.clouds + 2, keyframes);  // the first keyframes may come before the subscription connects
-  EXPECT_GT(received_.cloud_points, 100 * received_.clouds);
-  EXPECT_EQ(received_.cloud_frame, "world");
+  Received& r = idle_.received;
+  std::lock_guard<std::mutex> lock(r.m);
+  EXPECT_EQ(r.path_poses, keyframes);
+  EXPECT_GE(r.clouds + 2, keyframes);  // the first keyframes may come before the subscription connects
+  EXPECT_GT(r.cloud_points, 100 * r.clouds);
+  EXPECT_EQ(r.cloud_frame, "world");
+}
+
+TEST_F(OnlineNode, UnderLoadEveryScanIsProcessedOrCounted) {
+  ASSERT_TRUE(loaded_.ended) << "legslam_node did not end within 120 s of SIGINT";
+  EXPECT_EQ(loaded_.status, 0) << "see " << (dir_ / "online_loaded.log");
+  const nlohmann::json s = readJson(dir_ / "online_loaded" / "summary.json");
+  const nlohmann::json offline = readJson(dir_ / "offline" / "summary.json");
+  const size_t processed = s["counts"]["scans"], arrived = s["counts"]["scan_messages"];
+  const size_t dropped = s["diagnostics"]["online"]["scans_dropped"], lost = s["diagnostics"]["scans_lost"];
+  EXPECT_EQ(arrived + lost, offline["counts"]["scans"].get<size_t>());
+  EXPECT_EQ(processed + dropped, arrived);
+  // How many it keeps depends on the machine (CI shares it); the rule is that every scan is accounted for.
+  EXPECT_GE(processed, arrived / 10) << "the node kept fewer than a tenth of the scans";
+  Received& r = loaded_.received;
+  std::lock_guard<std::mutex> lock(r.m);
+  EXPECT_EQ(r.odometry.size(), processed);
+  std::printf("under load: %zu scans arrived, %zu processed, %zu dropped, %zu lost; latency p50 %.1f p99 %.1f ms\n",
+              arrived, processed, dropped, lost, s["diagnostics"]["online"]["latency_ms"]["p50"].get<double>(),
+              s["diagnostics"]["online"]["latency_ms"]["p99"].get<double>());
+}
+
+TEST_F(OnlineNode, UnderLoadTheEstimateIsTheOfflineOneOnTheScansKept) {
+  // `legslam run --only-scans` of the node's processed scans: the same estimate, published and saved.
+  const legslam::Trajectory offline =
+      legslam::io::readTum((dir_ / "offline_loaded" / "trajectory_online.tum").string());
+  {
+    Received& r = loaded_.received;
+    std::lock_guard<std::mutex> lock(r.m);
+    size_t matched = 0;
+    const double worst = maxPositionDifference(r.odometry, offline, &matched);
+    EXPECT_EQ(matched, offline.size());
+    EXPECT_EQ(matched, r.odometry.size());
+    EXPECT_LT(worst, kSameEstimate) << "published odometry under load vs legslam run --only-scans, m";
+    std::printf("under load: published odometry vs legslam run --only-scans: %zu poses, largest difference %.2e m\n",
+                matched, worst);
+  }
+  const legslam::Trajectory a = legslam::io::readTum((dir_ / "online_loaded" / "trajectory.tum").string());
+  const legslam::Trajectory b = legslam::io::readTum((dir_ / "offline_loaded" / "trajectory.tum").string());
+  size_t matched = 0;
+  EXPECT_LT(maxPositionDifference(a, b, &matched), kSameEstimate);
+  EXPECT_EQ(matched, b.size());
+  // A dropped scan is a longer IMU and leg prediction, not a divergence: the estimate on the scans kept stays
+  // near the one on every scan.
+  const legslam::Trajectory all = legslam::io::readTum((dir_ / "offline" / "trajectory.tum").string());
+  const double from_all = maxPositionDifference(a, all, &matched);
+  EXPECT_EQ(matched, a.size());
+  EXPECT_LT(from_all, 0.5) << "the estimate with dropped scans strays from the one with every scan, m";
+  std::printf("under load: saved trajectory vs legslam run on every scan: largest difference %.3f m\n", from_all);
 }
 
 }  // namespace

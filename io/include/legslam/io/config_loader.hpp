@@ -26,10 +26,20 @@ struct RobotConfig {
   std::string leg_odometry_source = "controller";
 };
 
+/// How inputs reach the estimator (io/input_ordering.hpp, the online node).
+struct InputConfig {
+  /// s of data time a stream may lag behind the newest input before the order stops waiting for it
+  double reorder_window = 2.0;
+  /// legslam_node: a scan whose last point is more than this many s of data behind the newest input when its
+  /// turn comes is dropped (counted) so that the node catches up; 0 never drops
+  double max_scan_lag = 1.0;
+};
+
 struct RunConfig {
   BagTopics topics{"/points_raw", "/imu/data", "/leg_odom", "", "", "", ""};
   EstimatorConfig estimator;
   RobotConfig robot;
+  InputConfig input;
   std::string source;  ///< the file it was read from ("" for defaults)
 };
 

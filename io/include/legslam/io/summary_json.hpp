@@ -6,6 +6,7 @@
 
 #include "legslam/core/estimator/estimator.hpp"
 #include "legslam/core/kinematic/kinematic_odometry.hpp"
+#include "legslam/io/input_ordering.hpp"
 
 namespace legslam::io {
 
@@ -29,5 +30,9 @@ nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled);
 /// The FK leg odometry's counters (kinematic.source: joints): samples, slips, slip_samples, coasting_samples,
 /// contact_switches.
 nlohmann::json kinematicFkJson(const KinematicOdometryStats& k);
+
+/// diagnostics.input_order: the stamp ordering's window, messages put back in order, messages passed on late
+/// (beyond the window), and the most it held at once.
+nlohmann::json inputOrderJson(const InputOrdering& o, double reorder_window);
 
 }  // namespace legslam::io
