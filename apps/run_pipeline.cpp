@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstring>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -32,14 +33,17 @@ std::atomic<bool> g_interrupted{false};  // the one process-wide flag a signal h
 
 void onSigint(int) { g_interrupted = true; }
 
-double peakRssMb() {
+/// A field of /proc/self/status in MB ("VmHWM:" the peak, "VmRSS:" the current resident set).
+double statusMb(const char* field) {
   std::ifstream in("/proc/self/status");
   std::string line;
+  const size_t n = std::strlen(field);
   while (std::getline(in, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::stod(line.substr(6)) / 1024.0;
+    if (line.compare(0, n, field) == 0) return std::stod(line.substr(n)) / 1024.0;
   }
   return 0.0;
 }
+double peakRssMb() { return statusMb("VmHWM:"); }
 
 /// Progress on stderr: a bar on a terminal, a line every 10% otherwise, nothing when quiet.
 class Progress {
@@ -115,7 +119,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
     for (const StampedPose& p : io::readTum(req.only_scans_file)) only_scans.push_back(p.t);
     std::sort(only_scans.begin(), only_scans.end());
   }
-  size_t scans_skipped = 0;
+  size_t scans_skipped = 0, scans_read = 0;
+  nlohmann::json rss_by_time = nlohmann::json::array();
   sink.on_scan = [&](Scan&& s) {
     if (!req.only_scans_file.empty()) {
       const auto it = std::lower_bound(only_scans.begin(), only_scans.end(), s.stamp - 1e-6);
@@ -125,6 +130,14 @@ nlohmann::json runPipeline(const RunRequest& req) {
       }
     }
     feed.addScan(std::move(s));
+    // Memory against time (a long run's growth: docs/performance.md), every 600 scans (a minute at 10 Hz).
+    if (++scans_read % 600 == 0) {
+      const EstimatorDiagnostics& d = estimator.diagnostics();
+      rss_by_time.push_back({{"data_s", std::max(0.0, feed.lastScanStamp() - feed.firstScanStamp())},
+                             {"scans", d.scans},
+                             {"keyframes", d.keyframes},
+                             {"rss_mb", statusMb("VmRSS:")}});
+    }
   };
   sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
   io::EnuConverter enu;  // GNSS: the first valid fix is the ENU origin
@@ -208,7 +221,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
     }
     j["timing"]["backend_by_graph_size"] = growth;
   }
-  j["memory"] = {{"peak_rss_mb", peakRssMb()}};
+  j["memory"] = {{"peak_rss_mb", peakRssMb()}, {"rss_by_time", rss_by_time}};
   j["diagnostics"] = io::estimatorDiagnosticsJson(d);
   j["diagnostics"]["dropped_points"] = stats.dropped_points;
   j["diagnostics"]["dropped_messages"] = stats.dropped_messages;

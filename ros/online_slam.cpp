@@ -247,13 +247,17 @@ void OnlineSlam::work() {
       std::unique_lock<std::mutex> lock(input_mutex_);
       input_ready_.wait(lock, [&] {
         item = feed_.next();
+        if (!item) idle_newest_ = feed_.ordering().newestArrival();  // caught up with all that can go
         return item.has_value() || stop_;
       });
       if (!item) return;  // stopped, and everything delivered
       // Too far behind the data: the scan is dropped whole (the IMU and the legs carry the pose across it).
+      // Behind means busy all along, too: scans the ordering held for a silent stream come out old in one
+      // burst, and a worker that was idle just before catches up with them.
       if (item->kind == io::FeedItem::Kind::kScan && max_lag > 0.0) {
         const Scan& scan = std::get<Scan>(item->data);
-        drop = feed_.ordering().newestArrival() - io::sweepEnd(scan) > max_lag;
+        const double newest = feed_.ordering().newestArrival();
+        drop = newest - io::sweepEnd(scan) > max_lag && newest - idle_newest_ > max_lag;
         if (drop) arrivals_.erase(scan.stamp);
       }
     }

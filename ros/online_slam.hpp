@@ -3,9 +3,9 @@
 // conversions, checks and stamp ordering as a bag's (io/ros_messages.hpp, io/estimator_feed.hpp), so the node
 // gives `legslam run`'s estimate whatever the CPU load and the arrival order. The ROS callbacks only convert
 // and queue; one worker thread runs the estimator and publishes every processed scan as odometry and TF,
-// every keyframe as the path and the registered cloud, and /diagnostics once a second. When the worker falls
-// behind by more than input.max_scan_lag seconds of data it drops whole scans (counted, like scans lost before
-// reaching the node); `legslam run --only-scans trajectory_online.tum` reproduces the estimate on the scans
+// every keyframe as the path and the registered cloud, and /diagnostics once a second. When the worker has
+// been busy for more than input.max_scan_lag seconds of data and a scan is that far behind the newest input, it
+// drops the scan whole (counted, like scans lost before reaching the node); `legslam run --only-scans trajectory_online.tum` reproduces the estimate on the scans
 // kept. Outputs are written on request (~save) and by shutdown(), in the layout of `legslam run`.
 #include <ros/ros.h>
 
@@ -93,6 +93,8 @@ class OnlineSlam {
   std::mutex input_mutex_;
   std::condition_variable input_ready_;
   bool stop_ = false;  ///< the worker ends once the ordering is empty
+  /// The newest input stamp when the worker last found nothing to do: how long it has been busy, in data time.
+  double idle_newest_ = 0;
   struct Arrival {
     double wall;       ///< steady clock, s, when the scan reached the node
     double transport;  ///< s from its last point to then, by the ROS clock; NaN when that clock is not the stamps'

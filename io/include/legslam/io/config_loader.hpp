@@ -31,7 +31,8 @@ struct InputConfig {
   /// s of data time a stream may lag behind the newest input before the order stops waiting for it
   double reorder_window = 2.0;
   /// legslam_node: a scan whose last point is more than this many s of data behind the newest input when its
-  /// turn comes is dropped (counted) so that the node catches up; 0 never drops
+  /// turn comes, after the node has been busy that long without a pause, is dropped (counted) so that the node
+  /// catches up; 0 never drops
   double max_scan_lag = 1.0;
 };
 
