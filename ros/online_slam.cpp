@@ -118,6 +118,15 @@ OnlineSlam::~OnlineSlam() {
   if (worker_.joinable()) worker_.join();
 }
 
+template <typename Push>
+void OnlineSlam::queueInput(Push&& push) {
+  {
+    std::lock_guard<std::mutex> lock(input_mutex_);
+    push();
+  }
+  input_ready_.notify_one();
+}
+
 double OnlineSlam::stamp(const ros::Time& header, const std::string& topic) {
   bool zero = false;
   const double t = io::stampOr(header, ros::Time::now().toSec(), &zero);
@@ -159,13 +168,11 @@ void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
   // From the last point to now by the ROS clock: meaningful on a live robot (or `rosbag play --clock` with
   // use_sim_time), not when a bag is played against the wall clock.
   const double transport = ros::Time::now().toSec() - io::sweepEnd(scan);
-  Arrival a{arrived, transport >= 0.0 && transport < 10.0 ? transport : std::nan("")};
-  {
-    std::lock_guard<std::mutex> lock(input_mutex_);
+  const Arrival a{arrived, transport >= 0.0 && transport < 10.0 ? transport : std::nan("")};
+  queueInput([&] {
     arrivals_[scan.stamp] = a;
     feed_.pushScan(std::move(scan));
-  }
-  input_ready_.notify_one();
+  });
 }
 
 void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
@@ -173,11 +180,7 @@ void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
   const std::optional<ImuSample> s = io::imuFromMsg(*msg, stamp(msg->header.stamp, inputs_.topics.imu));
   if (!s) return dropped(inputs_.topics.imu);
   ++imu_;
-  {
-    std::lock_guard<std::mutex> lock(input_mutex_);
-    feed_.pushImu(*s);
-  }
-  input_ready_.notify_one();
+  queueInput([&] { feed_.pushImu(*s); });
 }
 
 void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
@@ -186,11 +189,7 @@ void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
   const std::optional<LegOdometry> o = io::legOdometryFromMsg(*msg, stamp(msg->header.stamp, topic));
   if (!o) return dropped(topic);
   ++leg_odometry_;
-  {
-    std::lock_guard<std::mutex> lock(input_mutex_);
-    feed_.pushLegOdometry(*o);
-  }
-  input_ready_.notify_one();
+  queueInput([&] { feed_.pushLegOdometry(*o); });
 }
 
 std::optional<JointState> OnlineSlam::jointsFrom(const sensor_msgs::JointState& msg, const std::string& topic) {
@@ -204,22 +203,14 @@ void OnlineSlam::onJointState(const sensor_msgs::JointState::ConstPtr& msg) {
   const std::optional<JointState> j = jointsFrom(*msg, inputs_.topics.joint_states);
   if (!j) return;
   ++joint_states_;
-  {
-    std::lock_guard<std::mutex> lock(input_mutex_);
-    feed_.pushJointState(*j);
-  }
-  input_ready_.notify_one();
+  queueInput([&] { feed_.pushJointState(*j); });
 }
 
 void OnlineSlam::onFootContacts(const sensor_msgs::JointState::ConstPtr& msg) {
   if (finished_) return;
   const std::optional<JointState> j = jointsFrom(*msg, inputs_.topics.foot_contacts);
   if (!j) return;
-  {
-    std::lock_guard<std::mutex> lock(input_mutex_);
-    feed_.pushFootContacts(*j);
-  }
-  input_ready_.notify_one();
+  queueInput([&] { feed_.pushFootContacts(*j); });
 }
 
 void OnlineSlam::onGnss(const sensor_msgs::NavSatFix::ConstPtr& msg) {
@@ -231,11 +222,7 @@ void OnlineSlam::onGnss(const sensor_msgs::NavSatFix::ConstPtr& msg) {
     ++gnss_no_fix_;
     return;
   }
-  {
-    std::lock_guard<std::mutex> lock(input_mutex_);
-    feed_.pushGnss(*p);
-  }
-  input_ready_.notify_one();
+  queueInput([&] { feed_.pushGnss(*p); });
 }
 
 void OnlineSlam::work() {
@@ -386,7 +373,7 @@ std::string OnlineSlam::writeOutputs(bool final) {
                  {"map_points", map_points}};
   j["diagnostics"] = io::estimatorDiagnosticsJson(d);
   j["diagnostics"]["dropped_points"] = dropped_points_;
-  j["diagnostics"]["scans_lost"] = scans_lost_;
+  j["diagnostics"]["scans_lost"] = scans_lost_.load();
   std::vector<std::string> warnings;
   {
     std::lock_guard<std::mutex> lock(input_mutex_);
@@ -401,7 +388,7 @@ std::string OnlineSlam::writeOutputs(bool final) {
   if (inputs_.fk) j["kinematic_fk"] = io::kinematicFkJson(inputs_.fk->stats());
   j["warnings"] = warnings;
   if (scans_lost_ > 0) {
-    j["warnings"].push_back(std::to_string(scans_lost_) + " scan(s) on " + inputs_.topics.lidar +
+    j["warnings"].push_back(std::to_string(scans_lost_.load()) + " scan(s) on " + inputs_.topics.lidar +
                             " lost before reaching the node (it fell behind the data: fewer scans were matched)");
   }
   if (scans_dropped_ > 0) {
@@ -478,14 +465,15 @@ void OnlineSlam::publishDiagnostics() {
     online = onlineJson();
   }
   std::ostringstream msg;
-  msg << d.scans << " scans processed, " << scans_dropped_ << " dropped, " << scans_lost_ << " lost";
+  const size_t lost = scans_lost_;
+  msg << d.scans << " scans processed, " << scans_dropped_ << " dropped, " << lost << " lost";
   if (!error_.empty()) {
     status.level = diagnostic_msgs::DiagnosticStatus::ERROR;
     msg << "; " << error_;
   } else if (d.lost) {
     status.level = diagnostic_msgs::DiagnosticStatus::WARN;
     msg << "; the LiDAR lane is lost (the pose is carried by the IMU and the legs)";
-  } else if (scans_dropped_ > 0 || scans_lost_ > 0) {
+  } else if (scans_dropped_ > 0 || lost > 0) {
     status.level = diagnostic_msgs::DiagnosticStatus::WARN;
   } else {
     status.level = diagnostic_msgs::DiagnosticStatus::OK;
@@ -500,7 +488,7 @@ void OnlineSlam::publishDiagnostics() {
   add("scans_processed", std::to_string(d.scans));
   add("keyframes", std::to_string(d.keyframes));
   add("scans_dropped", std::to_string(scans_dropped_));
-  add("scans_lost", std::to_string(scans_lost_));
+  add("scans_lost", std::to_string(lost));
   add("late_inputs", online["late_inputs"].dump());
   add("held_inputs", online["held_inputs"].dump());
   add("latency_ms", online["latency_ms"].dump());

@@ -17,6 +17,7 @@
 #include <sensor_msgs/PointCloud2.h>
 #include <std_srvs/Trigger.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <map>
 #include <mutex>
@@ -79,6 +80,9 @@ class OnlineSlam {
   std::optional<JointState> jointsFrom(const sensor_msgs::JointState& msg, const std::string& topic);
   /// An input error the run cannot go on from (an accelerometer in g): logged, and the node shuts down.
   void fail(const std::string& what);
+  /// Runs `push` (a push into feed_) under input_mutex_ and wakes the worker.
+  template <typename Push>
+  void queueInput(Push&& push);
 
   NodeOptions options_;
   Estimator estimator_;
@@ -109,7 +113,7 @@ class OnlineSlam {
   double last_diagnostics_ = 0;
   std::optional<ScanResult> last_published_;
   std::optional<uint32_t> last_scan_seq_;  ///< header.seq of the last scan: gaps are scans dropped on the way
-  size_t scans_lost_ = 0;                  ///< (the subscriber queue overflows when the node is slower than the data)
+  std::atomic<size_t> scans_lost_{0};      ///< (the subscriber queue overflows when the node is slower than the data)
   size_t scans_ = 0, imu_ = 0, leg_odometry_ = 0, joint_states_ = 0, gnss_ = 0, gnss_no_fix_ = 0, dropped_points_ = 0;
   std::map<std::string, size_t> dropped_messages_, zero_stamps_;  ///< per topic
   std::string error_;  ///< the input error that ended the run, if any (set under estimator_mutex_)
