@@ -184,7 +184,14 @@ class OnlineNode : public ::testing::Test {
       }
       playThroughNode(loaded_, "online_loaded", loaded_rate, {"nice", "-n", "10"}, false);
     }
+    // Run 3: a configured leg odometry topic nobody publishes (a controller that is not running). The order
+    // waits for it for input.reorder_window once, then goes on without it; nothing may be dropped for that.
+    playThroughNode(silent_, "online_silent", rate, {}, false, {"--set", "topics.leg_odometry=/legs_not_running"},
+                    {config_.topics.lidar, config_.topics.imu});
     spinner_->stop();
+    ASSERT_EQ(sh(bin + " run " + sim + "/data.bag --config " + sim + "/config.yaml --mode parallel --quiet " +
+                 "--set topics.leg_odometry=/legs_not_running --out " + (dir_ / "offline_silent").string()),
+              0);
     ASSERT_EQ(sh(bin + " run " + sim + "/data.bag --config " + sim + "/config.yaml --mode parallel --quiet " +
                  "--only-scans " + (dir_ / "online_loaded" / "trajectory_online.tum").string() + " --out " +
                  (dir_ / "offline_loaded").string()),
@@ -236,8 +243,11 @@ class OnlineNode : public ::testing::Test {
 
   /// Starts the node (behind `prefix`, e.g. nice), plays the bag at `rate` into it, waits until it has caught
   /// up, optionally calls ~save, and interrupts it.
+  /// `node_args` are added to the node's command line; `topics` are played (default: LiDAR, IMU, leg odometry).
   static void playThroughNode(NodeRun& run, const std::string& out, const std::string& rate,
-                              const std::vector<std::string>& prefix, bool save) {
+                              const std::vector<std::string>& prefix, bool save,
+                              const std::vector<std::string>& node_args = {},
+                              std::vector<std::string> topics = {}) {
     current_ = &run.received;
     const std::string sim = (dir_ / "sim").string();
     std::vector<std::string> args = prefix;
@@ -246,14 +256,17 @@ class OnlineNode : public ::testing::Test {
                                  (dir_ / out).string()}) {
       args.push_back(a);
     }
+    args.insert(args.end(), node_args.begin(), node_args.end());
     Process node(args, dir_ / (out + ".log"));
     ASSERT_TRUE(ros::service::waitForService("/legslam/save", ros::Duration(30.0)))
         << "legslam_node did not come up; see " << (dir_ / (out + ".log"));
     // Only the topics the node reads: --wait-for-subscribers waits for a subscriber on every played topic.
     const auto& t = config_.topics;
-    Process play({"rosbag", "play", "--quiet", "--wait-for-subscribers", "--delay", "1", "--rate", rate,
-                  sim + "/data.bag", "--topics", t.lidar, t.imu, t.leg_odometry},
-                 dir_ / (out + "_play.log"));
+    if (topics.empty()) topics = {t.lidar, t.imu, t.leg_odometry};
+    std::vector<std::string> play_args = {"rosbag", "play", "--quiet", "--wait-for-subscribers", "--delay", "1",
+                                          "--rate", rate, sim + "/data.bag", "--topics"};
+    play_args.insert(play_args.end(), topics.begin(), topics.end());
+    Process play(play_args, dir_ / (out + "_play.log"));
     ASSERT_TRUE(play.wait(300.0)) << "rosbag play did not end";
     ASSERT_EQ(play.status(), 0) << "see " << (dir_ / (out + "_play.log"));
     // The node has caught up when nothing has been published for 2 s.
@@ -288,7 +301,7 @@ class OnlineNode : public ::testing::Test {
   static std::unique_ptr<ros::AsyncSpinner> spinner_;
   static std::vector<ros::Subscriber> subscribers_;
   static Received* current_;
-  static NodeRun idle_, loaded_;
+  static NodeRun idle_, loaded_, silent_;
 };
 fs::path OnlineNode::dir_;
 legslam::io::RunConfig OnlineNode::config_;
@@ -296,7 +309,7 @@ std::unique_ptr<Process> OnlineNode::roscore_;
 std::unique_ptr<ros::AsyncSpinner> OnlineNode::spinner_;
 std::vector<ros::Subscriber> OnlineNode::subscribers_;
 Received* OnlineNode::current_ = nullptr;
-NodeRun OnlineNode::idle_, OnlineNode::loaded_;
+NodeRun OnlineNode::idle_, OnlineNode::loaded_, OnlineNode::silent_;
 
 // The node's estimate must be the offline one to rounding: the same inputs in the same stamp order.
 constexpr double kSameEstimate = 1e-6;  // m
@@ -441,6 +454,25 @@ TEST_F(OnlineNode, UnderLoadTheEstimateIsTheOfflineOneOnTheScansKept) {
   EXPECT_EQ(matched, a.size());
   EXPECT_LT(from_all, 0.5) << "the estimate with dropped scans strays from the one with every scan, m";
   std::printf("under load: saved trajectory vs legslam run on every scan: largest difference %.3f m\n", from_all);
+}
+
+TEST_F(OnlineNode, ASilentConfiguredStreamCostsADelayOnceAndNoScans) {
+  ASSERT_TRUE(silent_.ended);
+  EXPECT_EQ(silent_.status, 0) << "see " << (dir_ / "online_silent.log");
+  const nlohmann::json s = readJson(dir_ / "online_silent" / "summary.json");
+  const nlohmann::json offline = readJson(dir_ / "offline" / "summary.json");
+  EXPECT_EQ(s["counts"]["scans"], offline["counts"]["scans"]);
+  EXPECT_EQ(s["diagnostics"]["online"]["scans_dropped"], 0);
+  EXPECT_EQ(s["diagnostics"]["online"]["late_inputs"], 0);
+  EXPECT_FALSE(s["diagnostics"]["kinematic_lane_active"].get<bool>());  // the baseline, as legslam run says
+  // legslam run with the same missing topic gives the same estimate.
+  const legslam::Trajectory offline_silent =
+      legslam::io::readTum((dir_ / "offline_silent" / "trajectory_online.tum").string());
+  Received& r = silent_.received;
+  std::lock_guard<std::mutex> lock(r.m);
+  size_t matched = 0;
+  EXPECT_LT(maxPositionDifference(r.odometry, offline_silent, &matched), kSameEstimate);
+  EXPECT_EQ(matched, offline_silent.size());
 }
 
 }  // namespace
