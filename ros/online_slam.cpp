@@ -166,9 +166,11 @@ void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
   }
   ++scans_;
   // From the last point to now by the ROS clock: meaningful on a live robot (or `rosbag play --clock` with
-  // use_sim_time), not when a bag is played against the wall clock.
+  // use_sim_time), not when a bag is played against the wall clock. A played clock ticks at --hz (100 Hz by
+  // default), so it may show the scan a tick before its last point: up to 50 ms early counts as 0.
   const double transport = ros::Time::now().toSec() - io::sweepEnd(scan);
-  const Arrival a{arrived, transport >= 0.0 && transport < 10.0 ? transport : std::nan("")};
+  const bool same_clock = transport > -0.05 && transport < 10.0;
+  const Arrival a{arrived, same_clock ? std::max(0.0, transport) : std::nan("")};
   queueInput([&] {
     arrivals_[scan.stamp] = a;
     feed_.pushScan(std::move(scan));

@@ -162,6 +162,9 @@ class OnlineNode : public ::testing::Test {
     while (!ros::master::check() && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(200));
     ASSERT_TRUE(ros::master::check()) << "roscore did not start; see " << (dir_ / "roscore.log");
     subscribe();
+    // The nodes run on the bag's clock (rosbag play --clock below), so that the latency from a scan's last
+    // point is measured. This process stays on the wall clock: it was initialized before.
+    ros::param::set("/use_sim_time", true);
     spinner_ = std::make_unique<ros::AsyncSpinner>(1);
     spinner_->start();
 
@@ -264,7 +267,7 @@ class OnlineNode : public ::testing::Test {
     const auto& t = config_.topics;
     if (topics.empty()) topics = {t.lidar, t.imu, t.leg_odometry};
     std::vector<std::string> play_args = {"rosbag", "play", "--quiet", "--wait-for-subscribers", "--delay", "1",
-                                          "--rate", rate, sim + "/data.bag", "--topics"};
+                                          "--clock", "--hz", "1000", "--rate", rate, sim + "/data.bag", "--topics"};
     play_args.insert(play_args.end(), topics.begin(), topics.end());
     Process play(play_args, dir_ / (out + "_play.log"));
     ASSERT_TRUE(play.wait(300.0)) << "rosbag play did not end";
@@ -377,10 +380,15 @@ TEST_F(OnlineNode, ReportsLatencyAndDiagnostics) {
   ASSERT_TRUE(lat.is_object()) << s["diagnostics"]["online"].dump();
   EXPECT_GT(lat["p50"].get<double>(), 0.0);
   EXPECT_GE(lat["p99"].get<double>(), lat["p50"].get<double>());
-  // Played against the wall clock, the stamps are not the ROS clock's: no latency from the last point.
-  EXPECT_TRUE(s["diagnostics"]["online"]["latency_from_last_point_ms"].is_null());
-  std::printf("latency from arrival to published pose, idle: p50 %.1f ms, p99 %.1f ms\n", lat["p50"].get<double>(),
-              lat["p99"].get<double>());
+  // On the bag's clock (--clock): from the scan's last point, which adds the transport to the node (in bag
+  // time: at 2x, a wall millisecond is two).
+  const nlohmann::json& from_last = s["diagnostics"]["online"]["latency_from_last_point_ms"];
+  ASSERT_TRUE(from_last.is_object()) << s["diagnostics"]["online"].dump();
+  EXPECT_GE(from_last["p50"].get<double>(), lat["p50"].get<double>());
+  std::printf("latency to the published pose, idle: from arrival p50 %.1f ms, p99 %.1f ms; from the last point "
+              "p50 %.1f ms, p99 %.1f ms\n",
+              lat["p50"].get<double>(), lat["p99"].get<double>(), from_last["p50"].get<double>(),
+              from_last["p99"].get<double>());
   Received& r = idle_.received;
   std::lock_guard<std::mutex> lock(r.m);
   EXPECT_GT(r.diagnostics, 3u);  // once a second
