@@ -52,6 +52,7 @@ int runSim(const SimOptions& o) {
   if (o.lidar_columns > 0) c.lidar.columns = o.lidar_columns;
   c.seed = o.seed;
   c.duration_s = o.duration_s;
+  c.motion.laps = o.laps;
   c.lz4 = o.lz4;
   c.mcap = o.format == "mcap";
   c.leg.slip_rate_per_min = o.slip_rate_per_min;

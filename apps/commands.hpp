@@ -74,6 +74,7 @@ struct SimOptions {
   double operator_offset_m = 0.0;  ///< 0 = no operator walking beside the robot
   int lidar_columns = 0;           ///< 0 = the simulated LiDAR's default
   double duration_s = 0.0;    ///< 0 = the whole loop
+  int laps = 1;               ///< times round the loop
   double slip_rate_per_min = 0.0;
   std::vector<std::string> occlusions;  ///< START:DURATION[:SECTOR_DEG] each
   bool gnss = false;          ///< also write a noisy GNSS topic (/gnss/fix)

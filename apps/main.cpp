@@ -174,6 +174,11 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cmd->add_option("--duration-s", opts->duration_s, "stop after this many seconds (the loop is then not closed)")
         ->capture_default_str();
+    cmd->add_option("--laps", opts->laps,
+                    "walk the loop this many times, stopping at the start between laps (a long run: memory and "
+                    "time per scan over an hour, scripts/bench-soak)")
+        ->check(CLI::Range(1, 1000))
+        ->capture_default_str();
     cmd->add_option("--slip-rate", opts->slip_rate_per_min, "foot slips per minute (default off)")
         ->capture_default_str();
     cmd->add_option("--occlude", opts->occlusions,

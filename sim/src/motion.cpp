@@ -149,6 +149,7 @@ GaitTrajectory::GaitTrajectory(const std::vector<Eigen::Vector2d>& loop, const G
   require(c.turn_lateral_accel > 0, "turn_lateral_accel", "> 0");
   require(c.min_turn_speed > 0 && c.min_turn_speed <= c.cruise_speed, "min_turn_speed", "in (0, cruise_speed]");
   require(c.stops >= 0 && c.stops <= 100, "stops", "in [0, 100]");
+  require(c.laps >= 1 && c.laps <= 1000, "laps", "in [1, 1000]");
   require(c.stop_duration_s >= 0 && c.start_hold_s >= 0 && c.end_hold_s >= 0, "stop/hold durations", ">= 0");
   require(c.body_height > 0.1 && c.body_height < 2.0, "body_height", "in (0.1, 2) m");
   require(c.gait_frequency_hz > 0 && c.gait_frequency_hz < 10, "gait_frequency_hz", "in (0, 10)");
@@ -227,14 +228,17 @@ GaitTrajectory::GaitTrajectory(const std::vector<Eigen::Vector2d>& loop, const G
     const double v_limit = std::min(c.cruise_speed, std::max(c.min_turn_speed, v_turn));
     v_brake[i] = std::min(v_limit, std::sqrt(v_brake[i + 1] * v_brake[i + 1] + 2 * c.max_decel * ds_per_u_));
   }
-  auto brake_at = [&](double s) {
-    const double x = std::clamp(s / ds_per_u_, 0.0, static_cast<double>(n_));
+  auto brake_at = [&](double s) {  // the same along every lap (one lap: s itself, the walks of before)
+    const double in_lap = c.laps == 1 ? s : s - L * std::floor(s / L + 1e-9);
+    const double x = std::clamp(in_lap / ds_per_u_, 0.0, static_cast<double>(n_));
     const int i = std::min(static_cast<int>(x), n_ - 1);
     return v_brake[i] + (x - i) * (v_brake[i + 1] - v_brake[i]);
   };
-  std::vector<double> barriers;
-  for (int k = 1; k <= c.stops; ++k) barriers.push_back(L * k / (c.stops + 1));
-  barriers.push_back(L);
+  std::vector<double> barriers;  // the stops of each lap, and its end (a stop at the start between laps)
+  for (int lap = 0; lap < c.laps; ++lap) {
+    for (int k = 1; k <= c.stops; ++k) barriers.push_back(L * lap + L * k / (c.stops + 1));
+    barriers.push_back(L * (lap + 1));
+  }
 
   // A driver on a 10 ms grid: accelerate up to the allowed speed, brake for turns and barriers, hold at stops.
   std::vector<double> v;
@@ -269,7 +273,7 @@ GaitTrajectory::GaitTrajectory(const std::vector<Eigen::Vector2d>& loop, const G
   std::vector<double> sv(m, 0.0);
   for (size_t i = 1; i < m; ++i)
     sv[i] = sv[i - 1] + 0.5 * kProfileDt * (v[i - 1] + v[i]) + kProfileDt * kProfileDt * (a[i - 1] - a[i]) / 12.0;
-  const double scale = L / sv.back();
+  const double scale = L * c.laps / sv.back();
   for (size_t i = 0; i < m; ++i) sv[i] *= scale, v[i] *= scale, a[i] *= scale;
   s_of_t_ = {kProfileDt, sv, v, a};
 

@@ -131,6 +131,31 @@ TEST(GaitTrajectory, BodyRidesAboveTheTerrainWithGaitOscillations) {
   EXPECT_LT(rest.omega.norm(), 1e-9);
 }
 
+TEST(GaitTrajectory, LapsRepeatTheLoopWithAStopBetween) {
+  MotionConfig cfg;
+  const GaitTrajectory one(roundedRectangle(), hilly, cfg);
+  cfg.laps = 3;
+  const GaitTrajectory three(roundedRectangle(), hilly, cfg);
+  // Three times the walk, plus the stops between laps; back at the start, and every lap on the same path.
+  EXPECT_NEAR(three.pathLength(), 3.0 * one.pathLength(), 0.01 * one.pathLength());
+  const double lap_walk = one.duration() - cfg.start_hold_s - cfg.end_hold_s;
+  EXPECT_GT(three.duration(), 3.0 * lap_walk + 2.0 * cfg.stop_duration_s);
+  EXPECT_LT((three.pose(three.duration()).t - three.pose(0.0).t).norm(), 1e-6);
+  EXPECT_LT((three.pose(0.5 * three.duration()).t.head<2>() - one.pose(0.5 * one.duration()).t.head<2>()).norm(),
+            1e-6);  // half way: the middle of the second lap is the middle of the loop
+  int stops = 0;
+  double still = 0.0;
+  for (double t = 0; t <= three.duration(); t += 0.01) {
+    if (three.state(t).velocity.head<2>().norm() < 0.01) {
+      still += 0.01;
+    } else {
+      if (still >= cfg.stop_duration_s - 0.1 && t > cfg.start_hold_s + 1.0) ++stops;
+      still = 0.0;
+    }
+  }
+  EXPECT_EQ(stops, 3 * cfg.stops + 2);  // each lap's stops and one at the start between laps
+}
+
 TEST(GaitTrajectory, DurationLimitCutsTheWalk) {
   const GaitTrajectory full(roundedRectangle(), hilly);
   const GaitTrajectory cut(roundedRectangle(), hilly, MotionConfig{}, 20.0);

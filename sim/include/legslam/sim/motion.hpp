@@ -1,6 +1,6 @@
 #pragma once
 // Legged-robot body motion along a world's loop: a quadruped trotting at about 1 m/s with a smooth speed
-// profile (start from rest, short stops, slower in turns, stop at the end), heading along the path tangent,
+// profile (start from rest, short stops, slower in turns, stop at the end; laps repeat the loop), heading along the path tangent,
 // body height above the terrain with trot bounce, and roll/pitch from the gait and from the slope.
 //
 // Smoothness: position and orientation are C2 in time (cubic B-splines in arc length composed with a quintic
@@ -24,6 +24,7 @@ struct MotionConfig {
   double turn_lateral_accel = 0.15;   ///< m/s^2, speed limit in turns: v <= sqrt(a_lat * radius)
   double min_turn_speed = 0.4;        ///< m/s, turns never force the speed below this
   int stops = 3;                      ///< short stops spread evenly along the loop (not at start/end)
+  int laps = 1;                       ///< times round the loop, with a stop at the start between laps
   double stop_duration_s = 2.5;       ///< s standing (speed < 1 cm/s) at each stop
   double start_hold_s = 2.0;          ///< s standing still before walking (IMU initialization)
   double end_hold_s = 2.0;            ///< s standing still after arriving
