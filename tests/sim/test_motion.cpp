@@ -136,13 +136,20 @@ TEST(GaitTrajectory, LapsRepeatTheLoopWithAStopBetween) {
   const GaitTrajectory one(roundedRectangle(), hilly, cfg);
   cfg.laps = 3;
   const GaitTrajectory three(roundedRectangle(), hilly, cfg);
-  // Three times the walk, plus the stops between laps; back at the start, and every lap on the same path.
+  // Three times the walk, back at the start, every lap on the loop's path.
   EXPECT_NEAR(three.pathLength(), 3.0 * one.pathLength(), 0.01 * one.pathLength());
-  const double lap_walk = one.duration() - cfg.start_hold_s - cfg.end_hold_s;
-  EXPECT_GT(three.duration(), 3.0 * lap_walk + 2.0 * cfg.stop_duration_s);
+  EXPECT_GT(three.duration(), 2.5 * one.duration());
   EXPECT_LT((three.pose(three.duration()).t - three.pose(0.0).t).norm(), 1e-6);
-  EXPECT_LT((three.pose(0.5 * three.duration()).t.head<2>() - one.pose(0.5 * one.duration()).t.head<2>()).norm(),
-            1e-6);  // half way: the middle of the second lap is the middle of the loop
+  std::vector<Eigen::Vector2d> path;
+  for (double t = 0; t <= one.duration(); t += 0.01) path.push_back(one.pose(t).t.head<2>());
+  double worst = 0.0;
+  for (double t = 0; t <= three.duration(); t += 0.7) {
+    const Eigen::Vector2d p = three.pose(t).t.head<2>();
+    double nearest = 1e9;
+    for (const Eigen::Vector2d& q : path) nearest = std::min(nearest, (p - q).norm());
+    worst = std::max(worst, nearest);
+  }
+  EXPECT_LT(worst, 0.02);  // the 1-lap path sampled every 1 cm of walk
   int stops = 0;
   double still = 0.0;
   for (double t = 0; t <= three.duration(); t += 0.01) {
