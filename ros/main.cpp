@@ -51,6 +51,11 @@ int main(int argc, char** argv) {
     ros_node::OnlineSlam slam(nh, private_nh, options);
     ros::CallbackQueue* queue = ros::getGlobalCallbackQueue();
     while (ros::ok() && !g_stop) queue->callAvailable(ros::WallDuration(0.05));
+    // What has already arrived is still taken in (a busy node's queues may hold seconds of data), for up to
+    // 2 s: the outputs then cover every message received before the stop.
+    for (const auto end = ros::WallTime::now() + ros::WallDuration(2.0); !queue->isEmpty() && ros::WallTime::now() < end;) {
+      queue->callAvailable(ros::WallDuration(0.0));
+    }
     slam.shutdown();  // the final optimization and the outputs
     ros::shutdown();
     if (!slam.error().empty()) {

@@ -4,6 +4,10 @@
 #include <nav_msgs/Path.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -99,6 +103,10 @@ OnlineSlam::OnlineSlam(ros::NodeHandle& nh, ros::NodeHandle& private_nh, NodeOpt
   diagnostics_pub_ = nh.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
   save_service_ = private_nh.advertiseService("save", &OnlineSlam::onSave, this);
   worker_ = std::thread([this] { work(); });
+  diagnostics_timer_ = nh.createWallTimer(ros::WallDuration(1.0), [this](const ros::WallTimerEvent&) {
+    std::unique_lock<std::mutex> lock(estimator_mutex_, std::try_to_lock);
+    if (lock.owns_lock() && wallNow() - last_diagnostics_ >= 1.0) publishDiagnostics();
+  });
   if (!options_.quiet) {
     const std::string legs =
         inputs_.fk ? "FK from " + t.joint_states : (t.leg_odometry.empty() ? "(none)" : t.leg_odometry);
@@ -136,6 +144,20 @@ double OnlineSlam::stamp(const ros::Time& header, const std::string& topic) {
 
 void OnlineSlam::dropped(const std::string& topic) { ++dropped_messages_[topic]; }
 
+bool OnlineSlam::SeqGaps::add(uint32_t seq) {
+  const bool first = last && seq > *last + 1 && lost == 0;
+  if (last && seq > *last + 1) lost += seq - *last - 1;
+  last = seq;
+  return first;
+}
+
+void OnlineSlam::checkSeq(const std::string& topic, uint32_t seq) {
+  if (input_seq_[topic].add(seq)) {
+    ROS_WARN("legslam: messages lost on %s before reaching the node (its callbacks fell behind the data)",
+             topic.c_str());
+  }
+}
+
 void OnlineSlam::fail(const std::string& what) {
   if (!error_.empty()) return;
   error_ = what;
@@ -149,11 +171,10 @@ void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
   const std::string& topic = inputs_.topics.lidar;
   // A gap in the publisher's sequence numbers: scans were dropped before reaching the node, usually because it
   // fell behind the data and the subscriber queue overflowed. Counted and said once.
-  if (last_scan_seq_ && msg->header.seq > *last_scan_seq_ + 1) {
-    if (scans_lost_ == 0) ROS_WARN("legslam: scans lost on %s (the node is slower than the data?)", topic.c_str());
-    scans_lost_ += msg->header.seq - *last_scan_seq_ - 1;
+  if (scan_seq_.add(msg->header.seq)) {
+    ROS_WARN("legslam: scans lost on %s (the node is slower than the data?)", topic.c_str());
   }
-  last_scan_seq_ = msg->header.seq;
+  scans_lost_ = scan_seq_.lost;
   Scan scan;
   try {
     size_t dropped_points = 0;
@@ -164,7 +185,7 @@ void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
     if (dropped_messages_[topic]++ == 0) ROS_ERROR("legslam: %s", e.what());
     return;
   }
-  ++scans_;
+  ++scan_messages_;
   // From the last point to now by the ROS clock: meaningful on a live robot (or `rosbag play --clock` with
   // use_sim_time), not when a bag is played against the wall clock. A played clock ticks at --hz (100 Hz by
   // default), so it may show the scan a tick before its last point: up to 50 ms early counts as 0.
@@ -179,6 +200,7 @@ void OnlineSlam::onScan(const sensor_msgs::PointCloud2::ConstPtr& msg) {
 
 void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
   if (finished_) return;
+  checkSeq(inputs_.topics.imu, msg->header.seq);
   const std::optional<ImuSample> s = io::imuFromMsg(*msg, stamp(msg->header.stamp, inputs_.topics.imu));
   if (!s) return dropped(inputs_.topics.imu);
   ++imu_;
@@ -188,6 +210,7 @@ void OnlineSlam::onImu(const sensor_msgs::Imu::ConstPtr& msg) {
 void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
   if (finished_) return;
   const std::string& topic = inputs_.topics.leg_odometry;
+  checkSeq(topic, msg->header.seq);
   const std::optional<LegOdometry> o = io::legOdometryFromMsg(*msg, stamp(msg->header.stamp, topic));
   if (!o) return dropped(topic);
   ++leg_odometry_;
@@ -195,6 +218,7 @@ void OnlineSlam::onLegOdometry(const nav_msgs::Odometry::ConstPtr& msg) {
 }
 
 std::optional<JointState> OnlineSlam::jointsFrom(const sensor_msgs::JointState& msg, const std::string& topic) {
+  checkSeq(topic, msg.header.seq);
   std::optional<JointState> j = io::jointStateFromMsg(msg, stamp(msg.header.stamp, topic), nullptr);
   if (!j) dropped(topic);
   return j;
@@ -228,6 +252,10 @@ void OnlineSlam::onGnss(const sensor_msgs::NavSatFix::ConstPtr& msg) {
 }
 
 void OnlineSlam::work() {
+  // Below the callbacks: taking messages in never waits for the estimator, so a busy node drops whole scans by
+  // its own rule instead of losing IMU samples in a full subscriber queue (Linux threads have their own nice).
+  const int nice = getpriority(PRIO_PROCESS, 0);
+  setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), std::min(19, nice + 5));
   const double max_lag = options_.config.input.max_scan_lag;
   while (true) {
     std::optional<io::FeedItem> item;
@@ -366,7 +394,7 @@ std::string OnlineSlam::writeOutputs(bool final) {
   j["counts"] = {{"scans", d.scans},
                  {"keyframes", d.keyframes},
                  {"factors", d.factors},
-                 {"scan_messages", scans_},
+                 {"scan_messages", scan_messages_.load()},
                  {"imu", imu_},
                  {"leg_odometry", leg_odometry_},
                  {"joint_states", joint_states_},
@@ -376,6 +404,9 @@ std::string OnlineSlam::writeOutputs(bool final) {
   j["diagnostics"] = io::estimatorDiagnosticsJson(d);
   j["diagnostics"]["dropped_points"] = dropped_points_;
   j["diagnostics"]["scans_lost"] = scans_lost_.load();
+  nlohmann::json inputs_lost = nlohmann::json::object();
+  for (const auto& [topic, gaps] : input_seq_) inputs_lost[topic] = gaps.lost;
+  j["diagnostics"]["inputs_lost"] = inputs_lost;
   std::vector<std::string> warnings;
   {
     std::lock_guard<std::mutex> lock(input_mutex_);
@@ -392,6 +423,11 @@ std::string OnlineSlam::writeOutputs(bool final) {
   if (scans_lost_ > 0) {
     j["warnings"].push_back(std::to_string(scans_lost_.load()) + " scan(s) on " + inputs_.topics.lidar +
                             " lost before reaching the node (it fell behind the data: fewer scans were matched)");
+  }
+  for (const auto& [topic, gaps] : input_seq_) {
+    if (gaps.lost == 0) continue;
+    j["warnings"].push_back(std::to_string(gaps.lost) + " message(s) on " + topic +
+                            " lost before reaching the node (its callbacks fell behind the data)");
   }
   if (scans_dropped_ > 0) {
     j["warnings"].push_back(std::to_string(scans_dropped_) + " scan(s) dropped: the node was more than "
@@ -488,6 +524,7 @@ void OnlineSlam::publishDiagnostics() {
     status.values.push_back(kv);
   };
   add("scans_processed", std::to_string(d.scans));
+  add("scan_messages", std::to_string(scan_messages_.load()));
   add("keyframes", std::to_string(d.keyframes));
   add("scans_dropped", std::to_string(scans_dropped_));
   add("scans_lost", std::to_string(lost));

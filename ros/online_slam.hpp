@@ -76,6 +76,8 @@ class OnlineSlam {
   std::string writeOutputs(bool final);
   double stamp(const ros::Time& header, const std::string& topic);
   void dropped(const std::string& topic);
+  /// Counts a gap in `topic`'s header.seq (messages lost before the node), warning once per topic.
+  void checkSeq(const std::string& topic, uint32_t seq);
   /// The message as a JointState (joints or foot contacts), or nullopt counted as dropped on `topic`.
   std::optional<JointState> jointsFrom(const sensor_msgs::JointState& msg, const std::string& topic);
   /// An input error the run cannot go on from (an accelerometer in g): logged, and the node shuts down.
@@ -92,6 +94,7 @@ class OnlineSlam {
   std::vector<ros::Subscriber> subscribers_;
   ros::Publisher odometry_pub_, path_pub_, cloud_pub_, tf_pub_, diagnostics_pub_;
   ros::ServiceServer save_service_;
+  ros::WallTimer diagnostics_timer_;  ///< /diagnostics while the worker is idle (it publishes itself when busy)
 
   // Between the callbacks (push side of feed_, arrivals_) and the worker (feed_.next()).
   std::mutex input_mutex_;
@@ -112,9 +115,19 @@ class OnlineSlam {
   size_t scans_dropped_ = 0;  ///< by input.max_scan_lag
   double last_diagnostics_ = 0;
   std::optional<ScanResult> last_published_;
-  std::optional<uint32_t> last_scan_seq_;  ///< header.seq of the last scan: gaps are scans dropped on the way
-  std::atomic<size_t> scans_lost_{0};      ///< (the subscriber queue overflows when the node is slower than the data)
-  size_t scans_ = 0, imu_ = 0, leg_odometry_ = 0, joint_states_ = 0, gnss_ = 0, gnss_no_fix_ = 0, dropped_points_ = 0;
+  /// Messages lost before reaching the node, seen as gaps in a topic's header.seq (a subscriber queue overflows
+  /// when the node's callbacks fall behind the data).
+  struct SeqGaps {
+    std::optional<uint32_t> last;
+    size_t lost = 0;
+    /// Counts the gap before `seq`; true the first time one is seen.
+    bool add(uint32_t seq);
+  };
+  SeqGaps scan_seq_;
+  std::atomic<size_t> scans_lost_{0};      ///< scan_seq_.lost, for the worker's /diagnostics
+  std::map<std::string, SeqGaps> input_seq_;  ///< IMU, leg odometry, joint states, contacts: per topic
+  std::atomic<size_t> scan_messages_{0};   ///< scans that reached the node, for /diagnostics
+  size_t imu_ = 0, leg_odometry_ = 0, joint_states_ = 0, gnss_ = 0, gnss_no_fix_ = 0, dropped_points_ = 0;
   std::map<std::string, size_t> dropped_messages_, zero_stamps_;  ///< per topic
   std::string error_;  ///< the input error that ended the run, if any (set under estimator_mutex_)
   bool finished_ = false;

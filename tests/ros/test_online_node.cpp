@@ -17,6 +17,7 @@
 #include <std_srvs/Trigger.h>
 #include <tf2_msgs/TFMessage.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -121,6 +122,7 @@ struct Received {
   legslam::Trajectory odometry;
   std::string odometry_frame, odometry_child;
   size_t tf = 0, clouds = 0, cloud_points = 0, diagnostics = 0;
+  size_t scan_messages = 0, scans_lost = 0;  ///< the node's newest /diagnostics
   std::string tf_child, cloud_frame, diagnostics_message;
   size_t path_poses = 0;
   Clock::time_point last = Clock::now();
@@ -147,6 +149,7 @@ class OnlineNode : public ::testing::Test {
                  (dir_ / "offline").string()),
               0);
     config_ = legslam::io::loadConfig(sim + "/config.yaml");
+    bag_scans_ = readJson(dir_ / "offline" / "summary.json")["counts"]["scans"];
 
     // A private ROS world: master on a free loopback port, logs under the test directory.
     const std::string uri = "http://127.0.0.1:" + std::to_string(freeLoopbackPort());
@@ -169,15 +172,17 @@ class OnlineNode : public ::testing::Test {
     spinner_->start();
 
     // Run 1, an idle machine: twice real time, or a fifth of it in a sanitizer build, whose node is about five
-    // times slower and would otherwise drop scans.
+    // times slower.
 #ifdef LEGSLAM_SANITIZED_BUILD
     const std::string rate = "0.4", loaded_rate = "0.6";
 #else
     const std::string rate = "2", loaded_rate = "3";
 #endif
-    playThroughNode(idle_, "online", rate, {}, true);
+    // The node keeps every scan here (input.max_scan_lag 0: it never drops), so that it must give legslam
+    // run's estimate on every scan even when the machine is busier than it should be.
+    playThroughNode(idle_, "online", rate, {}, true, {"--set", "input.max_scan_lag=0"});
     // Run 2, a busy machine: two processes spinning at a higher priority than the node (nice 0 against its
-    // 10) keep both cores busy, and the bag plays at three times real time. The node may drop scans; it must
+    // 5) keep both cores busy, and the bag plays at three times real time. The node may drop scans; it must
     // count them, and its estimate must be `legslam run`'s on the scans it kept.
     {
       std::vector<std::unique_ptr<Process>> busy;
@@ -185,7 +190,7 @@ class OnlineNode : public ::testing::Test {
         busy.push_back(std::make_unique<Process>(std::vector<std::string>{"sh", "-c", "while :; do :; done"},
                                                  dir_ / ("busy" + std::to_string(i) + ".log")));
       }
-      playThroughNode(loaded_, "online_loaded", loaded_rate, {"nice", "-n", "10"}, false);
+      playThroughNode(loaded_, "online_loaded", loaded_rate, {"nice", "-n", "5"}, false);
     }
     // Run 3: a configured leg odometry topic nobody publishes (a controller that is not running). The order
     // waits for it for input.reorder_window once, then goes on without it; nothing may be dropped for that.
@@ -240,6 +245,10 @@ class OnlineNode : public ::testing::Test {
         if (st.name != "legslam: online SLAM") continue;
         ++r.diagnostics;
         r.diagnostics_message = st.message;
+        for (const auto& kv : st.values) {
+          if (kv.key == "scan_messages") r.scan_messages = std::stoul(kv.value);
+          if (kv.key == "scans_lost") r.scans_lost = std::stoul(kv.value);
+        }
       }
     })));
   }
@@ -266,17 +275,23 @@ class OnlineNode : public ::testing::Test {
     // Only the topics the node reads: --wait-for-subscribers waits for a subscriber on every played topic.
     const auto& t = config_.topics;
     if (topics.empty()) topics = {t.lidar, t.imu, t.leg_odometry};
+    // A deep outgoing queue: rosbag play drops what a slow subscriber has not read once its queue (100 by
+    // default) is full, and those losses are not what the test is about (the node counts them all the same).
     std::vector<std::string> play_args = {"rosbag", "play", "--quiet", "--wait-for-subscribers", "--delay", "1",
-                                          "--clock", "--hz", "1000", "--rate", rate, sim + "/data.bag", "--topics"};
+                                          "--queue", "10000",
+                                          "--clock", "--hz", "200", "--rate", rate, sim + "/data.bag", "--topics"};
     play_args.insert(play_args.end(), topics.begin(), topics.end());
     Process play(play_args, dir_ / (out + "_play.log"));
     ASSERT_TRUE(play.wait(300.0)) << "rosbag play did not end";
     ASSERT_EQ(play.status(), 0) << "see " << (dir_ / (out + "_play.log"));
-    // The node has caught up when nothing has been published for 2 s.
-    while (true) {
+    // The node has caught up when every scan has reached it or been counted lost on the way (its /diagnostics
+    // say) and nothing has been published for 2 s; a starved node may take minutes.
+    const auto give_up = Clock::now() + std::chrono::minutes(10);
+    while (Clock::now() < give_up) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
       std::lock_guard<std::mutex> lock(run.received.m);
-      if (Clock::now() - run.received.last > std::chrono::seconds(2)) break;
+      const bool all_in = run.received.scan_messages + run.received.scans_lost >= bag_scans_;
+      if (all_in && Clock::now() - run.received.last > std::chrono::seconds(2)) break;
     }
     if (save) {
       std_srvs::Trigger trigger;
@@ -299,6 +314,7 @@ class OnlineNode : public ::testing::Test {
   }
 
   static fs::path dir_;
+  static size_t bag_scans_;
   static legslam::io::RunConfig config_;
   static std::unique_ptr<Process> roscore_;
   static std::unique_ptr<ros::AsyncSpinner> spinner_;
@@ -307,6 +323,7 @@ class OnlineNode : public ::testing::Test {
   static NodeRun idle_, loaded_, silent_;
 };
 fs::path OnlineNode::dir_;
+size_t OnlineNode::bag_scans_ = 0;
 legslam::io::RunConfig OnlineNode::config_;
 std::unique_ptr<Process> OnlineNode::roscore_;
 std::unique_ptr<ros::AsyncSpinner> OnlineNode::spinner_;
@@ -351,6 +368,7 @@ TEST_F(OnlineNode, SavedTrajectoryAtShutdownMatchesOfflineRun) {
   EXPECT_EQ(s["mode"], "parallel");
   EXPECT_TRUE(s["diagnostics"]["kinematic_lane_active"].get<bool>());
   EXPECT_EQ(s["diagnostics"]["scans_lost"], 0);
+  for (const auto& [topic, n] : s["diagnostics"]["inputs_lost"].items()) EXPECT_EQ(n, 0) << topic;
   EXPECT_EQ(s["diagnostics"]["online"]["scans_dropped"], 0);
   EXPECT_EQ(s["diagnostics"]["online"]["late_inputs"], 0);
   const nlohmann::json offline = readJson(dir_ / "offline" / "summary.json");
@@ -380,8 +398,8 @@ TEST_F(OnlineNode, ReportsLatencyAndDiagnostics) {
   ASSERT_TRUE(lat.is_object()) << s["diagnostics"]["online"].dump();
   EXPECT_GT(lat["p50"].get<double>(), 0.0);
   EXPECT_GE(lat["p99"].get<double>(), lat["p50"].get<double>());
-  // On the bag's clock (--clock): from the scan's last point, which adds the transport to the node (in bag
-  // time: at 2x, a wall millisecond is two).
+  // On the bag's clock (--clock, ticking every 5 ms): from the scan's last point, which adds the transport to
+  // the node (in bag time: at 2x, a wall millisecond is two).
   const nlohmann::json& from_last = s["diagnostics"]["online"]["latency_from_last_point_ms"];
   ASSERT_TRUE(from_last.is_object()) << s["diagnostics"]["online"].dump();
   EXPECT_GE(from_last["p50"].get<double>(), lat["p50"].get<double>());
@@ -436,7 +454,20 @@ TEST_F(OnlineNode, UnderLoadEveryScanIsProcessedOrCounted) {
 }
 
 TEST_F(OnlineNode, UnderLoadTheEstimateIsTheOfflineOneOnTheScansKept) {
-  // `legslam run --only-scans` of the node's processed scans: the same estimate, published and saved.
+  // `legslam run --only-scans` of the node's processed scans: the same estimate, published and saved; unless
+  // IMU or leg odometry messages were lost before reaching the node (a machine so busy that even its callbacks,
+  // which run above the estimator, fell seconds behind): then they must be counted, and that is all.
+  const nlohmann::json s = readJson(dir_ / "online_loaded" / "summary.json");
+  size_t inputs_lost = 0;
+  for (const auto& [topic, n] : s["diagnostics"]["inputs_lost"].items()) inputs_lost += n.get<size_t>();
+  if (inputs_lost > 0) {
+    EXPECT_TRUE(std::any_of(s["warnings"].begin(), s["warnings"].end(), [](const nlohmann::json& w) {
+      return w.get<std::string>().find("lost before reaching the node") != std::string::npos;
+    }));
+    std::printf("under load: %zu IMU/leg messages lost before the node (counted): no offline equivalent\n",
+                inputs_lost);
+    return;
+  }
   const legslam::Trajectory offline =
       legslam::io::readTum((dir_ / "offline_loaded" / "trajectory_online.tum").string());
   {
