@@ -1,6 +1,7 @@
 #include "legslam/io/input_ordering.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace legslam::io {
@@ -76,6 +77,10 @@ void InputOrdering::push(Scan s) {
 
 void InputOrdering::add(FeedItem item, double key, bool resolved) {
   const size_t kind = static_cast<size_t>(item.kind);
+  if (!std::isfinite(key)) {  // no place in any order: on at once, for the estimator's checks
+    late_queue_.push_back(std::move(item));
+    return;
+  }
   if (first_ == kNone) first_ = key;
   newest_ = std::max(newest_, key);
   // Behind what was released already (a stream that was passed over, or out of order by more than the order
