@@ -273,8 +273,7 @@ void OnlineSlam::work() {
       // burst, and a worker that was idle just before catches up with them.
       if (item->kind == io::FeedItem::Kind::kScan && max_lag > 0.0) {
         const Scan& scan = std::get<Scan>(item->data);
-        const double newest = feed_.ordering().newestArrival();
-        drop = newest - io::sweepEnd(scan) > max_lag && newest - idle_newest_ > max_lag;
+        drop = io::dropScan(io::sweepEnd(scan), feed_.ordering().newestArrival(), idle_newest_, max_lag);
         if (drop) arrivals_.erase(scan.stamp);
       }
     }

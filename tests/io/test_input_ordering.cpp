@@ -214,5 +214,17 @@ TEST(InputOrdering, WarningNamesTheWindowKeyAndTheFirstLateMessage) {
   EXPECT_NE(o.warning().find("IMU at t=0.500"), std::string::npos) << o.warning();
 }
 
+TEST(ScanDropRule, DropsOnlyWhenBehindAndBusyAllAlong) {
+  // A worker that paused at t=100 (nothing to do) and is handed a scan that ended at 98.5 while the newest
+  // input is 100.2: the ordering held it (a burst after a silent stream), so it is kept.
+  EXPECT_FALSE(dropScan(98.5, 100.2, 100.0, 1.0));
+  // Busy since 98.0, the newest input at 100.2 and the scan 1.7 s behind: dropped.
+  EXPECT_TRUE(dropScan(98.5, 100.2, 98.0, 1.0));
+  // Busy all along but the scan only 0.5 s behind: kept.
+  EXPECT_FALSE(dropScan(99.7, 100.2, 98.0, 1.0));
+  // max_scan_lag 0: never.
+  EXPECT_FALSE(dropScan(50.0, 100.2, 0.0, 0.0));
+}
+
 }  // namespace
 }  // namespace legslam::io

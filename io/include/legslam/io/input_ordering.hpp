@@ -95,6 +95,14 @@ class InputOrdering {
   bool finished_ = false;
 };
 
+/// legslam_node's rule for a scan whose turn has come (input.max_scan_lag): drop it when its last point is more
+/// than `max_lag` s of data behind the newest input and the worker has been busy without a pause for as long
+/// (`newest_when_idle`: the newest input when it last found nothing to do). Scans the ordering held back for a
+/// silent stream come out old in one burst after a pause, and are kept. `max_lag` 0 never drops.
+inline bool dropScan(double scan_end, double newest, double newest_when_idle, double max_lag) {
+  return max_lag > 0.0 && newest - scan_end > max_lag && newest - newest_when_idle > max_lag;
+}
+
 /// A scan's last point: its stamp plus its latest point time (the stamp without per-point time).
 double sweepEnd(const Scan& scan);
 
