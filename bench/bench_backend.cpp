@@ -1,7 +1,10 @@
 // Back-end benchmarks: one keyframe update (fixed-lag window solve) of both lanes as the graph grows,
-// the final whole-graph solve, and IMU preintegration.
+// the keyframe update that accepts a loop closure (and the next one), the final whole-graph solve, and IMU
+// preintegration.
 //   build/bench/legslam_bench --benchmark_filter='Backend|Preintegration'
 #include <benchmark/benchmark.h>
+
+#include <chrono>
 
 #include "legslam/core/backend/smoother.hpp"
 #include "legslam/core/imu/preintegration.hpp"
@@ -58,6 +61,48 @@ void BM_BackendKeyframeUpdate(benchmark::State& state) {
   state.counters["keyframes"] = k;
 }
 BENCHMARK(BM_BackendKeyframeUpdate)->Arg(100)->Arg(1000)->Arg(3000)->Unit(benchmark::kMillisecond);
+
+/// A loop closure from keyframe k back to the keyframe walked a lap (n / 2 keyframes) earlier.
+void addLap(Smoother& s, int k, int lap) {
+  const Pose3 Z(Eigen::Quaterniond::Identity(), Eigen::Vector3d(lap * 1.0 + 0.05, 0.0, 0.0));
+  s.addLoopClosure(k - lap, k, Z, Vector6d::Constant(0.01), 3.0);
+}
+
+/// The keyframe update that accepts a loop closure on an n-keyframe graph, as the estimator runs it (loop
+/// factor, whole-graph solve of full_iterations), then the ordinary window update of the next keyframe, which
+/// has to fold the moved keyframes into a new marginal prior. The second half of the graph is a second lap
+/// that already closed a loop every 5 keyframes (as loop.min_interval allows at a keyframe a second).
+void BM_BackendLoopClosure(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  const int lap = n / 2;
+  ImuNoiseParams p;
+  auto pre = straightWalk(p);
+  const SmootherConfig config;
+  Smoother s(config);
+  for (int k = 0; k < n; ++k) {
+    addKeyframe(s, k, pre);
+    if (k >= lap && k % 5 == 0) addLap(s, k, lap);
+    if (k > config.window_keyframes) s.optimizeWindow();
+  }
+  int k = n;
+  double next_ms = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    addKeyframe(s, k, pre);
+    state.ResumeTiming();
+    addLap(s, k, lap);
+    s.optimizeAll(config.full_iterations);
+    state.PauseTiming();
+    addKeyframe(s, k + 1, pre);
+    const auto t0 = std::chrono::steady_clock::now();
+    s.optimizeWindow();
+    next_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    k += 2;
+    state.ResumeTiming();
+  }
+  state.counters["next_update_ms"] = next_ms / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_BackendLoopClosure)->Arg(200)->Arg(600)->Arg(1200)->Unit(benchmark::kMillisecond)->Iterations(2);
 
 void BM_BackendFinalBatch(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));

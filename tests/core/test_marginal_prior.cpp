@@ -2,6 +2,7 @@
 // optimum of the same graph, and the failure it exists for (a gyro bias that the window alone cannot see).
 #include <gtest/gtest.h>
 
+#include <iostream>
 #include <random>
 
 #include "factor_test_utils.hpp"
@@ -139,6 +140,38 @@ TEST(MarginalPrior, GyroBiasConvergesOnlyWithMarginalization) {
   EXPECT_LT(std::abs(with.batch - 0.002), 3e-4) << "batch estimate vs the true bias";
   EXPECT_LT(err_with, 2e-5) << "marginalized window vs batch";
   EXPECT_GT(err_without, 5.0 * err_with) << "fixed boundary " << err_without << " vs marginalized " << err_with;
+}
+
+/// A 300 m walk whose odometry over-reads every metre by 0.2 % and climbs 2 mm, a loop closure at keyframe 280
+/// back to the start saying where the robot really is, then 20 more keyframes of window updates. The prior the
+/// window rebuilds after the loop's whole-graph solve must keep the corrected trajectory: rebuilt from the
+/// span's odometry with only its first pose anchored, it pulled the window back towards dead reckoning (0.41 m
+/// from the batch optimum of the same graph). Measured: 17 mm.
+TEST(MarginalPrior, PriorRebuiltAfterALoopKeepsTheCorrection) {
+  SmootherConfig cfg;
+  cfg.window_keyframes = 10;
+  Smoother s(cfg);
+  const Vector6d odo_sigmas = (Vector6d() << 0.001, 0.001, 0.001, 0.01, 0.01, 0.01).finished();
+  const Pose3 measured_step(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.002, 0.0, 0.002));
+  s.addKeyframe(0, Pose3(), Eigen::Vector3d::Zero(), ImuBias());
+  s.addPosePrior(0, Pose3(), Vector6d::Constant(1e-3));
+  for (int k = 1; k < 300; ++k) {
+    s.addKeyframe(k, s.pose(k - 1) * measured_step, Eigen::Vector3d::Zero(), ImuBias());
+    s.addLidarOdometry(k - 1, k, measured_step, odo_sigmas);
+    if (k == 280) {
+      const Pose3 truth(Eigen::Quaterniond::Identity(), Eigen::Vector3d(280.0, 0.0, 0.0));
+      s.addLoopClosure(0, k, truth, (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished(), 3.0);
+      s.optimizeAll(20);
+    } else {
+      s.optimizeWindow();
+    }
+  }
+  const Pose3 online = s.pose(299);
+  s.optimizeAll();
+  const Pose3 batch = s.pose(299);
+  std::cout << "online - batch: " << (online.t - batch.t).norm() << " m\n";
+  EXPECT_LT((online.t - batch.t).norm(), 0.03) << "online " << online.t.transpose() << " batch " << batch.t.transpose();
+  EXPECT_LT(std::abs(batch.t.x() - 280.0 - 19 * 1.002), 0.15) << "the loop moved the end (dead reckoning: 0.6 m off): " << batch.t.transpose();
 }
 
 }  // namespace

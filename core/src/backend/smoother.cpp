@@ -22,6 +22,11 @@ namespace legslam {
 namespace {
 Matrix6d sqrtInformation(const Vector6d& sigmas) { return sigmas.cwiseInverse().asDiagonal(); }
 
+/// Keyframes folded into a rebuilt prior: enough IMU for the biases (200 s at a keyframe a second).
+constexpr int kPriorRebuildSpan = 200;
+/// How firmly a rebuilt prior holds the poses it folds (rad, m): as solved, the older graph fixed.
+const Vector6d kAnchorSigmas = (Vector6d() << 1e-4, 1e-4, 1e-4, 1e-3, 1e-3, 1e-3).finished();
+
 /// r = (b - a) / sigma: a scalar state's random-walk step.
 struct ScalarWalk {
   double inv_sigma;
@@ -78,8 +83,10 @@ void Smoother::add(ceres::CostFunction* cost, std::initializer_list<std::pair<in
     f.block_keyframe.push_back(k);
     f.block_is_pose.push_back(which == Block::kX || which == Block::kY);
   }
-  // A factor reaching behind the window (a loop closure, say) changes what the prior summarizes.
-  if (minKeyframe(f) < window_start_) prior_stale_ = true;
+  // A factor reaching behind the window (a short loop closure, a LiDAR step over a lost stretch) changes what
+  // the prior summarizes; one reaching behind the prior's origin is not in it.
+  const int m = minKeyframe(f);
+  if (m >= prior_origin_ && m < window_start_) prior_stale_ = true;
   factors_.push_back(std::move(f));
 }
 
@@ -160,9 +167,18 @@ int Smoother::minKeyframe(const Factor& f) const {
 }
 
 void Smoother::slideWindowTo(int first) {
-  if (prior_stale_) {  // rebuild the chain of priors from the first keyframe at the current values
+  // Rebuild the prior at the current values from kPriorRebuildSpan keyframes before the window, with those
+  // keyframes' poses anchored at their estimates: the poses already hold what came before (loop corrections
+  // included; the span's own odometry, bent by a loop, would pull the window back to dead reckoning), and the
+  // span's IMU still tells the velocity and biases. From the first keyframe instead, each rebuild would cost
+  // the whole graph, and every loop closure folded in would tie its far end into the prior, which grows
+  // dense along a revisit (a loop every 5 keyframes made the update after a loop 6.9 s at 600 keyframes,
+  // 14 ms with the span; bench BM_BackendLoopClosure).
+  int anchored_until = 0;
+  if (prior_stale_) {
     prior_.reset();
-    window_start_ = 0;
+    window_start_ = prior_origin_ = std::max(0, first - kPriorRebuildSpan);
+    if (prior_origin_ > 0) anchored_until = first;
     prior_stale_ = false;
   }
   if (window_start_ >= first) return;
@@ -176,12 +192,18 @@ void Smoother::slideWindowTo(int first) {
       fold[static_cast<size_t>(m - window_start_)].push_back({f.cost.get(), f.loss.get(), f.blocks, f.block_is_pose});
     }
   }
+  std::vector<std::unique_ptr<ceres::CostFunction>> anchors;
   for (; window_start_ < first; ++window_start_) {
     const int k = window_start_;
+    auto& factors = fold[static_cast<size_t>(k - (first - static_cast<int>(fold.size())))];
+    if (k < anchored_until) {
+      anchors.push_back(std::make_unique<PosePriorFactor>(pose(k), sqrtInformation(kAnchorSigmas)));
+      factors.push_back({anchors.back().get(), nullptr, {block(k, Block::kX)}, {true}});
+    }
     std::vector<double*> eliminate{block(k, Block::kX), block(k, Block::kV), block(k, Block::kB)};
     if (nodes_[k]->has_y) eliminate.push_back(block(k, Block::kY));
     if (nodes_[k]->has_c) eliminate.push_back(block(k, Block::kC));
-    prior_ = marginalize(fold[static_cast<size_t>(k - (first - static_cast<int>(fold.size())))], prior_.get(), eliminate);
+    prior_ = marginalize(factors, prior_.get(), eliminate);
   }
 }
 
@@ -214,13 +236,15 @@ double Smoother::solve(int first_keyframe, int iterations) {
         if (b.is_pose) problem.SetManifold(b.values, pose_manifold_.get());
     }
   }
-  // Every factor touching a keyframe >= first_keyframe was added after that keyframe was created.
+  // Every factor touching a keyframe >= first_keyframe was added after that keyframe was created. Older
+  // keyframes are held fixed; the factors that folded into the prior are in it already.
   const size_t first_factor = first_factor_of_keyframe_[first_keyframe];
   for (size_t i = first_factor; i < factors_.size(); ++i) {
     Factor& f = factors_[i];
     const int kmax = *std::max_element(f.block_keyframe.begin(), f.block_keyframe.end());
     if (kmax < first_keyframe) continue;
-    if (with_prior && minKeyframe(f) < first_keyframe) continue;  // already in the prior
+    const int m = minKeyframe(f);
+    if (with_prior && m >= prior_origin_ && m < first_keyframe) continue;
     problem.AddResidualBlock(f.cost.get(), f.loss.get(), f.blocks);
     for (size_t b = 0; b < f.blocks.size(); ++b) {
       if (f.block_is_pose[b]) problem.SetManifold(f.blocks[b], pose_manifold_.get());

@@ -134,6 +134,9 @@ class Smoother {
   int last_full_solve_ = 0;  ///< keyframe count at the last whole-graph solve
   std::unique_ptr<MarginalPriorFactor> prior_;  ///< on keyframe window_start_'s nodes
   int window_start_ = 0;     ///< every factor touching a keyframe before this one is folded into prior_
+  /// ... from this keyframe on: prior_ was last rebuilt from here, poses anchored at their estimates. Older
+  /// factors that reach into the window (loop closures) are solved with their old keyframes held fixed.
+  int prior_origin_ = 0;
   bool prior_stale_ = false;  ///< a whole-graph solve or an old factor invalidated prior_: rebuild it
 };
 
