@@ -49,6 +49,21 @@ size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory,
   writeTum((out / "keyframes.tum").string(), estimator.keyframePoses());
   const Trajectory kinematic = estimator.kinematicPoses();
   if (!kinematic.empty()) writeTum((out / "kinematic_lane.tum").string(), kinematic);
+  // Every loop-closure attempt, accepted or refused, with the relative pose registration found.
+  if (estimator.config().loop.enabled) {
+    writeFileAtomically((out / "loops.csv").string(), [&](std::ostream& f) {
+      f << "t_candidate,t_newest,candidate,newest,outcome,rmse,correction_m,gate_m,inliers,alternative_inliers,"
+           "x,y,z,qx,qy,qz,qw\n";
+      f.precision(15);
+      for (const LoopRecord& r : estimator.loopAttempts()) {
+        const Pose3& T = r.T_candidate_newest;
+        f << r.t_candidate << "," << r.t_newest << "," << r.candidate << "," << r.newest << "," << r.outcome << ","
+          << r.rmse << "," << r.correction << "," << r.gate << "," << r.inliers << "," << r.alternative_inliers << ","
+          << T.t.x() << "," << T.t.y() << "," << T.t.z() << "," << T.q.x() << "," << T.q.y() << "," << T.q.z() << ","
+          << T.q.w() << "\n";
+      }
+    });
+  }
   // Per-scan diagnostics for plotting and for finding where a run went wrong.
   writeFileAtomically((out / "scans.csv").string(), [&](std::ostream& f) {
     f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms,"

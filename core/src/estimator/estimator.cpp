@@ -516,6 +516,8 @@ Trajectory Estimator::kinematicPoses() const {
   return out;
 }
 
+const std::vector<LoopRecord>& Estimator::loopAttempts() const { return impl_->loops.attempts(); }
+
 std::vector<Eigen::Vector4f> Estimator::globalMap() const { return globalMap(impl_->config.map.map_leaf); }
 
 const std::vector<Eigen::Vector4f>& Estimator::keyframeCloud(size_t k) const { return impl_->keyframes.at(k).cloud; }

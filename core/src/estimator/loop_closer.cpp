@@ -13,20 +13,38 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
   const auto t0 = std::chrono::steady_clock::now();
   const LoopAttempt a = detector_.verify(keyframes, c);
   diag.loop_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  if (!a.registered) return false;
+  LoopRecord& r = attempts_.emplace_back();
+  r.t_candidate = keyframes[c].t;
+  r.t_newest = keyframes[k].t;
+  r.candidate = c;
+  r.newest = k;
+  r.rmse = a.rmse;
+  r.correction = a.correction;
+  r.gate = a.gate;
+  r.inliers = a.inliers;
+  r.alternative_inliers = a.alternative_inliers;
+  r.T_candidate_newest = a.T_candidate_newest;
+  if (!a.registered) {
+    r.outcome = "unregistered";
+    return false;
+  }
   ++diag.loop_registered;
   if (a.rmse > config_.max_rmse) {
     ++diag.loop_rejected_fitness;
+    r.outcome = "fitness";
     return false;
   }
   if (a.correction > a.gate) {
     ++diag.loop_rejected_gate;
+    r.outcome = "gate";
     return false;
   }
   if (a.ambiguous) {
     ++diag.loop_rejected_ambiguous;
+    r.outcome = "ambiguous";
     return false;
   }
+  r.outcome = "accepted";
   smoother.addLoopClosure(c, k, a.T_candidate_newest, config_.sigmas, config_.robust_scale);
   ++diag.loop_closures;
   last_loop_t_ = keyframes[k].t;

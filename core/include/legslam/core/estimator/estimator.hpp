@@ -103,6 +103,8 @@ class Estimator {
   Trajectory keyframePoses() const;
   /// The kinematic lane's keyframe poses y_k (empty when the lane is off).
   Trajectory kinematicPoses() const;
+  /// Every loop-closure attempt that had a candidate, in order (empty with loop closure off).
+  const std::vector<LoopRecord>& loopAttempts() const;
   /// Global map: keyframe clouds at their smoothed poses, voxel-downsampled; x y z intensity.
   std::vector<Eigen::Vector4f> globalMap() const;
   /// The global map at voxel `leaf` (m) instead of map.map_leaf.

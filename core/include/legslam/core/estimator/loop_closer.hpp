@@ -24,12 +24,15 @@ class LoopCloser {
   bool tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& keyframes, EstimatorDiagnostics& diag);
   /// The last accepted loop (candidate, T_candidate_newest).
   const LoopAttempt& lastAccepted() const { return last_; }
+  /// Every attempt with a candidate, in order, accepted or not.
+  const std::vector<LoopRecord>& attempts() const { return attempts_; }
 
  private:
   LoopClosureConfig config_;
   LoopDetector detector_;
   double last_loop_t_ = -1e300, last_attempt_t_ = -1e300;
   LoopAttempt last_;
+  std::vector<LoopRecord> attempts_;
 };
 
 }  // namespace legslam

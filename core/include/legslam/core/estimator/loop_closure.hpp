@@ -65,6 +65,17 @@ struct LoopAttempt {
   Pose3 T_candidate_newest;  ///< the relative pose the factor will hold (when accepted)
 };
 
+/// One loop-closure attempt as the run's loops.csv lists it.
+struct LoopRecord {
+  double t_candidate = 0, t_newest = 0;  ///< keyframe stamps (s)
+  int candidate = -1, newest = -1;      ///< keyframe indices
+  /// accepted, unregistered (registration did not converge), fitness, gate or ambiguous (the refusing test)
+  const char* outcome = "";
+  double rmse = 0, correction = 0, gate = 0;  ///< m (see LoopAttempt)
+  int inliers = 0, alternative_inliers = 0;
+  Pose3 T_candidate_newest;  ///< registered relative pose (identity when unregistered)
+};
+
 class LoopDetector {
  public:
   LoopDetector(const LoopClosureConfig& config, const MatcherConfig& matcher, const Pose3& T_base_lidar,
