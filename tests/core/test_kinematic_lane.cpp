@@ -4,6 +4,8 @@
 // must find e (apart from w), and its elevation must stay at the true z = 0 where the uncorrected chain climbs.
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include <cmath>
 
 #include "legslam/core/backend/smoother.hpp"
@@ -42,6 +44,7 @@ struct Result {
   KinematicLaneStats stats;
   double max_abs_z = 0;  // of the LiDAR lane after the final solve
   double end_z = 0;
+  double max_abs_z_to_loop = 0;  // ... up to the loop's keyframe
 };
 
 /// loop_at >= 0: at that keyframe (back at the start) a loop closes to keyframe 0.
@@ -102,7 +105,10 @@ Result run(bool estimate_tilt, int loop_at = -1) {
   smoother.optimizeAll();
   Result r;
   r.stats = lane.stats();
-  for (int k = 0; k < smoother.numKeyframes(); ++k) r.max_abs_z = std::max(r.max_abs_z, std::abs(smoother.pose(k).t.z()));
+  for (int k = 0; k < smoother.numKeyframes(); ++k) {
+    r.max_abs_z = std::max(r.max_abs_z, std::abs(smoother.pose(k).t.z()));
+    if (k <= loop_at) r.max_abs_z_to_loop = std::max(r.max_abs_z_to_loop, std::abs(smoother.pose(k).t.z()));
+  }
   r.end_z = smoother.pose(smoother.numKeyframes() - 1).t.z();
   return r;
 }
@@ -122,11 +128,14 @@ TEST(KinematicLane, SeparatesTheOdometryTiltFromTheMapTiltAndHoldsTheElevation) 
 
 TEST(KinematicLane, ALoopClosureRelevelsTheChain) {
   // Without the tilt estimate the chain has climbed 0.2 deg x 80 m = 0.28 m when the robot is back at the
-  // start; the loop says it is at the same height, so the priors from there on drop by that much.
+  // start; the loop says it is at the same height, so the priors from there on drop by that much, and those
+  // on the way back by their share of it (measured: max |z| up to the loop 0.004 m; 0.24 m with those left alone).
   const Result plain = run(false), looped = run(false, 80);
   EXPECT_EQ(looped.stats.loop_corrections, 1u);
   EXPECT_NEAR(looped.stats.loop_height_removed, 80.0 * std::tan(kTilt.y()), 0.05);
   EXPECT_LT(std::abs(looped.end_z), std::abs(plain.end_z) - 0.2);
+  std::cout << "max |z| up to the loop: " << looped.max_abs_z_to_loop << " m\n";
+  EXPECT_LT(looped.max_abs_z_to_loop, 0.05);
 }
 
 TEST(OdometryTiltEstimator, OneHeadingCannotTellTheOdometryFromTheMap) {

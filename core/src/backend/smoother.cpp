@@ -150,8 +150,8 @@ void Smoother::addElevationPrior(int k, double z, double sigma) {
 }
 
 void Smoother::addElevationPrior(int k, double z, double sigma, const Eigen::Vector2d& walked,
-                                 std::shared_ptr<const Eigen::Vector2d> tilt) {
-  add(new ElevationPriorFactor(z, sigma, walked, std::move(tilt)), {{k, Block::kY}});
+                                 std::shared_ptr<const Eigen::Vector2d> tilt, std::shared_ptr<const double> shift) {
+  add(new ElevationPriorFactor(z, sigma, walked, std::move(tilt), std::move(shift)), {{k, Block::kY}});
 }
 
 void Smoother::addCoupling(int k, CouplingFrame frame, const Vector6d& sigmas) {

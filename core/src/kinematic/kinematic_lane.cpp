@@ -46,6 +46,7 @@ bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Ei
     const Eigen::Matrix3d R = node.leg->R();
     const Eigen::Vector3d d_body = R.transpose() * (node.leg->t - prev->leg->t);
     node.walked = prev->walked + d_body.head<2>();
+    node.path = prev->path + d_body.head<2>().norm();
     // The chain measured the step through an attitude off by the tilt e (body frame), so its height gained
     // the z of R (e x d_body).
     const Eigen::Vector3d e(applied_tilt_->x(), applied_tilt_->y(), 0.0);
@@ -131,7 +132,8 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
   }
   if (kc.elevation_priors) {
     node.prior_z = (T_world_odom_ * *node.leg).t.z() + slip_correction_;
-    smoother.addElevationPrior(k, node.prior_z, kc.elevation_prior_sigma, node.walked, applied_tilt_);
+    node.shift = std::make_shared<double>(0.0);
+    smoother.addElevationPrior(k, node.prior_z, kc.elevation_prior_sigma, node.walked, applied_tilt_, node.shift);
   }
   stats_.tilt_climb_removed = applied_tilt_->x() * node.walked.y() - applied_tilt_->y() * node.walked.x();
 }
@@ -154,13 +156,22 @@ void KinematicLane::loopClosed(const Smoother& smoother, int from, int to, const
   const Node &a = nodes_[from], &b = nodes_[to];
   if (!a.leg || !b.leg || a.segment != b.segment || b.segment != aligned_segment_) return;
   const auto chainZ = [&](const Node& n) {
-    return n.prior_z - (applied_tilt_->x() * n.walked.y() - applied_tilt_->y() * n.walked.x());
+    return n.prior_z + (n.shift ? *n.shift : 0.0) - (applied_tilt_->x() * n.walked.y() - applied_tilt_->y() * n.walked.x());
   };
   const Pose3 x_from = smoother.pose(from);
   const double loop_dz = (x_from * T_from_to).t.z() - x_from.t.z();
   const double misclosure = (chainZ(b) - chainZ(a)) - loop_dz;
   z_correction_ -= misclosure;
   slip_correction_ -= misclosure;
+  // The drift grew along the way: the priors between the two take their share of it, the newest all of it,
+  // and the newest's step origin moves with it (the next step carries no jump).
+  const double span = b.path - a.path;
+  for (int j = from + 1; j <= to; ++j) {
+    Node& n = nodes_[static_cast<size_t>(j)];
+    if (!n.shift || n.segment != a.segment) continue;
+    *n.shift -= misclosure * (span > 0 ? std::clamp((n.path - a.path) / span, 0.0, 1.0) : 1.0);
+  }
+  nodes_[static_cast<size_t>(to)].corrected.t.z() -= misclosure;
   ++stats_.loop_corrections;
   stats_.loop_height_removed += std::abs(misclosure);
 }

@@ -72,9 +72,10 @@ class Smoother {
   /// Leg-odometry relative pose between y_i and y_j (parallel lane) or x_i and x_j (serial design).
   void addLegOdometry(int i, int j, const Pose3& Z, const Vector6d& sigmas, bool on_lidar_lane);
   void addElevationPrior(int k, double z, double sigma);
-  /// ... corrected by the odometry tilt `tilt` (read at every solve) over the body-frame distance `walked`.
+  /// ... corrected by the odometry tilt `tilt` (read at every solve) over the body-frame distance `walked`,
+  /// and moved by `shift` (read at every solve; may be null).
   void addElevationPrior(int k, double z, double sigma, const Eigen::Vector2d& walked,
-                         std::shared_ptr<const Eigen::Vector2d> tilt);
+                         std::shared_ptr<const Eigen::Vector2d> tilt, std::shared_ptr<const double> shift = nullptr);
   void addCoupling(int k, CouplingFrame frame, const Vector6d& sigmas);
   /// Loop closure between x_i and x_j (any two keyframes), with a Cauchy kernel of scale `robust_scale` on
   /// the whitened residual so that one bad loop cannot bend the whole map.

@@ -122,7 +122,9 @@ class KinematicLane {
 
   /// A loop closed from keyframe `from` to `to` with the relative pose T_from_to: the chain's elevation
   /// change between the two should be the loop's; what it is off by (its accumulated climb) is taken out of
-  /// the elevation priors from here on.
+  /// the elevation priors from here on, and out of those between the two in proportion to the distance
+  /// walked since `from` (left there, they would hold the drift against the loop: on two laps of the factory
+  /// loop with a loop every few seconds the online height swung by +-1 m).
   void loopClosed(const Smoother& smoother, int from, int to, const Pose3& T_from_to);
 
   KinematicLaneStats stats() const;
@@ -139,7 +141,9 @@ class KinematicLane {
     std::optional<Pose3> leg;  ///< interpolated T_odom_base at t, as reported
     Pose3 corrected;           ///< T_world_base of the odometry with tilt climb and slips removed
     Eigen::Vector2d walked{Eigen::Vector2d::Zero()};  ///< body-frame xy walked since the segment's alignment
-    double prior_z = 0;        ///< its elevation prior before the tilt correction
+    double prior_z = 0;        ///< its elevation prior before the tilt correction and the shift
+    double path = 0;           ///< m walked along the chain since the segment's alignment
+    std::shared_ptr<double> shift;  ///< loop corrections of its elevation prior (read by the prior at every solve)
     int segment = -1;
   };
   /// Sigmas [rot; trans] of the step between two keyframe times from the odometry's covariance growth.
