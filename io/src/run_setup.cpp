@@ -56,9 +56,10 @@ size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory,
            "x,y,z,qx,qy,qz,qw\n";
       f.precision(15);
       for (const LoopRecord& r : estimator.loopAttempts()) {
-        const Pose3& T = r.T_candidate_newest;
-        f << r.t_candidate << "," << r.t_newest << "," << r.candidate << "," << r.newest << "," << r.outcome << ","
-          << r.rmse << "," << r.correction << "," << r.gate << "," << r.inliers << "," << r.alternative_inliers << ","
+        const LoopAttempt& a = r.attempt;
+        const Pose3& T = a.T_candidate_newest;
+        f << r.t_candidate << "," << r.t_newest << "," << a.candidate << "," << r.newest << "," << r.outcome << ","
+          << a.rmse << "," << a.correction << "," << a.gate << "," << a.inliers << "," << a.alternative_inliers << ","
           << T.t.x() << "," << T.t.y() << "," << T.t.z() << "," << T.q.x() << "," << T.q.y() << "," << T.q.z() << ","
           << T.q.w() << "\n";
       }

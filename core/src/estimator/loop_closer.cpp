@@ -13,17 +13,7 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
   const auto t0 = std::chrono::steady_clock::now();
   const LoopAttempt a = detector_.verify(keyframes, c);
   diag.loop_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  LoopRecord& r = attempts_.emplace_back();
-  r.t_candidate = keyframes[c].t;
-  r.t_newest = keyframes[k].t;
-  r.candidate = c;
-  r.newest = k;
-  r.rmse = a.rmse;
-  r.correction = a.correction;
-  r.gate = a.gate;
-  r.inliers = a.inliers;
-  r.alternative_inliers = a.alternative_inliers;
-  r.T_candidate_newest = a.T_candidate_newest;
+  LoopRecord& r = attempts_.emplace_back(LoopRecord{keyframes[c].t, keyframes[k].t, k, "", a});
   if (!a.registered) {
     r.outcome = "unregistered";
     return false;

@@ -68,12 +68,10 @@ struct LoopAttempt {
 /// One loop-closure attempt as the run's loops.csv lists it.
 struct LoopRecord {
   double t_candidate = 0, t_newest = 0;  ///< keyframe stamps (s)
-  int candidate = -1, newest = -1;      ///< keyframe indices
+  int newest = -1;                       ///< keyframe index (the candidate's is attempt.candidate)
   /// accepted, unregistered (registration did not converge), fitness, gate or ambiguous (the refusing test)
   const char* outcome = "";
-  double rmse = 0, correction = 0, gate = 0;  ///< m (see LoopAttempt)
-  int inliers = 0, alternative_inliers = 0;
-  Pose3 T_candidate_newest;  ///< registered relative pose (identity when unregistered)
+  LoopAttempt attempt;
 };
 
 class LoopDetector {
