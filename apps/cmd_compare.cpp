@@ -38,6 +38,9 @@ nlohmann::json compareModes(const CompareOptions& o, std::string* markdown) {
     RunRequest req;
     req.bag = o.bag;
     req.config = loadRunConfig(o.config, mode, o.coupling_frame, o.overrides, o.loop_closure);
+    // Revisits pull a loop's end back onto its start, as a loop closure does: the paper's comparison has
+    // neither, so that the drift the kinematic lane removes shows.
+    if (!o.revisits) req.config.estimator.revisit.enabled = false;
     req.out_dir = (fs::path(o.out) / mode).string();
     req.ground_truth_file = o.ground_truth;
     req.quiet = o.quiet;

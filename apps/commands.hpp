@@ -59,6 +59,7 @@ struct CompareOptions {
   std::vector<std::string> modes;  ///< default off, serial, parallel
   std::vector<std::string> overrides;
   bool loop_closure = false;
+  bool revisits = false;  ///< --revisits: keep revisit registration on (the paper's comparison has it off)
   int threads = 1;  ///< --threads, per run (the modes run one after the other)
   bool quiet = false;
   bool no_map = false;

@@ -97,6 +97,8 @@ int main(int argc, char** argv) {
     cmd->add_option("--coupling-frame", opts->coupling_frame, "body or world");
     cmd->add_option("--set", opts->overrides, "override a config key: section.key=value (YAML value)");
     cmd->add_flag("--loop-closure", opts->loop_closure, "close loops in every mode (the paper's table has it off)");
+    cmd->add_flag("--revisits", opts->revisits,
+                  "register revisits of earlier passes in every mode (revisit.enabled; the paper's table has it off)");
     cmd->add_option("--threads,-j", opts->threads, "threads per run (as for legslam run; same result)")
         ->check(CLI::Range(1, 64));
     cmd->add_flag("--quiet,-q", opts->quiet, "no progress output");

@@ -211,6 +211,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
                    {"local_map", d.local_map_ms},
                    {"matching", d.matching_ms},
                    {"loop_closure", d.loop_ms},
+                   {"revisit", d.revisit_ms},
                    {"backend", d.total_backend_ms}}}};
   {
     // Back-end update time against graph size: the median of each block of 250 keyframes.
@@ -228,6 +229,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   j["diagnostics"]["input_order"] = io::inputOrderJson(feed.ordering(), req.config.input.reorder_window);
   if (!topics.gnss.empty()) j["gnss"] = io::gnssJson(d, stats.gnss, gnss_no_fix);
   j["loop_closure"] = io::loopClosureJson(d, estimator.config().loop.enabled);
+  j["revisit"] = io::revisitJson(d, estimator.config().revisit.enabled);
   if (fk) j["kinematic_fk"] = io::kinematicFkJson(fk->stats());  // FK leg odometry
   std::vector<std::string> warnings;
   for (const std::string& t : stats.missing_optional)

@@ -417,6 +417,7 @@ std::string OnlineSlam::writeOutputs(bool final) {
   j["diagnostics"]["zero_stamps"] = zero_stamps_;
   if (!inputs_.topics.gnss.empty()) j["gnss"] = io::gnssJson(d, gnss_, gnss_no_fix_);
   j["loop_closure"] = io::loopClosureJson(d, estimator_.config().loop.enabled);
+  j["revisit"] = io::revisitJson(d, estimator_.config().revisit.enabled);
   if (inputs_.fk) j["kinematic_fk"] = io::kinematicFkJson(inputs_.fk->stats());
   j["warnings"] = warnings;
   if (scans_lost_ > 0) {

@@ -48,6 +48,10 @@ lines = ["# legslam results", "",
          "the gyro bias then stays near its first few seconds' estimate and the yaw drifts steadily. The loop",
          "closure rows (`--loop-closure`) show what a user with revisits gets; the paper's comparison, and the",
          "rows above them, run without it, because closing the loop hides the drift the kinematic lane removes.",
+         "For the same reason every other row runs without revisit registration (`revisit.enabled: false`), which",
+         "`legslam run` has on by default: the revisit rows (`compare --revisits`) show what a user gets from it",
+         "with loop closure off (the loop's last metres are walked over its start, and the old map pulls the",
+         "pose back; docs/config.md).",
          "The FK rows replace the gait controller's odometry by legslam's own from the joint states, foot forces",
          "and the URDF (`kinematic.source: joints`); `symmetric` couples the lanes in all six axes and weights",
          "each leg step by the FK odometry's contact-quality covariance (the simulated controller reports a",
@@ -72,6 +76,13 @@ for world in ("factory", "cocopark"):
         lines.append(row(label, load(os.path.join(world, "compare", mode))))
     lines.append(row("parallel (body z, paper's sigmas)", load(os.path.join(world, "parallel_body"))))
     lines.append(row("parallel (body z, rotation sigma 0.02)", load(os.path.join(world, "parallel_body_tight"))))
+    for mode in ("off", "serial", "parallel"):
+        s = load(os.path.join(world, "compare_revisits", mode))
+        rv = (s or {}).get("revisit", {})
+        label = "%s + revisits" % ("baseline" if mode == "off" else mode)
+        if rv:
+            label += " (%s factors)" % rv.get("factors", "-")
+        lines.append(row(label, s))
     for mode in ("off", "serial", "parallel"):
         s = load(os.path.join(world, "compare_loop_closure", mode))
         lc = (s or {}).get("loop_closure", {})

@@ -331,6 +331,20 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.done();
   }
   {
+    Section s = top.child("revisit");
+    RevisitConfig& r = e.revisit;
+    s.get("enabled", r.enabled);
+    s.getPositive("search_radius", r.search_radius);
+    s.getNonNegative("min_path_gap", r.min_path_gap);
+    s.getPositive("consistency_trans", r.consistency_trans);
+    s.getPositive("consistency_rot", r.consistency_rot);
+    s.getPositiveInt("max_keyframe_gap", r.max_keyframe_gap);
+    s.getPositive("tracking_gate", r.tracking_gate);
+    s.getVector<6>("sigmas", r.sigmas, true);
+    s.getPositive("robust_scale", r.robust_scale);
+    s.done();
+  }
+  {
     Section s = top.child("smoother");
     s.getPositiveInt("window_keyframes", e.smoother.window_keyframes);
     s.getPositiveInt("window_iterations", e.smoother.window_iterations);
@@ -567,6 +581,12 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  attempt_interval: " << e.loop.attempt_interval << "\n  ambiguity_shift: " << e.loop.ambiguity_shift
     << "\n  ambiguity_ratio: " << e.loop.ambiguity_ratio << "\n  inlier_distance: " << e.loop.inlier_distance
     << "\n  sigmas: " << listOf(e.loop.sigmas) << "\n  robust_scale: " << e.loop.robust_scale << "\n";
+  const RevisitConfig& rv = e.revisit;
+  o << "revisit:\n  enabled: " << (rv.enabled ? "true" : "false") << "\n  search_radius: " << rv.search_radius
+    << "\n  min_path_gap: " << rv.min_path_gap << "\n  consistency_trans: " << rv.consistency_trans
+    << "\n  consistency_rot: " << rv.consistency_rot << "\n  max_keyframe_gap: " << rv.max_keyframe_gap
+    << "\n  tracking_gate: " << rv.tracking_gate
+    << "\n  sigmas: " << listOf(rv.sigmas) << "\n  robust_scale: " << rv.robust_scale << "\n";
   o << "smoother:\n  window_keyframes: " << e.smoother.window_keyframes
     << "\n  window_iterations: " << e.smoother.window_iterations
     << "\n  final_iterations: " << e.smoother.final_iterations

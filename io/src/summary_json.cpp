@@ -63,6 +63,16 @@ nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled) {
           {"rejected_ambiguous", d.loop_rejected_ambiguous}};
 }
 
+nlohmann::json revisitJson(const EstimatorDiagnostics& d, bool enabled) {
+  return {{"enabled", enabled},
+          {"candidates", d.revisit_candidates},
+          {"registered", d.revisit_registered},
+          {"rejected", d.revisit_rejected},
+          {"inconsistent", d.revisit_inconsistent},
+          {"factors", d.revisit_factors},
+          {"ms", d.revisit_ms}};
+}
+
 nlohmann::json kinematicFkJson(const KinematicOdometryStats& k) {
   return {{"source", "joints"},
           {"samples", k.samples},

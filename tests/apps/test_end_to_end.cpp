@@ -402,11 +402,13 @@ class SimulatedSequence {
 TEST(EndToEndGnss, GnssFactorsRemoveHorizontalDrift) {
   // 250 m factory loop with a 5 Hz GNSS receiver (0.3 m horizontal noise). Measured: dxy 0.56 m without
   // GNSS, 0.14 m with; with gnss.use_elevation dz also drops (1.25 -> 0.84 m).
+  // Revisits off: their pull at the loop's end would take the drift away before GNSS could.
   const SimulatedSequence seq("gnss", "--world factory --seed 1 --length-m 250 --gnss");
   ASSERT_TRUE(seq.ok());
-  const auto without = seq.run("without", "--mode off --set 'topics.gnss=\"\"'");
-  const auto with = seq.run("with", "--mode off");
-  const auto with_z = seq.run("with_z", "--mode off --set gnss.use_elevation=true");
+  const std::string off = "--mode off --set revisit.enabled=false";
+  const auto without = seq.run("without", off + " --set 'topics.gnss=\"\"'");
+  const auto with = seq.run("with", off);
+  const auto with_z = seq.run("with_z", off + " --set gnss.use_elevation=true");
   EXPECT_FALSE(without.contains("gnss"));
   EXPECT_TRUE(with["gnss"]["aligned"].get<bool>());
   EXPECT_GT(with["gnss"]["factors"].get<int>(), 30);
@@ -414,6 +416,30 @@ TEST(EndToEndGnss, GnssFactorsRemoveHorizontalDrift) {
   EXPECT_LT(metric(with, "dxy"), 0.3);
   EXPECT_NEAR(metric(with, "dz"), metric(without, "dz"), 0.1) << "GNSS elevation is ignored by default";
   EXPECT_LT(metric(with_z, "dz"), metric(without, "dz") - 0.2);
+}
+
+TEST(EndToEndRevisit, TheOldMapPullsTheLoopsEndBackWithLoopClosureOff) {
+  // 150 m factory loop whose last metres walk over its start. With revisit registration (the default) each of
+  // those keyframes is registered against the first pass and pulls the pose back; the final solve spreads the
+  // correction over the loop. Measured (off): end dz 0.422 -> 0.016 m, dxy 0.040 -> 0.016 m, ATE 0.105 ->
+  // 0.034 m, max |dz| 0.494 -> 0.059 m, 12 factors; parallel max |dz| 0.076 -> 0.072 m.
+  const SimulatedSequence seq("revisit", "--world factory --seed 1 --length-m 150");
+  ASSERT_TRUE(seq.ok());
+  const auto off = seq.run("off", "--mode off");
+  const auto drift = seq.run("off_no_revisits", "--mode off --set revisit.enabled=false");
+  const auto parallel = seq.run("parallel", "--mode parallel");
+  const auto parallel_drift = seq.run("parallel_no_revisits", "--mode parallel --set revisit.enabled=false");
+  EXPECT_TRUE(off["revisit"]["enabled"].get<bool>()) << "on by default";
+  EXPECT_GE(off["revisit"]["factors"].get<int>(), 5);
+  EXPECT_EQ(drift["revisit"]["factors"].get<int>(), 0);
+  EXPECT_GT(metric(drift, "dz"), 0.2) << "the drift the revisits take out";
+  EXPECT_LT(metric(off, "dz"), 0.05);
+  EXPECT_LT(metric(off, "dxy"), 0.05);
+  EXPECT_LT(metric(off, "max_abs_dz"), 0.5 * metric(drift, "max_abs_dz")) << "along the whole run, not only at its end";
+  EXPECT_LT(metric(off, "ate_rmse"), 0.6 * metric(drift, "ate_rmse"));
+  EXPECT_LE(metric(parallel, "max_abs_dz"), metric(parallel_drift, "max_abs_dz") + 0.02);
+  EXPECT_LT(metric(parallel, "dz"), 0.05);
+  EXPECT_LT(metric(parallel, "dxy"), 0.05);
 }
 
 TEST(EndToEndOcclusion, ParallelCompletesTheLoopThroughAnOccludedStretch) {
@@ -492,13 +518,15 @@ TEST(EndToEndImuTilt, TheLaneEstimatesTheTiltOfOdometryLevelledByTheImu) {
   // mounting error), as a real controller's does; legslam's own FK odometry from the joints of the same bag
   // levels with the same IMU. Measured max |dz|: baseline 0.494 m; controller 0.079 m (0.356 m without the
   // tilt estimate, the paper's lane); FK, with the climb state its default brings, 0.085 m (0.256 m).
+  // Revisits off, as in the paper's comparison: the loop's last metres over its start would pull the drift out.
   const SimulatedSequence seq("imu_tilt", "--world factory --seed 1 --length-m 150 --controller-imu-tilt");
   ASSERT_TRUE(seq.ok());
-  const auto off = seq.run("off", "--mode off");
-  const auto controller = seq.run("controller", "--mode parallel");
-  const auto fk = seq.run("fk", "--mode parallel --set kinematic.source=joints");
-  const auto paper = seq.run("paper", "--mode parallel --set kinematic.tilt_estimate=false");
-  const auto fk_paper = seq.run("fk_paper", "--mode parallel --set kinematic.source=joints --set kinematic.tilt_estimate=false");
+  const std::string paper_setting = " --set revisit.enabled=false";
+  const auto off = seq.run("off", "--mode off" + paper_setting);
+  const auto controller = seq.run("controller", "--mode parallel" + paper_setting);
+  const auto fk = seq.run("fk", "--mode parallel --set kinematic.source=joints" + paper_setting);
+  const auto paper = seq.run("paper", "--mode parallel --set kinematic.tilt_estimate=false" + paper_setting);
+  const auto fk_paper = seq.run("fk_paper", "--mode parallel --set kinematic.source=joints --set kinematic.tilt_estimate=false" + paper_setting);
   std::printf("max |dz|: off %.3f, controller %.3f (uncorrected %.3f), FK %.3f (uncorrected %.3f)\n",
               metric(off, "max_abs_dz"), metric(controller, "max_abs_dz"), metric(paper, "max_abs_dz"),
               metric(fk, "max_abs_dz"), metric(fk_paper, "max_abs_dz"));

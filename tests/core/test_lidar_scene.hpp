@@ -108,6 +108,20 @@ inline Scene roomWithBoxes() {
   return scene;
 }
 
+/// A long hall with a pillar every 4 m on both sides: every 4 m along x looks the same.
+inline Scene pillarHall() {
+  Scene scene;
+  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
+  scene.planes.push_back({Eigen::Vector3d::UnitY(), 6.0});
+  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 6.0});
+  for (int i = -40; i <= 40; ++i) {
+    for (double y : {-3.0, 3.0}) {
+      scene.boxes.push_back({Eigen::Vector3d(4.0 * i - 0.2, y - 0.2, -1), Eigen::Vector3d(4.0 * i + 0.2, y + 0.2, 3)});
+    }
+  }
+  return scene;
+}
+
 /// A pose from a position and yaw / roll / pitch in degrees (R = Rz(yaw) Ry(pitch) Rx(roll)).
 inline Pose3 poseXYZYaw(double x, double y, double z, double yaw_deg, double roll_deg = 0, double pitch_deg = 0) {
   const double d = M_PI / 180.0;

@@ -11,20 +11,6 @@ namespace {
 
 using test::poseXYZYaw;
 
-/// A long hall with a pillar every 4 m on both sides: every 4 m along x looks the same.
-test::Scene pillarHall() {
-  test::Scene scene;
-  scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
-  scene.planes.push_back({Eigen::Vector3d::UnitY(), 6.0});
-  scene.planes.push_back({-Eigen::Vector3d::UnitY(), 6.0});
-  for (int i = -40; i <= 40; ++i) {
-    for (double y : {-3.0, 3.0}) {
-      scene.boxes.push_back({Eigen::Vector3d(4.0 * i - 0.2, y - 0.2, -1), Eigen::Vector3d(4.0 * i + 0.2, y + 0.2, 3)});
-    }
-  }
-  return scene;
-}
-
 /// The old visit: keyframes along x at the true poses (their estimates), 40 s before the revisit; then the
 /// revisit at `truth`, whose estimate is `estimate` (the drift). The LiDAR sits at the base origin.
 struct Revisit {
@@ -86,7 +72,7 @@ TEST(LoopClosure, RepetitiveSceneStillClosesWhenTheDriftIsSmall) {
   // which 20 m of odometry cannot have drifted, so the match near the estimate is the only plausible one.
   const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
   const Pose3 estimate = poseXYZYaw(0.6, 0.0, 0.15, 1);
-  Revisit r = makeRevisit(pillarHall(), truth, estimate);
+  Revisit r = makeRevisit(test::pillarHall(), truth, estimate);
   r.keyframes.back().path_length = r.keyframes[3].path_length + 20.0;
   const LoopAttempt a = detector().tryClose(r.keyframes);
   EXPECT_TRUE(a.registered);
@@ -112,7 +98,7 @@ TEST(LoopClosure, FalseLoopInARepetitiveHallIsRefusedAsAmbiguous) {
   // false fit, and the true alignment is just as plausible.
   const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
   const Pose3 estimate = poseXYZYaw(3.8, 0.2, 0.0, 0);
-  const Revisit r = makeRevisit(pillarHall(), truth, estimate);
+  const Revisit r = makeRevisit(test::pillarHall(), truth, estimate);
   LoopClosureConfig no_ambiguity_test;
   no_ambiguity_test.ambiguity_shift = 0.0;
   const LoopAttempt naive = detector(no_ambiguity_test).tryClose(r.keyframes);

@@ -212,6 +212,11 @@ void Smoother::addLoopClosure(int i, int j, const Pose3& Z, const Vector6d& sigm
       new ceres::CauchyLoss(robust_scale));
 }
 
+void Smoother::addRevisit(int i, int j, const Pose3& Z, const Vector6d& sigmas, double robust_scale) {
+  add(new BetweenFactor(Z, sqrtInformation(sigmas)), {{i, Block::kX}, {j, Block::kX}},
+      new ceres::HuberLoss(robust_scale));
+}
+
 void Smoother::addGnss(int k, const Eigen::Vector3d& p_enu, const Eigen::Matrix3d& covariance_enu,
                        std::shared_ptr<const Pose3> T_world_enu, const Eigen::Vector3d& lever, bool use_elevation) {
   add(new GnssPositionFactor(p_enu, covariance_enu, std::move(T_world_enu), lever, use_elevation), {{k, Block::kX}},

@@ -11,6 +11,7 @@
 #include "legslam/core/estimator/imu_standstill.hpp"
 #include "legslam/core/estimator/keyframe_submap.hpp"
 #include "legslam/core/estimator/loop_closer.hpp"
+#include "legslam/core/estimator/revisit_closer.hpp"
 #include "legslam/core/kinematic/kinematic_lane.hpp"
 #include "legslam/core/lidar/deskew.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
@@ -52,6 +53,7 @@ struct Estimator::Impl {
         matcher(c.matcher),
         smoother(c.smoother),
         loops(c),
+        revisits(c),
         gnss(c.gnss, c.extrinsics.base_gnss),
         lane(c.kinematic),
         T_base_imu(c.extrinsics.base_imu),
@@ -67,6 +69,7 @@ struct Estimator::Impl {
   ScanMatcher matcher;
   Smoother smoother;
   LoopCloser loops;
+  RevisitCloser revisits;
   std::vector<double> path_length;  ///< m travelled up to each keyframe (LiDAR lane estimate at creation)
   GnssAnchor gnss;  ///< GNSS fixes as factors, the ENU frame's alignment
   ImuBuffer imu;
@@ -96,6 +99,9 @@ struct Estimator::Impl {
   double registered_t = 0;
   Pose3 registered_pose;
   int registered_keyframe = -1;
+  /// The last keyframe got revisit factors: the window moved towards the old map, the older submap keyframes
+  /// did not, so the next LiDAR step holds part of that move and says nothing about a foot slip.
+  bool revisit_pulled = false;
   EstimatorDiagnostics diag;
 
   // The latest point time.
@@ -384,7 +390,7 @@ struct Estimator::Impl {
         const int from = registered_keyframe;  // K itself unless K's scan was not matched
         const Pose3 Z = smoother.pose(from).inverse() * pose;
         const double climb = climbing ? smoother.lidarClimb(k) * Z.t.head<2>().norm() : 0.0;
-        if (from == K) lidar_step = smoother.pose(from).R() * (Z.t - Eigen::Vector3d(0, 0, climb));
+        if (from == K && !revisit_pulled) lidar_step = smoother.pose(from).R() * (Z.t - Eigen::Vector3d(0, 0, climb));
         // Where the legs hold the elevation, the LiDAR step's z gets a looser floor (kinematic.lidar_z_sigma): its
         // bias is otherwise taken up partly by pitching the whole lane (the coupling holds z, and a common pitch
         // leaves the relative rotations alone).
@@ -407,12 +413,20 @@ struct Estimator::Impl {
       kf.cloud = mapCloud(scan);
       keyframes.push_back(std::move(kf));
       path_length.push_back(path_length.back() + (pose.t - xK.t).norm());
-      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered, lidar_step);
+      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered, lidar_step, revisit_pulled);
       gnss.addKeyframe(smoother, k, keyframes[k].t, path_length, diag);
-      if (closeLoop(k)) {
+      const std::vector<LoopKeyframe> loop_keyframes = loopKeyframes(k);
+      revisit_pulled = false;
+      if (loops.due(keyframes[k].t) && loops.tryClose(smoother, loop_keyframes, diag)) {
         lane.loopClosed(smoother, loops.lastAccepted().candidate, k, loops.lastAccepted().T_candidate_newest);
         smoother.optimizeAll(config.smoother.full_iterations);  // spread the correction over the whole loop
       } else {
+        // A revisit pulls the window towards the old map; the final solve spreads it over the path between.
+        const std::vector<Revisit> revisited = revisits.tryAt(smoother, loop_keyframes, diag);
+        if (!revisited.empty()) {
+          lane.loopClosed(smoother, revisited.back().from, k, revisited.back().T_from_to);
+          revisit_pulled = true;
+        }
         smoother.optimizeWindow();
         if (smoother.fullSolveDue()) smoother.optimizeAll(config.smoother.full_iterations);
       }
@@ -436,15 +450,14 @@ struct Estimator::Impl {
     return r;
   }
 
-  /// Tries a loop closure from keyframe k; true when a loop factor was added.
-  bool closeLoop(int k) {
-    if (!loops.due(keyframes[k].t)) return false;
+  /// Keyframes 0..k as loop closure and revisits see them.
+  std::vector<LoopKeyframe> loopKeyframes(int k) const {
     std::vector<LoopKeyframe> kfs;
     kfs.reserve(keyframes.size());
     for (int i = 0; i <= k; ++i) {
       kfs.push_back({keyframes[i].t, smoother.pose(i), path_length[i], &keyframes[i].features});
     }
-    return loops.tryClose(smoother, kfs, diag);
+    return kfs;
   }
 
   void recordScan(const ScanResult& r) {

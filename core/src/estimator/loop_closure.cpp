@@ -19,6 +19,7 @@ int LoopDetector::findCandidate(const std::vector<LoopKeyframe>& keyframes) cons
   double best_d = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i + 1 < keyframes.size(); ++i) {
     if (now.t - keyframes[i].t < config_.min_time_gap) break;  // keyframes are in time order
+    if (now.path_length - keyframes[i].path_length < config_.min_path_gap) break;
     const double d = (keyframes[i].T_world_base.t - now.T_world_base.t).norm();
     if (d <= config_.search_radius && d < best_d) {
       best_d = d;
@@ -28,36 +29,60 @@ int LoopDetector::findCandidate(const std::vector<LoopKeyframe>& keyframes) cons
   return best;
 }
 
-LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int candidate) const {
-  LoopAttempt a;
-  a.candidate = candidate;
+LocalMap LoopDetector::candidateSubmap(const std::vector<LoopKeyframe>& keyframes, int candidate) const {
+  // The candidate's neighbours in time, placed by their current estimates.
   const LoopKeyframe& now = keyframes.back();
-  // Submap: the candidate's neighbours in time, placed by their current estimates.
   const int n = static_cast<int>(keyframes.size()) - 1;
   const int lo = std::max(0, candidate - config_.submap_keyframes);
   const int hi = std::min(n - 1, candidate + config_.submap_keyframes);
   std::vector<Eigen::Vector3f> edges, planes;
   for (int i = lo; i <= hi; ++i) {
-    if (now.t - keyframes[static_cast<size_t>(i)].t < config_.min_time_gap) continue;  // only the old visit
-    const Pose3 T = keyframes[static_cast<size_t>(i)].T_world_base * T_base_lidar_;
+    const LoopKeyframe& kf = keyframes[static_cast<size_t>(i)];
+    // Only the old visit.
+    if (now.t - kf.t < config_.min_time_gap || now.path_length - kf.path_length < config_.min_path_gap) continue;
+    const Pose3 T = kf.T_world_base * T_base_lidar_;
     const Eigen::Matrix3f R = T.R().cast<float>();
     const Eigen::Vector3f t = T.t.cast<float>();
-    for (const auto& p : keyframes[static_cast<size_t>(i)].features->edges) edges.push_back(R * p + t);
-    for (const auto& p : keyframes[static_cast<size_t>(i)].features->planes) planes.push_back(R * p + t);
+    for (const auto& p : kf.features->edges) edges.push_back(R * p + t);
+    for (const auto& p : kf.features->planes) planes.push_back(R * p + t);
   }
   LocalMap map;
   map.build(voxelDownsample(edges, edge_leaf_), voxelDownsample(planes, surf_leaf_));
+  return map;
+}
 
-  const Pose3 guess = now.T_world_base * T_base_lidar_;
-  const MatchResult m = registerFrom(*now.features, map, guess);
+LoopAttempt LoopDetector::measure(const std::vector<LoopKeyframe>& keyframes, int candidate, const MatchResult& m,
+                                  double gate) const {
+  LoopAttempt a;
+  a.candidate = candidate;
+  a.gate = gate;
   if (!m.ok || m.degenerate) return a;
+  const LoopKeyframe& now = keyframes.back();
   a.registered = true;
   a.rmse = m.rmse;
   const Pose3 corrected = m.pose * T_base_lidar_.inverse();
   a.correction = (corrected.t - now.T_world_base.t).norm();
-  a.gate = std::max(config_.gate_min, config_.gate_fraction * (now.path_length - keyframes[candidate].path_length));
-  a.T_candidate_newest = keyframes[candidate].T_world_base.inverse() * corrected;
-  if (a.rmse > config_.max_rmse || a.correction > a.gate) return a;
+  a.T_candidate_newest = keyframes[static_cast<size_t>(candidate)].T_world_base.inverse() * corrected;
+  return a;
+}
+
+LoopAttempt LoopDetector::track(const std::vector<LoopKeyframe>& keyframes, int candidate, double gate) const {
+  MatcherConfig fine = matcher_;
+  fine.use_map_surfels = false;
+  const MatchResult m = ScanMatcher(fine).match(*keyframes.back().features, candidateSubmap(keyframes, candidate),
+                                                keyframes.back().T_world_base * T_base_lidar_);
+  LoopAttempt a = measure(keyframes, candidate, m, gate);
+  a.accepted = a.registered && a.rmse <= config_.max_rmse && a.correction <= a.gate;
+  return a;
+}
+
+LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int candidate) const {
+  const LoopKeyframe& now = keyframes.back();
+  const LocalMap map = candidateSubmap(keyframes, candidate);
+  const MatchResult m = registerFrom(*now.features, map, now.T_world_base * T_base_lidar_);
+  const double gate = std::max(config_.gate_min, config_.gate_fraction * (now.path_length - keyframes[candidate].path_length));
+  LoopAttempt a = measure(keyframes, candidate, m, gate);
+  if (!a.registered || a.rmse > config_.max_rmse || a.correction > a.gate) return a;
   if (config_.ambiguity_shift > 0) {
     a.inliers = inliers(*now.features, map, m.pose);
     const double s = config_.ambiguity_shift;

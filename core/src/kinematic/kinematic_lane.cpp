@@ -72,7 +72,7 @@ bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Ei
 }
 
 void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool registered,
-                                const std::optional<Eigen::Vector3d>& lidar_step) {
+                                const std::optional<Eigen::Vector3d>& lidar_step, bool pulled) {
   const KinematicConfig& kc = config_;
   if (kc.mode == FusionMode::kOff) return;
   if (static_cast<int>(nodes_.size()) != k) throw Error("kinematic lane: keyframe " + std::to_string(k) +
@@ -99,7 +99,7 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
     aligned_segment_ = node.segment;
     z_correction_ = slip_correction_ = 0;
   }
-  if (kc.tilt.estimate && registered) {
+  if (kc.tilt.estimate && registered && !pulled) {
     const Eigen::Vector3d rp_leg = rpyFromRotation(node.leg->R()), rp_x = rpyFromRotation(x.R());
     tilt_estimator_.add(rp_leg.head<2>(), rp_x.head<2>(), rp_x.z(), prev ? t - prev->t : 0.0);
     // The elevation priors already in the graph read the tilt at their next solve; the steps take it from now.

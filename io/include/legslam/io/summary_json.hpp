@@ -26,6 +26,8 @@ nlohmann::json gnssJson(const EstimatorDiagnostics& d, size_t fixes, size_t no_f
 
 /// enabled, candidates, registered, accepted, rejected_fitness, rejected_gate, rejected_ambiguous.
 nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled);
+/// enabled, candidates, registered, rejected (loop closure's tests), inconsistent, factors, ms.
+nlohmann::json revisitJson(const EstimatorDiagnostics& d, bool enabled);
 
 /// The FK leg odometry's counters (kinematic.source: joints): samples, slips, slip_samples, coasting_samples,
 /// contact_switches.

@@ -80,6 +80,9 @@ class Smoother {
   /// Loop closure between x_i and x_j (any two keyframes), with a Cauchy kernel of scale `robust_scale` on
   /// the whitened residual so that one bad loop cannot bend the whole map.
   void addLoopClosure(int i, int j, const Pose3& Z, const Vector6d& sigmas, double robust_scale);
+  /// Revisit between x_i (an old keyframe) and x_j, with a Huber kernel of scale `robust_scale`: a drifted
+  /// run's first revisits are many sigmas off, and a convex kernel still lets them pull.
+  void addRevisit(int i, int j, const Pose3& Z, const Vector6d& sigmas, double robust_scale);
   /// GNSS position on x_k (factors/gnss_position_factor.hpp), with a Huber kernel on the whitened residual.
   void addGnss(int k, const Eigen::Vector3d& p_enu, const Eigen::Matrix3d& covariance_enu,
                std::shared_ptr<const Pose3> T_world_enu, const Eigen::Vector3d& lever, bool use_elevation);

@@ -66,6 +66,11 @@ struct EstimatorDiagnostics {
   // the rejections by fitness and by the drift gate.
   size_t loop_candidates = 0, loop_registered = 0, loop_closures = 0, loop_rejected_fitness = 0,
          loop_rejected_gate = 0, loop_rejected_ambiguous = 0;
+  // Revisits (revisit_closer.hpp): keyframes with an old one in range, registrations that converged, those
+  // refused by loop closure's tests, those refused as inconsistent with the previous one, and factors added.
+  size_t revisit_candidates = 0, revisit_registered = 0, revisit_rejected = 0, revisit_inconsistent = 0,
+         revisit_factors = 0;
+  double revisit_ms = 0;
   // GNSS: fixes received, factors added, fixes refused by the covariance gate, and whether the ENU frame
   // was aligned to the map (it needs gnss.align_distance of travel with fixes).
   size_t gnss_fixes = 0, gnss_factors = 0, gnss_rejected_covariance = 0;

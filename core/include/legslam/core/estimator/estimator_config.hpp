@@ -86,6 +86,7 @@ struct EstimatorConfig {
   SmootherConfig smoother;
   KinematicConfig kinematic;
   LoopClosureConfig loop;
+  RevisitConfig revisit;
   GnssConfig gnss;
 };
 

@@ -24,6 +24,7 @@ struct LoopClosureConfig {
   bool enabled = false;
   double search_radius = 15.0;  ///< m, candidates this close to the newest keyframe (LIO-SAM: 15 m)
   double min_time_gap = 30.0;   ///< s, and at least this much older (LIO-SAM: 30 s)
+  double min_path_gap = 0.0;    ///< m, and at least this much walked since (0 = no such test)
   int submap_keyframes = 25;    ///< the candidate's submap: this many keyframes on each side (LIO-SAM: 25)
   double min_interval = 5.0;    ///< s between two accepted loop closures
   double attempt_interval = 1.0;  ///< s between two attempts (LIO-SAM checks at 1 Hz)
@@ -41,6 +42,29 @@ struct LoopClosureConfig {
   /// Loop factor sigmas [rot rad x3; trans m x3] and the Cauchy kernel scale on the whitened residual.
   Vector6d sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished();
   double robust_scale = 3.0;  ///< 1 refuses a true loop that the serial design's overconfident odometry disagrees with
+};
+
+/// Revisits: while the robot walks where it has been before, every keyframe is registered against the old
+/// visit's keyframes (as a loop closure is, with its tests) and becomes a relative pose factor to the old
+/// keyframe. The fixed-lag window holds the old keyframe fixed, so the old map pulls the pose back without a
+/// whole-graph solve; the final solve spreads the corrections over the path in between.
+struct RevisitConfig {
+  bool enabled = true;
+  double search_radius = 10.0;  ///< m, the old keyframe nearest to the newest one, within this
+  double min_path_gap = 50.0;   ///< m walked since it: an earlier pass, not the stretch just mapped
+  /// Pairwise consistency: a registration becomes a factor only when the one of a keyframe at most
+  /// max_keyframe_gap before agrees with it (their relative pose against the odometry's, m and rad).
+  double consistency_trans = 0.1;
+  double consistency_rot = 0.02;
+  int max_keyframe_gap = 3;
+  /// m: once under way (a registration at most max_keyframe_gap before became a factor and corrected its
+  /// estimate by no more than this), a registration is one fine pass from the estimate and may correct it by
+  /// at most this much.
+  double tracking_gate = 0.3;
+  /// Factor sigmas [rot rad x3; trans m x3] and the Huber kernel scale on the whitened residual (Huber, not
+  /// Cauchy: the first revisits of a drifted run are many sigmas off and must still pull).
+  Vector6d sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished();
+  double robust_scale = 3.0;
 };
 
 /// One keyframe as loop closure sees it.
@@ -86,6 +110,9 @@ class LoopDetector {
   int findCandidate(const std::vector<LoopKeyframe>& keyframes) const;
   /// Registers the newest keyframe against the candidate's submap and applies the fitness and gate tests.
   LoopAttempt verify(const std::vector<LoopKeyframe>& keyframes, int candidate) const;
+  /// The same registration where the estimate is known to be close (a revisit under way): fine pass only from
+  /// the estimate, fitness and a fixed `gate` (m), no ambiguity test.
+  LoopAttempt track(const std::vector<LoopKeyframe>& keyframes, int candidate, double gate) const;
 
   const LoopClosureConfig& config() const { return config_; }
 
@@ -93,6 +120,11 @@ class LoopDetector {
   /// Coarse then fine registration of the newest keyframe's features from a start pose (T_world_lidar).
   MatchResult registerFrom(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const;
   int inliers(const FeatureCloud& features, const LocalMap& map, const Pose3& T_world_lidar) const;
+  /// What registration `m` of the newest keyframe says (fit, correction, relative pose), before the tests.
+  LoopAttempt measure(const std::vector<LoopKeyframe>& keyframes, int candidate, const MatchResult& m,
+                      double gate) const;
+  /// The candidate's neighbours in time from the old visit, placed by their current estimates.
+  LocalMap candidateSubmap(const std::vector<LoopKeyframe>& keyframes, int candidate) const;
 
   LoopClosureConfig config_;
   MatcherConfig matcher_;

@@ -116,9 +116,11 @@ class KinematicLane {
   /// Adds keyframe k's kinematic factors at time t. The smoother already holds x_k (its current value is the
   /// LiDAR lane's estimate) and the earlier keyframes; `registered` says whether x_k's scan was matched to the
   /// map (if not, the legs carry x_k in every axis); `lidar_step`, when the LiDAR measured the step from
-  /// keyframe k-1 to k, is that step's translation in the world frame (slip detection compares with it).
+  /// keyframe k-1 to k, is that step's translation in the world frame (slip detection compares with it);
+  /// `pulled`: revisits are moving the LiDAR lane towards an old map, so x_k's attitude is no reference for
+  /// the odometry's tilt.
   void addKeyframe(Smoother& smoother, int k, double t, bool registered,
-                   const std::optional<Eigen::Vector3d>& lidar_step = std::nullopt);
+                   const std::optional<Eigen::Vector3d>& lidar_step = std::nullopt, bool pulled = false);
 
   /// A loop closed from keyframe `from` to `to` with the relative pose T_from_to: the chain's elevation
   /// change between the two should be the loop's; what it is off by (its accumulated climb) is taken out of

@@ -1,0 +1,46 @@
+#pragma once
+// Revisits (RevisitConfig in loop_closure.hpp): where the robot walks over ground it mapped on an earlier pass,
+// the newest keyframe is registered against that pass's keyframes at every keyframe, and each registration
+// that passes loop closure's tests and agrees with the previous one (pairwise consistency against the
+// odometry) becomes a robust relative pose factor to the old keyframe. The fixed-lag window holds the old
+// keyframe where it is, so the old map pulls the pose back over a few keyframes without a whole-graph solve.
+#include <optional>
+#include <vector>
+
+#include "legslam/core/backend/smoother.hpp"
+#include "legslam/core/estimator/estimator.hpp"
+
+namespace legslam {
+
+/// A revisit factor: the old keyframe, the newest, and the registered relative pose between them.
+struct Revisit {
+  int from = -1, to = -1;
+  Pose3 T_from_to;
+};
+
+class RevisitCloser {
+ public:
+  explicit RevisitCloser(const EstimatorConfig& c);
+
+  /// Registers the newest keyframe (the last element) against the old visit near it; adds the factors that
+  /// became consistent (this one and possibly the previous, still pending one) and returns them.
+  std::vector<Revisit> tryAt(Smoother& smoother, const std::vector<LoopKeyframe>& keyframes,
+                             EstimatorDiagnostics& diag);
+
+ private:
+  /// A registration that passed the tests, waiting for a consistent neighbour or already a factor.
+  struct Registration {
+    int keyframe = -1;
+    Revisit revisit;
+    Pose3 registered;  ///< T_world_base of the keyframe as the old map places it
+    double correction = 0;  ///< m, how far that is from the estimate
+    bool committed = false;
+  };
+  bool consistent(const Registration& a, const Registration& b, const std::vector<LoopKeyframe>& keyframes) const;
+
+  RevisitConfig config_;
+  LoopDetector detector_;
+  std::optional<Registration> last_;
+};
+
+}  // namespace legslam
