@@ -42,13 +42,19 @@ keyframes: {distance: 0.5}
   EXPECT_DOUBLE_EQ(c.estimator.kinematic.couplingSigmas()[5], 0.01);
   EXPECT_DOUBLE_EQ(c.estimator.kinematic.body_coupling_sigmas[5], 0.01);
   EXPECT_DOUBLE_EQ(c.estimator.keyframes.distance, 0.5);
+  EXPECT_TRUE(c.estimator.revisit.enabled) << "revisits are on by default";
   const Pose3& T = c.estimator.extrinsics.base_lidar;
   EXPECT_NEAR((T * Eigen::Vector3d(1, 0, 0) - Eigen::Vector3d(0.1, 1.0, 0.3)).norm(), 0.0, 1e-12);
 }
 
 TEST(ConfigLoader, DumpRoundTrips) {
-  RunConfig c = parseConfig("kinematic: {mode: off, elevation_prior_sigma: 0.2}\nmapping: {radius: 30}", "a.yaml");
+  RunConfig c = parseConfig("kinematic: {mode: off, elevation_prior_sigma: 0.2}\nmapping: {radius: 30}\n"
+                            "revisit: {enabled: false, min_path_gap: 80, tracking_gate: 0.2}",
+                            "a.yaml");
   const RunConfig d = parseConfig(dumpConfig(c), "dump.yaml");
+  EXPECT_FALSE(d.estimator.revisit.enabled);
+  EXPECT_DOUBLE_EQ(d.estimator.revisit.min_path_gap, 80.0);
+  EXPECT_DOUBLE_EQ(d.estimator.revisit.tracking_gate, 0.2);
   EXPECT_EQ(d.estimator.kinematic.mode, FusionMode::kOff);
   EXPECT_DOUBLE_EQ(d.estimator.kinematic.elevation_prior_sigma, 0.2);
   EXPECT_DOUBLE_EQ(d.estimator.map.radius, 30.0);
@@ -69,6 +75,8 @@ TEST(ConfigLoader, ErrorsNameTheKey) {
   EXPECT_NE(errorOf("lidar_odometry: {max_degenerate_directions: 7}").find("lidar_odometry.max_degenerate_directions"),
             std::string::npos);
   EXPECT_NE(errorOf("lidar_odometry: {max_degenerate_directions: 1.5}").find("integer"), std::string::npos);
+  EXPECT_NE(errorOf("revisit: {search_radius: 0}").find("revisit.search_radius"), std::string::npos);
+  EXPECT_NE(errorOf("revisit: {sigmas: [1, 2]}").find("revisit.sigmas"), std::string::npos);
 }
 
 TEST(ConfigLoader, MissingFileNamesIt) {

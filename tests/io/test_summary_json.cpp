@@ -41,6 +41,15 @@ TEST(SummaryJson, LoopClosureGnssAndFkCounters) {
                           "rejected_ambiguous"}) {
     EXPECT_EQ(l.at(key).get<size_t>(), expected++) << key;
   }
+  d.revisit_candidates = 11, d.revisit_registered = 12, d.revisit_rejected = 13, d.revisit_inconsistent = 14;
+  d.revisit_factors = 15, d.revisit_ms = 16.5;
+  const nlohmann::json r = io::revisitJson(d, false);
+  EXPECT_FALSE(r.at("enabled").get<bool>());
+  expected = 11;
+  for (const char* key : {"candidates", "registered", "rejected", "inconsistent", "factors"}) {
+    EXPECT_EQ(r.at(key).get<size_t>(), expected++) << key;
+  }
+  EXPECT_EQ(r.at("ms").get<double>(), 16.5);
   d.gnss_aligned = true, d.gnss_factors = 7, d.gnss_rejected_covariance = 8;
   const nlohmann::json g = io::gnssJson(d, 9, 10);
   EXPECT_EQ(g.at("fixes").get<size_t>(), 9u);
