@@ -1,7 +1,6 @@
 #include "legslam/core/estimator/estimator.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include "legslam/core/backend/smoother.hpp"
@@ -16,15 +15,12 @@
 #include "legslam/core/lidar/deskew.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
 #include "legslam/core/math/fold.hpp"
+#include "legslam/core/timing.hpp"
 
 namespace legslam {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double msSince(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 /// Rotation taking the measured specific-force direction to world +z (gravity along -z).
 Eigen::Quaterniond gravityAlignment(const Eigen::Vector3d& acc_mean) {
@@ -99,9 +95,6 @@ struct Estimator::Impl {
   double registered_t = 0;
   Pose3 registered_pose;
   int registered_keyframe = -1;
-  /// The last keyframe got revisit factors: the window moved towards the old map, the older submap keyframes
-  /// did not, so the next LiDAR step holds part of that move and says nothing about a foot slip.
-  bool revisit_pulled = false;
   EstimatorDiagnostics diag;
 
   // The latest point time.
@@ -390,7 +383,9 @@ struct Estimator::Impl {
         const int from = registered_keyframe;  // K itself unless K's scan was not matched
         const Pose3 Z = smoother.pose(from).inverse() * pose;
         const double climb = climbing ? smoother.lidarClimb(k) * Z.t.head<2>().norm() : 0.0;
-        if (from == K && !revisit_pulled) lidar_step = smoother.pose(from).R() * (Z.t - Eigen::Vector3d(0, 0, climb));
+        // After revisit factors on K the window moved towards the old map and the older submap keyframes did
+        // not, so this step holds part of that move and says nothing about a foot slip.
+        if (from == K && !revisits.pulled(K)) lidar_step = smoother.pose(from).R() * (Z.t - Eigen::Vector3d(0, 0, climb));
         // Where the legs hold the elevation, the LiDAR step's z gets a looser floor (kinematic.lidar_z_sigma): its
         // bias is otherwise taken up partly by pitching the whole lane (the coupling holds z, and a common pitch
         // leaves the relative rotations alone).
@@ -413,20 +408,18 @@ struct Estimator::Impl {
       kf.cloud = mapCloud(scan);
       keyframes.push_back(std::move(kf));
       path_length.push_back(path_length.back() + (pose.t - xK.t).norm());
-      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered, lidar_step, revisit_pulled);
+      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered, lidar_step, revisits.pulled(K));
       gnss.addKeyframe(smoother, k, keyframes[k].t, path_length, diag);
-      const std::vector<LoopKeyframe> loop_keyframes = loopKeyframes(k);
-      revisit_pulled = false;
-      if (loops.due(keyframes[k].t) && loops.tryClose(smoother, loop_keyframes, diag)) {
+      const bool loop_due = loops.due(keyframes[k].t);
+      const std::vector<LoopKeyframe> loop_keyframes =
+          loop_due || config.revisit.enabled ? loopKeyframes(k) : std::vector<LoopKeyframe>{};
+      if (loop_due && loops.tryClose(smoother, loop_keyframes, diag)) {
         lane.loopClosed(smoother, loops.lastAccepted().candidate, k, loops.lastAccepted().T_candidate_newest);
         smoother.optimizeAll(config.smoother.full_iterations);  // spread the correction over the whole loop
       } else {
         // A revisit pulls the window towards the old map; the final solve spreads it over the path between.
         const std::vector<Revisit> revisited = revisits.tryAt(smoother, loop_keyframes, diag);
-        if (!revisited.empty()) {
-          lane.loopClosed(smoother, revisited.back().from, k, revisited.back().T_from_to);
-          revisit_pulled = true;
-        }
+        if (!revisited.empty()) lane.loopClosed(smoother, revisited.back().from, k, revisited.back().T_from_to);
         smoother.optimizeWindow();
         if (smoother.fullSolveDue()) smoother.optimizeAll(config.smoother.full_iterations);
       }

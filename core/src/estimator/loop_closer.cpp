@@ -1,6 +1,6 @@
 #include "legslam/core/estimator/loop_closer.hpp"
 
-#include <chrono>
+#include "legslam/core/timing.hpp"
 
 namespace legslam {
 
@@ -10,9 +10,9 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
   if (c < 0) return false;
   ++diag.loop_candidates;
   last_attempt_t_ = keyframes[k].t;
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   const LoopAttempt a = detector_.verify(keyframes, c);
-  diag.loop_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  diag.loop_ms += msSince(t0);
   LoopRecord& r = attempts_.emplace_back(LoopRecord{keyframes[c].t, keyframes[k].t, k, "", a});
   if (!a.registered) {
     r.outcome = "unregistered";

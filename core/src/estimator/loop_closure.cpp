@@ -67,10 +67,8 @@ LoopAttempt LoopDetector::measure(const std::vector<LoopKeyframe>& keyframes, in
 }
 
 LoopAttempt LoopDetector::track(const std::vector<LoopKeyframe>& keyframes, int candidate, double gate) const {
-  MatcherConfig fine = matcher_;
-  fine.use_map_surfels = false;
-  const MatchResult m = ScanMatcher(fine).match(*keyframes.back().features, candidateSubmap(keyframes, candidate),
-                                                keyframes.back().T_world_base * T_base_lidar_);
+  const MatchResult m = fineRegistration(*keyframes.back().features, candidateSubmap(keyframes, candidate),
+                                         keyframes.back().T_world_base * T_base_lidar_);
   LoopAttempt a = measure(keyframes, candidate, m, gate);
   a.accepted = a.registered && a.rmse <= config_.max_rmse && a.correction <= a.gate;
   return a;
@@ -124,9 +122,13 @@ MatchResult LoopDetector::registerFrom(const FeatureCloud& features, const Local
   coarse.robust_scale = std::max(matcher_.robust_scale, 0.3 * config_.coarse_search);
   const MatchResult m1 = ScanMatcher(coarse).match(features, map, start);
   if (!m1.ok) return m1;
+  return fineRegistration(features, map, m1.pose);
+}
+
+MatchResult LoopDetector::fineRegistration(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const {
   MatcherConfig fine = matcher_;
   fine.use_map_surfels = false;
-  return ScanMatcher(fine).match(features, map, m1.pose);
+  return ScanMatcher(fine).match(features, map, start);
 }
 
 LoopAttempt LoopDetector::tryClose(const std::vector<LoopKeyframe>& keyframes) const {

@@ -1,6 +1,6 @@
 #include "legslam/core/estimator/revisit_closer.hpp"
 
-#include <chrono>
+#include "legslam/core/timing.hpp"
 
 namespace legslam {
 
@@ -23,8 +23,8 @@ RevisitCloser::RevisitCloser(const EstimatorConfig& c)
 bool RevisitCloser::consistent(const Registration& a, const Registration& b,
                                const std::vector<LoopKeyframe>& keyframes) const {
   // Two right registrations move the same way the odometry does between the two keyframes.
-  const Pose3 odometry = keyframes[static_cast<size_t>(a.keyframe)].T_world_base.inverse() *
-                         keyframes[static_cast<size_t>(b.keyframe)].T_world_base;
+  const Pose3 odometry = keyframes[static_cast<size_t>(a.revisit.to)].T_world_base.inverse() *
+                         keyframes[static_cast<size_t>(b.revisit.to)].T_world_base;
   const Pose3 registered = a.registered.inverse() * b.registered;
   const Pose3 e = odometry.inverse() * registered;
   return e.t.norm() <= config_.consistency_trans && so3::log(e.q).norm() <= config_.consistency_rot;
@@ -37,24 +37,24 @@ std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<
   const int c = detector_.findCandidate(keyframes);
   if (c < 0) return {};
   ++diag.revisit_candidates;
-  const auto t0 = std::chrono::steady_clock::now();
+  const auto t0 = Clock::now();
   // Under way (a recent registration became a factor and had little to correct) the estimate is near the old
   // map: one fine registration from it and a tight gate. Otherwise (the first revisits of a drifted run, which
   // the window pulls in over a few keyframes) loop closure's search and tests, ambiguity included.
-  const bool under_way = last_ && last_->committed && k - last_->keyframe <= config_.max_keyframe_gap &&
-                         last_->correction <= config_.tracking_gate;
+  const bool recent = last_ && k - last_->revisit.to <= config_.max_keyframe_gap;  // a neighbour to check against
+  const bool under_way = recent && last_->committed && last_->correction <= config_.tracking_gate;
   const LoopAttempt a = under_way ? detector_.track(keyframes, c, config_.tracking_gate) : detector_.verify(keyframes, c);
-  diag.revisit_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  diag.revisit_ms += msSince(t0);
   if (!a.registered) return {};
   ++diag.revisit_registered;
   if (!a.accepted) {
     ++diag.revisit_rejected;
     return {};
   }
-  Registration now{k, {c, k, a.T_candidate_newest}, keyframes[static_cast<size_t>(c)].T_world_base * a.T_candidate_newest,
+  Registration now{{c, k, a.T_candidate_newest}, keyframes[static_cast<size_t>(c)].T_world_base * a.T_candidate_newest,
                    a.correction};
   std::vector<Revisit> added;
-  if (last_ && k - last_->keyframe <= config_.max_keyframe_gap) {
+  if (recent) {
     if (consistent(*last_, now, keyframes)) {
       if (!last_->committed) added.push_back(last_->revisit);
       added.push_back(now.revisit);

@@ -119,6 +119,8 @@ class LoopDetector {
  private:
   /// Coarse then fine registration of the newest keyframe's features from a start pose (T_world_lidar).
   MatchResult registerFrom(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const;
+  /// The fine pass alone (the usual neighbour search; the map's points, not its surfels).
+  MatchResult fineRegistration(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const;
   int inliers(const FeatureCloud& features, const LocalMap& map, const Pose3& T_world_lidar) const;
   /// What registration `m` of the newest keyframe says (fit, correction, relative pose), before the tests.
   LoopAttempt measure(const std::vector<LoopKeyframe>& keyframes, int candidate, const MatchResult& m,

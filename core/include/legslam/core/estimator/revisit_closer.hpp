@@ -26,12 +26,13 @@ class RevisitCloser {
   /// became consistent (this one and possibly the previous, still pending one) and returns them.
   std::vector<Revisit> tryAt(Smoother& smoother, const std::vector<LoopKeyframe>& keyframes,
                              EstimatorDiagnostics& diag);
+  /// Whether keyframe k got revisit factors (the window was pulled towards the old map when it was solved).
+  bool pulled(int k) const { return last_ && last_->committed && last_->revisit.to == k; }
 
  private:
   /// A registration that passed the tests, waiting for a consistent neighbour or already a factor.
   struct Registration {
-    int keyframe = -1;
-    Revisit revisit;
+    Revisit revisit;  ///< `to` is the registered keyframe
     Pose3 registered;  ///< T_world_base of the keyframe as the old map places it
     double correction = 0;  ///< m, how far that is from the estimate
     bool committed = false;
