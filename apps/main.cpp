@@ -172,7 +172,7 @@ int main(int argc, char** argv) {
         "lag, IMU biases, leg-odometry scale/yaw/contact-chain errors). Writes DIR/data.bag (ROS1; DIR/data.mcap "
         "with --format mcap), DIR/ground_truth.tum (T_world_base, 100 Hz), DIR/config.yaml (nominal calibration for `legslam run`) and "
         "DIR/robot.urdf. The same seed gives the same bytes.");
-    cmd->add_option("--world,-w", opts->world, "world: factory, cocopark or park")->required();
+    cmd->add_option("--world,-w", opts->world, "world: factory, cocopark, park or city")->required();
     cmd->add_option("--out,-o", opts->out, "output directory")->required();
     cmd->add_option("--seed", opts->seed, "seed of the world and of every sensor error")->capture_default_str();
     cmd->add_option("--length-m", opts->length_m, "scale the loop to about this length (m); 0 = full loop")

@@ -343,7 +343,11 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getNonNegative("attempt_interval", l.attempt_interval);
     s.getNonNegative("ambiguity_shift", l.ambiguity_shift);  // 0 = no ambiguity test
     s.getPositive("ambiguity_ratio", l.ambiguity_ratio);
+    s.getPositiveInt("ambiguity_min_support", l.ambiguity_min_support);
     s.getPositive("inlier_distance", l.inlier_distance);
+    s.getNonNegative("consistency_window", l.consistency_window);  // 0 = no pairwise consistency test
+    s.getPositive("consistency_trans", l.consistency_trans);
+    s.getPositive("consistency_rot", l.consistency_rot);
     s.getVector<6>("sigmas", l.sigmas, true);
     s.getPositive("robust_scale", l.robust_scale);
     s.done();
@@ -636,7 +640,9 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  max_rmse: " << e.loop.max_rmse << "\n  coarse_search: " << e.loop.coarse_search
     << "\n  gate_min: " << e.loop.gate_min << "\n  gate_fraction: " << e.loop.gate_fraction
     << "\n  attempt_interval: " << e.loop.attempt_interval << "\n  ambiguity_shift: " << e.loop.ambiguity_shift
-    << "\n  ambiguity_ratio: " << e.loop.ambiguity_ratio << "\n  inlier_distance: " << e.loop.inlier_distance
+    << "\n  ambiguity_ratio: " << e.loop.ambiguity_ratio << "\n  ambiguity_min_support: " << e.loop.ambiguity_min_support
+    << "\n  inlier_distance: " << e.loop.inlier_distance << "\n  consistency_window: " << e.loop.consistency_window
+    << "\n  consistency_trans: " << e.loop.consistency_trans << "\n  consistency_rot: " << e.loop.consistency_rot
     << "\n  sigmas: " << listOf(e.loop.sigmas) << "\n  robust_scale: " << e.loop.robust_scale << "\n";
   const RevisitConfig& rv = e.revisit;
   o << "revisit:\n  enabled: " << (rv.enabled ? "true" : "false") << "\n  search_radius: " << rv.search_radius

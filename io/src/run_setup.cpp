@@ -53,13 +53,14 @@ size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory,
   if (estimator.config().loop.enabled) {
     writeFileAtomically((out / "loops.csv").string(), [&](std::ostream& f) {
       f << "t_candidate,t_newest,candidate,newest,outcome,rmse,correction_m,gate_m,inliers,alternative_inliers,"
-           "x,y,z,qx,qy,qz,qw\n";
+           "support,alternative_support,x,y,z,qx,qy,qz,qw\n";
       f.precision(15);
       for (const LoopRecord& r : estimator.loopAttempts()) {
         const LoopAttempt& a = r.attempt;
         const Pose3& T = a.T_candidate_newest;
         f << r.t_candidate << "," << r.t_newest << "," << a.candidate << "," << r.newest << "," << r.outcome << ","
           << a.rmse << "," << a.correction << "," << a.gate << "," << a.inliers << "," << a.alternative_inliers << ","
+          << a.support << "," << a.alternative_support << ","
           << T.t.x() << "," << T.t.y() << "," << T.t.z() << "," << T.q.x() << "," << T.q.y() << "," << T.q.z() << ","
           << T.q.w() << "\n";
       }

@@ -60,7 +60,9 @@ nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled) {
           {"accepted", d.loop_closures},
           {"rejected_fitness", d.loop_rejected_fitness},
           {"rejected_gate", d.loop_rejected_gate},
-          {"rejected_ambiguous", d.loop_rejected_ambiguous}};
+          {"rejected_ambiguous", d.loop_rejected_ambiguous},
+          {"rejected_inconsistent", d.loop_rejected_inconsistent},
+          {"pending", d.loop_pending}};
 }
 
 nlohmann::json revisitJson(const EstimatorDiagnostics& d, bool enabled) {

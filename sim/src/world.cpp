@@ -190,8 +190,9 @@ void checkDevice(RTCDevice device, const char* what) {
 }  // namespace
 
 std::unique_ptr<World> World::create(const WorldConfig& config) {
-  if (config.name != "factory" && config.name != "cocopark" && config.name != "park" && config.name != "flat") {
-    throw Error("unknown world '" + config.name + "': expected factory, cocopark, park or flat");
+  if (config.name != "factory" && config.name != "cocopark" && config.name != "park" && config.name != "city" &&
+      config.name != "flat") {
+    throw Error("unknown world '" + config.name + "': expected factory, cocopark, park, city or flat");
   }
   if (!(config.operator_offset_m == 0.0 || (config.operator_offset_m >= 0.5 && config.operator_offset_m <= 5.0))) {
     throw Error("world operator_offset_m = " + std::to_string(config.operator_offset_m) +
@@ -206,6 +207,7 @@ std::unique_ptr<World> World::create(const WorldConfig& config) {
   impl->desc = config.name == "factory"    ? buildFactory(config)
                : config.name == "cocopark" ? buildCocopark(config)
                : config.name == "park"     ? buildPark(config)
+               : config.name == "city"     ? buildCity(config)
                                            : buildFlat(config);
   impl->desc.has_operator = config.operator_offset_m > 0.0;
   impl->loop_length = polylineLength(impl->desc.loop);

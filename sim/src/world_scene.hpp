@@ -151,11 +151,12 @@ void addBench(TriangleMesh& mesh, const Terrain& terrain, const LoopFrame& f, do
 void addBikeRack(TriangleMesh& mesh, const Terrain& terrain, const LoopFrame& f, double side, double inner,
                  double outer, int bars);
 
-// --- generators (world_factory.cpp, world_cocopark.cpp, world_park.cpp, world_flat.cpp) ---
+// --- generators (world_factory.cpp, world_cocopark.cpp, world_park.cpp, world_flat.cpp, world_city.cpp) ---
 WorldDescription buildFactory(const WorldConfig& config);
 WorldDescription buildCocopark(const WorldConfig& config);
 WorldDescription buildPark(const WorldConfig& config);
 WorldDescription buildFlat(const WorldConfig& config);
+WorldDescription buildCity(const WorldConfig& config);
 constexpr double kFlatFullLength = 100.0;  ///< default loop length of the flat world
 constexpr double kFlatWallMargin = 15.0;   ///< walls stand this far outside the loop's bounding box
 
@@ -173,5 +174,16 @@ struct Footprint {
   /// Min and max terrain height at the corners and centre.
   std::pair<double, double> heightRange(const Terrain& terrain) const;
 };
+
+// --- streets (world_street.cpp) ---
+/// Box given in a building's frame (x along the street, y to the left of the street direction) at `centre`, `yaw`.
+void addLocalBox(TriangleMesh& mesh, const Eigen::Vector2d& centre, double yaw, const Eigen::Vector3d& local,
+                 const Eigen::Vector3d& half);
+/// A block from `base` to `top` on footprint `fp` whose street facade (on the `side`, +1 left of the street)
+/// carries pillars every `pillar_spacing` metres, window ledges and a parapet.
+void addWarehouse(TriangleMesh& mesh, const Footprint& fp, double side, double base, double top,
+                  double pillar_spacing);
+/// An 8 m lamp post standing on the terrain at p, its arm reaching towards `yaw_to_street`.
+void addLampPost(TriangleMesh& mesh, const Terrain& terrain, const Eigen::Vector2d& p, double yaw_to_street);
 
 }  // namespace legslam::sim

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <set>
 #include <sstream>
 #include <vector>
 #include <nlohmann/json.hpp>
@@ -123,6 +124,19 @@ TEST_F(EndToEnd, LoopsCsvListsEveryAttemptAndAcceptedLoopsMatchTheGroundTruth) {
   std::string line;
   std::getline(f, line);
   EXPECT_EQ(line.rfind("t_candidate,t_newest,candidate,newest,outcome,", 0), 0u) << line;
+  const auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::stringstream ss(l);
+    for (std::string c; std::getline(ss, c, ',');) v.push_back(c);
+    return v;
+  };
+  const std::vector<std::string> header = split(line);
+  const auto column = [&](const char* name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    EXPECT_NE(it, header.end()) << name;
+    return static_cast<size_t>(it - header.begin());
+  };
+  const size_t x = column("x"), y = column("y"), z = column("z");
   const auto gt = legslam::io::readTum((dir_ / "sim" / "ground_truth.tum").string());
   const auto truthAt = [&](double t) {
     const auto it = std::min_element(gt.begin(), gt.end(), [t](const auto& a, const auto& b) {
@@ -132,15 +146,16 @@ TEST_F(EndToEnd, LoopsCsvListsEveryAttemptAndAcceptedLoopsMatchTheGroundTruth) {
     return it->pose;
   };
   int rows = 0, accepted = 0;
+  const std::set<std::string> outcomes = {"accepted", "unregistered", "fitness", "gate",
+                                           "ambiguous", "inconsistent", "pending"};
   while (std::getline(f, line)) {
-    std::vector<std::string> v;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) v.push_back(c);
-    ASSERT_EQ(v.size(), 17u) << line;
+    const std::vector<std::string> v = split(line);
+    ASSERT_EQ(v.size(), header.size()) << line;
     ++rows;
+    EXPECT_EQ(outcomes.count(v[4]), 1u) << line;
     if (v[4] != "accepted") continue;
     ++accepted;
-    const Eigen::Vector3d t_meas(std::stod(v[10]), std::stod(v[11]), std::stod(v[12]));
+    const Eigen::Vector3d t_meas(std::stod(v[x]), std::stod(v[y]), std::stod(v[z]));
     const legslam::Pose3 truth = truthAt(std::stod(v[0])).inverse() * truthAt(std::stod(v[1]));
     EXPECT_LT((t_meas - truth.t).norm(), 0.1) << line;
   }

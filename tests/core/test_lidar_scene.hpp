@@ -122,6 +122,20 @@ inline Scene pillarHall() {
   return scene;
 }
 
+/// The pillar hall as a street: the same pillars every 4 m, plus what tells one stretch of a real street from
+/// the next: lamp posts every 14 m on one side and two parked cars on the other.
+inline Scene repetitiveStreet() {
+  Scene scene = pillarHall();
+  for (int i = -5; i <= 5; ++i) {
+    const double x = 14.0 * i + 1.0;
+    scene.boxes.push_back({Eigen::Vector3d(x - 0.1, -4.6, -1), Eigen::Vector3d(x + 0.1, -4.4, 4)});
+  }
+  for (double x : {-9.5, 21.0}) {
+    scene.boxes.push_back({Eigen::Vector3d(x - 2.2, 4.0, -1), Eigen::Vector3d(x + 2.2, 5.6, 0.4)});
+  }
+  return scene;
+}
+
 /// A pose from a position and yaw / roll / pitch in degrees (R = Rz(yaw) Ry(pitch) Rx(roll)).
 inline Pose3 poseXYZYaw(double x, double y, double z, double yaw_deg, double roll_deg = 0, double pitch_deg = 0) {
   const double d = M_PI / 180.0;

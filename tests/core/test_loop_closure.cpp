@@ -1,6 +1,8 @@
 // Loop closure verification on ray-cast scenes: a drifted revisit of a distinctive room is registered back to
 // the truth; the same revisit with a tighter drift gate is refused; and in a hall of identical pillars a
 // revisit that registers one pillar spacing off (a false loop that fits perfectly) is refused as ambiguous.
+// The same hall as a street (lamp posts and parked cars beside the pillars): the true loop is accepted,
+// although its rival one pillar spacing off fits as many features, and the false one is still refused.
 #include <gtest/gtest.h>
 
 #include "core/test_lidar_scene.hpp"
@@ -111,6 +113,40 @@ TEST(LoopClosure, FalseLoopInARepetitiveHallIsRefusedAsAmbiguous) {
   EXPECT_TRUE(a.registered);
   EXPECT_TRUE(a.ambiguous);
   EXPECT_FALSE(a.accepted);
+}
+
+TEST(LoopClosure, RepetitiveStreetClosesAlthoughARivalFitsAsManyFeatures) {
+  // 1.6 m of drift after 100 m (5 m gate). The registration one pillar spacing back fits about as many
+  // features (ground, walls and pillars fit both), which an inlier count cannot tell apart; the lamp posts
+  // and cars, which only the true alignment explains, can.
+  const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
+  const Pose3 estimate = poseXYZYaw(1.8, -0.3, 0.2, 1);
+  const Revisit r = makeRevisit(test::repetitiveStreet(), truth, estimate);
+  const LoopAttempt a = detector().tryClose(r.keyframes);
+  ASSERT_TRUE(a.registered);
+  EXPECT_FALSE(a.ambiguous) << "support " << a.support << " against " << a.alternative_support;
+  EXPECT_TRUE(a.accepted);
+  const Pose3 expected = r.keyframes[a.candidate].T_world_base.inverse() * truth;
+  EXPECT_LT((a.T_candidate_newest.t - expected.t).norm(), 0.05);
+  ASSERT_GT(a.alternative_inliers, 0) << "a rival alignment was found";
+  // More than 0.8 of the inliers: the inlier-count test loop closure had before (stop 33) refused this loop.
+  EXPECT_GT(a.alternative_inliers, 0.8 * a.inliers) << "it fits nearly as many features";
+  EXPECT_GT(a.support, 2 * a.alternative_support + detector().config().ambiguity_min_support);
+}
+
+TEST(LoopClosure, FalseLoopInARepetitiveStreetIsRefusedAsAmbiguous) {
+  // Drifted 3.5 m along the street: registration snaps to the pillars 4 m ahead, and the true alignment,
+  // which the lamp posts and cars support, makes it ambiguous.
+  const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
+  const Pose3 estimate = poseXYZYaw(3.8, 0.2, 0.0, 0);
+  const Revisit r = makeRevisit(test::repetitiveStreet(), truth, estimate);
+  const LoopAttempt a = detector().tryClose(r.keyframes);
+  ASSERT_TRUE(a.registered);
+  const Pose3 expected = r.keyframes[a.candidate].T_world_base.inverse() * truth;
+  ASSERT_GT((a.T_candidate_newest.t - expected.t).norm(), 3.0) << "registered one pillar spacing off";
+  EXPECT_TRUE(a.ambiguous);
+  EXPECT_FALSE(a.accepted);
+  EXPECT_GE(a.alternative_support, detector().config().ambiguity_ratio * a.support);
 }
 
 }  // namespace

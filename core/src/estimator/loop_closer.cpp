@@ -29,9 +29,21 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
     r.outcome = "gate";
     return false;
   }
+  // Compared with the registration before it, ambiguous or not, then remembered for the next one.
+  const RegisteredKeyframe now{k, keyframes[static_cast<size_t>(c)].T_world_base * a.T_candidate_newest};
+  const bool previous = last_registration_ && keyframes[k].t - last_registration_t_ <= config_.consistency_window;
+  const bool agrees = previous && registrationsAgree(*last_registration_, now, keyframes, config_.consistency_trans,
+                                                     config_.consistency_rot);
+  last_registration_ = now;
+  last_registration_t_ = keyframes[k].t;
   if (a.ambiguous) {
     ++diag.loop_rejected_ambiguous;
     r.outcome = "ambiguous";
+    return false;
+  }
+  if (config_.consistency_window > 0 && !agrees) {
+    ++(previous ? diag.loop_rejected_inconsistent : diag.loop_pending);
+    r.outcome = previous ? "inconsistent" : "pending";
     return false;
   }
   r.outcome = "accepted";

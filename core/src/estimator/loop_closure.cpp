@@ -8,6 +8,20 @@
 
 namespace legslam {
 
+namespace {
+int matchedCount(const std::vector<FeatureMatch>& m) {
+  return static_cast<int>(std::count_if(m.begin(), m.end(), [](const FeatureMatch& f) { return f.matched; }));
+}
+}  // namespace
+
+bool registrationsAgree(const RegisteredKeyframe& a, const RegisteredKeyframe& b,
+                        const std::vector<LoopKeyframe>& keyframes, double trans, double rot) {
+  const Pose3 odometry = keyframes[static_cast<size_t>(a.keyframe)].T_world_base.inverse() *
+                         keyframes[static_cast<size_t>(b.keyframe)].T_world_base;
+  const Pose3 e = odometry.inverse() * (a.registered.inverse() * b.registered);
+  return e.t.norm() <= trans && so3::log(e.q).norm() <= rot;
+}
+
 LoopDetector::LoopDetector(const LoopClosureConfig& config, const MatcherConfig& matcher, const Pose3& T_base_lidar,
                            double edge_leaf, double surf_leaf)
     : config_(config), matcher_(matcher), T_base_lidar_(T_base_lidar), edge_leaf_(edge_leaf), surf_leaf_(surf_leaf) {}
@@ -82,8 +96,14 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
   LoopAttempt a = measure(keyframes, candidate, m, gate);
   if (!a.registered || a.rmse > config_.max_rmse || a.correction > a.gate) return a;
   if (config_.ambiguity_shift > 0) {
-    a.inliers = inliers(*now.features, map, m.pose);
+    // Alignments are compared by their support, the features only one of them explains, and only by
+    // features the other alignment moves off the surface or line they lie on: the ground and the facades along
+    // a street fit every alignment shifted along it, and whether such a feature finds map neighbours depends on
+    // how sparsely the old scans sampled it, not on the alignment. Lamp posts, cars and alleys decide.
+    const std::vector<FeatureMatch> best = matches(*now.features, map, m.pose);
+    a.inliers = matchedCount(best);
     const double s = config_.ambiguity_shift;
+    bool rival_seen = false;
     for (const Eigen::Vector3d& shift : {Eigen::Vector3d(s, 0, 0), Eigen::Vector3d(-s, 0, 0), Eigen::Vector3d(0, s, 0),
                                         Eigen::Vector3d(0, -s, 0)}) {
       Pose3 start = m.pose;
@@ -93,10 +113,17 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
       // An alternative the odometry's drift could not explain is no rival.
       const double alt_correction = ((alt.pose * T_base_lidar_.inverse()).t - now.T_world_base.t).norm();
       if (alt_correction > a.gate) continue;
-      const int alt_inliers = inliers(*now.features, map, alt.pose);
-      if (alt_inliers >= config_.ambiguity_ratio * a.inliers) {
+      const std::vector<FeatureMatch> other = matches(*now.features, map, alt.pose);
+      const int only_best = support(*now.features, best, other, m.pose, alt.pose);
+      const int only_other = support(*now.features, other, best, alt.pose, m.pose);
+      if (!rival_seen || only_other - only_best > a.alternative_support - a.support) {  // the strongest, for loops.csv
+        rival_seen = true;
+        a.alternative_inliers = matchedCount(other);
+        a.support = only_best;
+        a.alternative_support = only_other;
+      }
+      if (only_best < config_.ambiguity_min_support || only_other >= config_.ambiguity_ratio * only_best) {
         a.ambiguous = true;
-        a.alternative_inliers = alt_inliers;
         return a;
       }
     }
@@ -105,12 +132,31 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
   return a;
 }
 
-int LoopDetector::inliers(const FeatureCloud& features, const LocalMap& map, const Pose3& T_world_lidar) const {
+std::vector<FeatureMatch> LoopDetector::matches(const FeatureCloud& features, const LocalMap& map,
+                                                const Pose3& T_world_lidar) const {
   MatcherConfig c = matcher_;
-  c.use_map_surfels = false;
   c.max_residual = config_.inlier_distance;
-  const MatchLinearization lin = linearizeScanToMap(features, map, T_world_lidar, c);
-  return lin.edges + lin.planes;
+  return matchFeatures(features, map, T_world_lidar, c);
+}
+
+int LoopDetector::support(const FeatureCloud& features, const std::vector<FeatureMatch>& at_a,
+                          const std::vector<FeatureMatch>& at_b, const Pose3& T_a, const Pose3& T_b) const {
+  const double off = 3.0 * config_.inlier_distance;  // moved this far off its line or plane by B
+  const Eigen::Matrix3d R_ab = T_b.R() - T_a.R();
+  const Eigen::Vector3d t_ab = T_b.t - T_a.t;
+  const size_t ne = features.edges.size();
+  int n = 0;
+  for (size_t i = 0; i < at_a.size(); ++i) {
+    if (!at_a[i].matched || at_b[i].matched) continue;
+    const Eigen::Vector3d p = (i < ne ? features.edges[i] : features.planes[i - ne]).cast<double>();
+    const Eigen::Vector3d moved = R_ab * p + t_ab;  // where B puts the feature, less where A does
+    const Eigen::Vector3d d = at_a[i].direction.cast<double>();
+    const double away = i < ne ? (moved - d * d.dot(moved)).norm() : std::abs(d.dot(moved));
+    // Mostly across the feature's line or plane, not along it: a plane fitted to a few sparse neighbours has a
+    // normal a few degrees off, which a shift of metres along the ground or a facade would turn into "away".
+    n += away > std::max(off, 0.5 * moved.norm());
+  }
+  return n;
 }
 
 MatchResult LoopDetector::registerFrom(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const {

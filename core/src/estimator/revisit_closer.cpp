@@ -20,16 +20,6 @@ RevisitCloser::RevisitCloser(const EstimatorConfig& c)
     : config_(c.revisit),
       detector_(revisitSearch(c), c.matcher, c.extrinsics.base_lidar, c.map.edge_leaf, c.map.surf_leaf) {}
 
-bool RevisitCloser::consistent(const Registration& a, const Registration& b,
-                               const std::vector<LoopKeyframe>& keyframes) const {
-  // Two right registrations move the same way the odometry does between the two keyframes.
-  const Pose3 odometry = keyframes[static_cast<size_t>(a.revisit.to)].T_world_base.inverse() *
-                         keyframes[static_cast<size_t>(b.revisit.to)].T_world_base;
-  const Pose3 registered = a.registered.inverse() * b.registered;
-  const Pose3 e = odometry.inverse() * registered;
-  return e.t.norm() <= config_.consistency_trans && so3::log(e.q).norm() <= config_.consistency_rot;
-}
-
 std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<LoopKeyframe>& keyframes,
                                           EstimatorDiagnostics& diag) {
   if (!config_.enabled) return {};
@@ -55,7 +45,8 @@ std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<
                    a.correction};
   std::vector<Revisit> added;
   if (recent) {
-    if (consistent(*last_, now, keyframes)) {
+    if (registrationsAgree({last_->revisit.to, last_->registered}, {now.revisit.to, now.registered}, keyframes,
+                           config_.consistency_trans, config_.consistency_rot)) {
       if (!last_->committed) added.push_back(last_->revisit);
       added.push_back(now.revisit);
       now.committed = true;

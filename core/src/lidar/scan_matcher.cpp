@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "legslam/core/lidar/voxel_grid.hpp"
 
@@ -334,6 +335,30 @@ NormalEquations evaluate(const std::vector<Correspondence>& corrs, const Pose3& 
 }
 
 }  // namespace
+
+std::vector<FeatureMatch> matchFeatures(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
+                                        const MatcherConfig& cfg) {
+  MatcherConfig c = cfg;
+  c.use_map_surfels = false;
+  const Associator assoc(map, T, c);
+  std::vector<FeatureMatch> out(scan.edges.size() + scan.planes.size());
+  Correspondence corr;
+  const auto keep = [&](FeatureMatch& m) {
+    m.matched = true;
+    m.direction = corr.d.cast<float>();
+  };
+  if (assoc.edgesUsable()) {
+    for (size_t i = 0; i < scan.edges.size(); ++i) {
+      if (assoc.edge(scan.edges[i], &corr, nullptr, nullptr, nullptr)) keep(out[i]);
+    }
+  }
+  if (assoc.planesUsable()) {
+    for (size_t i = 0; i < scan.planes.size(); ++i) {
+      if (assoc.planeByFit(scan.planes[i], &corr, nullptr, nullptr)) keep(out[scan.edges.size() + i]);
+    }
+  }
+  return out;
+}
 
 MatchLinearization linearizeScanToMap(const FeatureCloud& scan, const LocalMap& map, const Pose3& T,
                                       const MatcherConfig& cfg) {

@@ -24,7 +24,8 @@ nlohmann::json kinematicLaneJson(const KinematicLaneStats& k);
 /// factors, rejected_covariance from the estimator.
 nlohmann::json gnssJson(const EstimatorDiagnostics& d, size_t fixes, size_t no_fix);
 
-/// enabled, candidates, registered, accepted, rejected_fitness, rejected_gate, rejected_ambiguous.
+/// enabled, candidates, registered, accepted, rejected_fitness, rejected_gate, rejected_ambiguous,
+/// rejected_inconsistent, pending.
 nlohmann::json loopClosureJson(const EstimatorDiagnostics& d, bool enabled);
 /// enabled, candidates, registered, rejected (loop closure's tests), inconsistent, factors, ms.
 nlohmann::json revisitJson(const EstimatorDiagnostics& d, bool enabled);

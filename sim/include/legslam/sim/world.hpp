@@ -11,6 +11,9 @@
 //  - park: a loop through a public park (seeds vary the layout): rolling grass hills (~10 m of relief per
 //    350 m of loop, slopes up to 8 deg), 30-50 trees per 100 m of path whose open crowns rays partly pass
 //    into, sparse benches, lamps and bike racks, one hut, and people walking beside and across the path.
+//  - city: a ~400 m loop around one city block on level streets, as repetitive as streets get: identical
+//    building modules (30 m, pillars exactly every 5 m) with 4 m alleys, lamp posts every 15 m, parked cars with
+//    a few gaps, crossroads at the corners; the scene for testing that loop closure is not fooled.
 //  - flat: the oracle world for sensor tests (see WorldConfig::name).
 // The ground is a 1 m heightfield mesh of the analytic terrain (2 m in the flat world).
 #include <Eigen/Core>
@@ -24,7 +27,7 @@
 namespace legslam::sim {
 
 struct WorldConfig {
-  /// "factory", "cocopark", "park", or "flat" (a level plane z = 0 inside four walls 15 m outside the loop's bounding
+  /// "factory", "cocopark", "park", "city", or "flat" (a level plane z = 0 inside four walls 15 m outside the loop's bounding
   /// box, 20 m tall: surfaces known in closed form, for sensor tests and calibration studies; loop 100 m).
   std::string name = "factory";
   uint64_t seed = 1;             ///< everything random in the world is drawn from this seed

@@ -65,7 +65,9 @@ struct EstimatorDiagnostics {
   // Loop closure: keyframes with a candidate in range, registrations that converged, accepted loops, and
   // the rejections by fitness and by the drift gate.
   size_t loop_candidates = 0, loop_registered = 0, loop_closures = 0, loop_rejected_fitness = 0,
-         loop_rejected_gate = 0, loop_rejected_ambiguous = 0;
+         loop_rejected_gate = 0, loop_rejected_ambiguous = 0,
+         loop_rejected_inconsistent = 0,  ///< passed every test but disagreed with the registration before it
+         loop_pending = 0;                ///< passed every test, no registration before it to agree with yet
   // Revisits (revisit_closer.hpp): keyframes with an old one in range, registrations that converged, those
   // refused by loop closure's tests, those refused as inconsistent with the previous one, and factors added.
   size_t revisit_candidates = 0, revisit_registered = 0, revisit_rejected = 0, revisit_inconsistent = 0,

@@ -1,7 +1,9 @@
 #pragma once
 // When and whether a loop closes: the estimator asks at every keyframe; at most one attempt per
-// attempt_interval and one accepted loop per min_interval; the LoopDetector's tests decide, and an accepted
-// loop becomes a robust relative pose factor between the two keyframes. Every outcome is counted.
+// attempt_interval and one accepted loop per min_interval; the LoopDetector's tests decide, a registration
+// that passes them must agree with the one before it (pairwise consistency), and an accepted loop becomes a
+// robust relative pose factor between the two keyframes. Every outcome is counted.
+#include <optional>
 #include <vector>
 
 #include "legslam/core/backend/smoother.hpp"
@@ -33,6 +35,9 @@ class LoopCloser {
   double last_loop_t_ = -1e300, last_attempt_t_ = -1e300;
   LoopAttempt last_;
   std::vector<LoopRecord> attempts_;
+  /// The last registration that passed fitness and gate (ambiguous or not), for pairwise consistency.
+  std::optional<RegisteredKeyframe> last_registration_;
+  double last_registration_t_ = 0;
 };
 
 }  // namespace legslam

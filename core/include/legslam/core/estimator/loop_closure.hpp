@@ -34,12 +34,21 @@ struct LoopClosureConfig {
   double gate_min = 1.0;        ///< m
   double gate_fraction = 0.05;  ///< of the path length
   /// Ambiguity test: registrations started this far off (m, +-x and +-y) that converge elsewhere (more than
-  /// half of it away), lie within the drift gate too, and have at least ambiguity_ratio of the best
-  /// alignment's inliers (features within inlier_distance of the map) make the loop ambiguous. 0 = off.
+  /// half of it away) and lie within the drift gate too are the best alignment's rivals. Each pair is compared
+  /// by its support, the features (within inlier_distance of the map) that one alignment explains and the
+  /// other does not: the loop is ambiguous when the best alignment's support is below ambiguity_min_support
+  /// or a rival's reaches ambiguity_ratio of it. 0 = off.
   double ambiguity_shift = 3.0;
-  double ambiguity_ratio = 0.8;
+  double ambiguity_ratio = 0.5;
+  int ambiguity_min_support = 30;
   double inlier_distance = 0.1;  ///< m
   /// Loop factor sigmas [rot rad x3; trans m x3] and the Cauchy kernel scale on the whitened residual.
+  /// Pairwise consistency: a loop is accepted only when a registration at most consistency_window seconds
+  /// before it (accepted or not, to any old keyframe) agrees with it: their relative pose against the
+  /// odometry's, m and rad. 0 = no such test.
+  double consistency_window = 6.0;
+  double consistency_trans = 0.1;
+  double consistency_rot = 0.02;
   Vector6d sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished();
   double robust_scale = 3.0;  ///< 1 refuses a true loop that the serial design's overconfident odometry disagrees with
 };
@@ -75,6 +84,17 @@ struct LoopKeyframe {
   const FeatureCloud* features;  ///< lidar frame
 };
 
+/// A registration of keyframe `keyframe` to an old one: where the old map places it (T_world_base).
+struct RegisteredKeyframe {
+  int keyframe = -1;
+  Pose3 registered;
+};
+/// Whether two registrations agree: the old map moves the keyframe the way the odometry (the current
+/// estimates) does between them, within trans (m) and rot (rad). Two right registrations do, wherever they
+/// were registered to; a false one is off by what made it false.
+bool registrationsAgree(const RegisteredKeyframe& a, const RegisteredKeyframe& b, const std::vector<LoopKeyframe>& keyframes,
+                        double trans, double rot);
+
 /// What one attempt found (for the summary and for tests).
 struct LoopAttempt {
   int candidate = -1;     ///< the old keyframe, -1 when none was in range
@@ -84,7 +104,9 @@ struct LoopAttempt {
   double gate = 0;        ///< m, the largest correction allowed
   bool ambiguous = false; ///< another alignment fits about as well
   int inliers = 0;              ///< features within inlier_distance at the registered pose (ambiguity test)
-  int alternative_inliers = 0;  ///< of the alternative alignment that made it ambiguous
+  int alternative_inliers = 0;  ///< of the strongest rival alignment (0 when none converged elsewhere)
+  int support = 0;              ///< features the registered alignment explains and that rival does not
+  int alternative_support = 0;  ///< features the rival explains and the registered alignment does not
   bool accepted = false;
   Pose3 T_candidate_newest;  ///< the relative pose the factor will hold (when accepted)
 };
@@ -93,7 +115,8 @@ struct LoopAttempt {
 struct LoopRecord {
   double t_candidate = 0, t_newest = 0;  ///< keyframe stamps (s)
   int newest = -1;                       ///< keyframe index (the candidate's is attempt.candidate)
-  /// accepted, unregistered (registration did not converge), fitness, gate or ambiguous (the refusing test)
+  /// accepted, unregistered (registration did not converge), fitness, gate, ambiguous, inconsistent (the
+  /// refusing test) or pending (passed every test, waiting for a registration to agree with)
   const char* outcome = "";
   LoopAttempt attempt;
 };
@@ -121,7 +144,12 @@ class LoopDetector {
   MatchResult registerFrom(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const;
   /// The fine pass alone (the usual neighbour search; the map's points, not its surfels).
   MatchResult fineRegistration(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const;
-  int inliers(const FeatureCloud& features, const LocalMap& map, const Pose3& T_world_lidar) const;
+  /// Each feature's match within inlier_distance at a pose (matchFeatures).
+  std::vector<FeatureMatch> matches(const FeatureCloud& features, const LocalMap& map, const Pose3& T_world_lidar) const;
+  /// Alignment A's support against B: features that match at A, not at B, and that B moves more than
+  /// 3 inlier_distance off the line or plane they match at A.
+  int support(const FeatureCloud& features, const std::vector<FeatureMatch>& at_a,
+              const std::vector<FeatureMatch>& at_b, const Pose3& T_a, const Pose3& T_b) const;
   /// What registration `m` of the newest keyframe says (fit, correction, relative pose), before the tests.
   LoopAttempt measure(const std::vector<LoopKeyframe>& keyframes, int candidate, const MatchResult& m,
                       double gate) const;

@@ -37,7 +37,6 @@ class RevisitCloser {
     double correction = 0;  ///< m, how far that is from the estimate
     bool committed = false;
   };
-  bool consistent(const Registration& a, const Registration& b, const std::vector<LoopKeyframe>& keyframes) const;
 
   RevisitConfig config_;
   LoopDetector detector_;

@@ -8,6 +8,8 @@
 // MatchResult::information is J^T W J for residuals in metres with unit sigma: divide it by the variance of
 // a residual (e.g. rmse^2, or a configured sigma^2) to weight a LiDAR odometry factor, and treat the
 // degenerate_directions as unobserved.
+#include <vector>
+
 #include "legslam/core/lidar/feature_extractor.hpp"
 #include "legslam/core/lidar/local_map.hpp"
 #include "legslam/core/lidar/plane_fit.hpp"
@@ -87,6 +89,16 @@ struct MatchLinearization {
 
 MatchLinearization linearizeScanToMap(const FeatureCloud& scan_sensor, const LocalMap& map,
                                       const Pose3& T_world_sensor, const MatcherConfig& config);
+
+/// How one feature matches the map at a pose.
+struct FeatureMatch {
+  bool matched = false;  ///< it has a correspondence within MatcherConfig::max_residual
+  Eigen::Vector3f direction{Eigen::Vector3f::Zero()};  ///< world frame: the map line's direction (edge) or plane normal
+};
+/// Every feature's match at T (edges, then planes; k-neighbour plane fits, not surfels), to compare two
+/// alignments feature by feature.
+std::vector<FeatureMatch> matchFeatures(const FeatureCloud& scan_sensor, const LocalMap& map,
+                                        const Pose3& T_world_sensor, const MatcherConfig& config);
 
 /// A Gaussian prior on the registered pose around the initial guess (the IMU prediction): the match then
 /// minimizes the robust point cost plus 1/2 Log(T0^-1 T)^T information Log(T0^-1 T), so directions the scene
