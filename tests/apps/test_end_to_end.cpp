@@ -7,6 +7,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <map>
 #include <set>
 #include <sstream>
 #include <vector>
@@ -35,6 +36,52 @@ nlohmann::json readJson(const fs::path& p) {
   nlohmann::json j;
   in >> j;
   return j;
+}
+
+/// loops.csv: one row per attempt, each a map from column name to text.
+std::vector<std::map<std::string, std::string>> readLoopsCsv(const fs::path& p) {
+  std::ifstream f(p);
+  EXPECT_TRUE(f) << p;
+  const auto split = [](const std::string& l) {
+    std::vector<std::string> v;
+    std::stringstream ss(l);
+    for (std::string c; std::getline(ss, c, ',');) v.push_back(c);
+    return v;
+  };
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(line.rfind("t_candidate,t_newest,candidate,newest,outcome,", 0), 0u) << line;
+  const std::vector<std::string> header = split(line);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(f, line)) {
+    const std::vector<std::string> v = split(line);
+    EXPECT_EQ(v.size(), header.size()) << line;
+    auto& row = rows.emplace_back();
+    for (size_t i = 0; i < std::min(v.size(), header.size()); ++i) row[header[i]] = v[i];
+  }
+  return rows;
+}
+
+/// How far each accepted loop's registered relative pose (translation) is from the ground truth's between the
+/// two keyframes' stamps: a false loop is metres off, a true one centimetres.
+std::vector<double> acceptedLoopErrors(const std::vector<std::map<std::string, std::string>>& loops,
+                                       const fs::path& ground_truth) {
+  const auto gt = legslam::io::readTum(ground_truth.string());
+  const auto truthAt = [&](double t) {
+    const auto it = std::min_element(gt.begin(), gt.end(), [t](const auto& a, const auto& b) {
+      return std::abs(a.t - t) < std::abs(b.t - t);
+    });
+    EXPECT_LT(std::abs(it->t - t), 0.006) << t;
+    return it->pose;
+  };
+  std::vector<double> errors;
+  for (const auto& r : loops) {
+    if (r.at("outcome") != "accepted") continue;
+    const Eigen::Vector3d t_meas(std::stod(r.at("x")), std::stod(r.at("y")), std::stod(r.at("z")));
+    const legslam::Pose3 truth = truthAt(std::stod(r.at("t_candidate"))).inverse() * truthAt(std::stod(r.at("t_newest")));
+    errors.push_back((t_meas - truth.t).norm());
+  }
+  return errors;
 }
 
 class EndToEnd : public ::testing::Test {
@@ -119,49 +166,15 @@ TEST_F(EndToEnd, LoopsCsvListsEveryAttemptAndAcceptedLoopsMatchTheGroundTruth) {
   // 0.016 m median, 0.067 m at most, in height 5 mm median).
   const auto s = run("parallel", "--loop-closure");
   const fs::path out = dir_ / ("run_parallel_" + std::to_string(std::hash<std::string>{}("--loop-closure")));
-  std::ifstream f(out / "loops.csv");
-  ASSERT_TRUE(f) << out / "loops.csv";
-  std::string line;
-  std::getline(f, line);
-  EXPECT_EQ(line.rfind("t_candidate,t_newest,candidate,newest,outcome,", 0), 0u) << line;
-  const auto split = [](const std::string& l) {
-    std::vector<std::string> v;
-    std::stringstream ss(l);
-    for (std::string c; std::getline(ss, c, ',');) v.push_back(c);
-    return v;
-  };
-  const std::vector<std::string> header = split(line);
-  const auto column = [&](const char* name) {
-    const auto it = std::find(header.begin(), header.end(), name);
-    EXPECT_NE(it, header.end()) << name;
-    return static_cast<size_t>(it - header.begin());
-  };
-  const size_t x = column("x"), y = column("y"), z = column("z");
-  const auto gt = legslam::io::readTum((dir_ / "sim" / "ground_truth.tum").string());
-  const auto truthAt = [&](double t) {
-    const auto it = std::min_element(gt.begin(), gt.end(), [t](const auto& a, const auto& b) {
-      return std::abs(a.t - t) < std::abs(b.t - t);
-    });
-    EXPECT_LT(std::abs(it->t - t), 0.006) << t;
-    return it->pose;
-  };
-  int rows = 0, accepted = 0;
+  const auto loops = readLoopsCsv(out / "loops.csv");
   const std::set<std::string> outcomes = {"accepted", "unregistered", "fitness", "gate",
                                            "ambiguous", "inconsistent", "pending"};
-  while (std::getline(f, line)) {
-    const std::vector<std::string> v = split(line);
-    ASSERT_EQ(v.size(), header.size()) << line;
-    ++rows;
-    EXPECT_EQ(outcomes.count(v[4]), 1u) << line;
-    if (v[4] != "accepted") continue;
-    ++accepted;
-    const Eigen::Vector3d t_meas(std::stod(v[x]), std::stod(v[y]), std::stod(v[z]));
-    const legslam::Pose3 truth = truthAt(std::stod(v[0])).inverse() * truthAt(std::stod(v[1]));
-    EXPECT_LT((t_meas - truth.t).norm(), 0.1) << line;
-  }
-  EXPECT_EQ(rows, s["loop_closure"]["candidates"].get<int>());
-  EXPECT_EQ(accepted, s["loop_closure"]["accepted"].get<int>());
-  EXPECT_GE(accepted, 1);
+  for (const auto& r : loops) EXPECT_EQ(outcomes.count(r.at("outcome")), 1u) << r.at("outcome");
+  const std::vector<double> errors = acceptedLoopErrors(loops, dir_ / "sim" / "ground_truth.tum");
+  for (double e : errors) EXPECT_LT(e, 0.1);
+  EXPECT_EQ(loops.size(), s["loop_closure"]["candidates"].get<size_t>());
+  EXPECT_EQ(errors.size(), s["loop_closure"]["accepted"].get<size_t>());
+  EXPECT_GE(errors.size(), 1u);
   run("off");
   EXPECT_FALSE(fs::exists(dir_ / "run_off" / "loops.csv")) << "written only with loop closure on";
 }
@@ -395,6 +408,9 @@ class SimulatedSequence {
   }
   ~SimulatedSequence() { fs::remove_all(dir_); }
   bool ok() const { return ok_; }
+  /// Where run(name, ...) writes its outputs, and the simulation's ground truth.
+  fs::path out(const std::string& name) const { return dir_ / name; }
+  fs::path groundTruth() const { return fs::path(sim_) / "ground_truth.tum"; }
 
   /// `legslam info --json` on the recording.
   nlohmann::json info() const {
@@ -462,6 +478,39 @@ TEST(EndToEndRevisit, TheOldMapPullsTheLoopsEndBackWithLoopClosureOff) {
   EXPECT_LE(metric(parallel, "max_abs_dz"), metric(parallel_drift, "max_abs_dz") + 0.02);
   EXPECT_LT(metric(parallel, "dz"), 0.05);
   EXPECT_LT(metric(parallel, "dxy"), 0.05);
+}
+
+TEST(EndToEndCity, LoopsCloseInARepetitiveStreetAndNoneIsFalse) {
+  // 400 m around a city block whose facades are one module repeated (pillars exactly every 5 m), with the
+  // simulator's biased LiDAR (2.1 m of elevation drift and 0.9 m horizontally without help). The alignment one
+  // pillar spacing off fits as many features as the true one, which made every attempt ambiguous before loop
+  // closure compared alignments by the features only one of them explains. Measured (900 columns): loop closure
+  // (revisits off) 5 accepted, all within 0.03 m of the truth, one false registration (2.4 m off) refused as
+  // ambiguous, end dxy 0.006 m; revisits alone: off end dxy 0.038 m, parallel 0.017 m.
+  const SimulatedSequence seq("city", "--world city --seed 1 --lidar-columns 900");
+  ASSERT_TRUE(seq.ok());
+  const auto drift = seq.run("drift", "--mode off --set revisit.enabled=false");
+  const auto lc = seq.run("lc", "--mode off --loop-closure --set revisit.enabled=false");
+  const auto revisits = seq.run("revisits", "--mode off");
+  const auto parallel = seq.run("parallel", "--mode parallel");
+  EXPECT_GT(metric(drift, "dxy"), 0.3) << "the drift loop closure and revisits take out";
+  const auto loops = readLoopsCsv(seq.out("lc") / "loops.csv");
+  const std::vector<double> errors = acceptedLoopErrors(loops, seq.groundTruth());
+  EXPECT_GE(errors.size(), 2u);
+  for (double e : errors) EXPECT_LT(e, 0.1) << "a false loop";
+  // What the inlier count alone said: a rival alignment with 0.8 of the inliers made a loop ambiguous.
+  int rivals_as_good = 0;
+  for (const auto& r : loops) {
+    rivals_as_good += r.at("outcome") == "accepted" &&
+                      std::stod(r.at("alternative_inliers")) >= 0.8 * std::stod(r.at("inliers"));
+  }
+  EXPECT_GE(rivals_as_good, 1) << "accepted loops whose rival fits nearly as many features";
+  EXPECT_LT(metric(lc, "dxy"), 0.05);
+  EXPECT_LT(metric(lc, "dz"), 0.05);
+  EXPECT_GE(revisits["revisit"]["factors"].get<int>(), 3);
+  EXPECT_LT(metric(revisits, "dxy"), 0.05);
+  EXPECT_LT(metric(parallel, "dxy"), 0.05);
+  EXPECT_LT(metric(revisits, "ate_rmse"), 0.5 * metric(drift, "ate_rmse"));
 }
 
 /// The preset `legslam info` proposes for `topic` (null when none fits).

@@ -78,7 +78,10 @@ TEST_P(WorldByName, SameSeedSameWorldOtherSeedOtherWorld) {
 }
 
 TEST_P(WorldByName, LoopClosesStartsAtOriginAndHasTheRequestedLength) {
-  const double full = GetParam() == "factory" ? 700.0 : GetParam() == "park" ? 350.0 : 600.0;
+  const double full = GetParam() == "factory" ? 700.0
+                      : GetParam() == "park"  ? 350.0
+                      : GetParam() == "city"  ? 400.0
+                                              : 600.0;
   for (double length : {0.0, 300.0, 120.0}) {
     const World& w = world(GetParam(), 1, length);
     const auto& loop = w.loop();
@@ -162,7 +165,7 @@ TEST_P(WorldByName, PathIsFreeOfObstaclesAndObjectsAreSeen) {
     const RayHit up = castOne(w, Eigen::Vector3f(loop[i].x(), loop[i].y(), z), Eigen::Vector3f(0, 0, 1), 0.0, 1.5f);
     EXPECT_LT(up.range, 0.f) << "overhead " << materialName(up.material) << " at waypoint " << i;
   }
-  if (GetParam() == "factory") {
+  if (GetParam() == "factory" || GetParam() == "city") {
     EXPECT_GT(seen[Material::kBuilding], seen[Material::kNone] / 4);
     EXPECT_GT(seen[Material::kObject], 0);
   } else {
@@ -171,7 +174,28 @@ TEST_P(WorldByName, PathIsFreeOfObstaclesAndObjectsAreSeen) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Worlds, WorldByName, ::testing::Values("factory", "cocopark", "park"));
+INSTANTIATE_TEST_SUITE_P(Worlds, WorldByName, ::testing::Values("factory", "cocopark", "park", "city"));
+
+TEST(CityWorld, FacadePillarsRepeatExactlyEveryFiveMetres) {
+  // Rays to the right of the first street at 2 m, every 5 cm: where they hit a pillar (0.4 m proud of the
+  // facade), the pillars' centres lie exactly 5 m apart within a building module.
+  const World& w = world("city");
+  std::vector<double> centres;
+  double run_start = 0.0;
+  bool on_pillar = false;
+  for (double x = 0.0; x < 40.0; x += 0.05) {
+    const double z = w.groundHeight(x, 0.0) + 2.0;
+    const RayHit hit = castOne(w, Eigen::Vector3f(x, 0, z), Eigen::Vector3f(0, -1, 0), 0.0, 20.f);
+    const bool pillar = hit.range > 0 && hit.material == Material::kBuilding && hit.range < 7.8f;
+    if (pillar && !on_pillar) run_start = x;
+    if (!pillar && on_pillar) centres.push_back(0.5 * (run_start + x - 0.05));
+    on_pillar = pillar;
+  }
+  ASSERT_GE(centres.size(), 5u);
+  int five_apart = 0;
+  for (size_t i = 1; i < centres.size(); ++i) five_apart += std::abs(centres[i] - centres[i - 1] - 5.0) < 0.06;
+  EXPECT_GE(five_apart, 4);
+}
 
 TEST(World, ParkRollsGentlyAndIsLinedWithTrees) {
   // The park: ~10 m of relief per 350 m of loop, slopes up to 8 deg, 30-50 trees per 100 m of path,
@@ -377,7 +401,7 @@ TEST(World, BadNameOrLengthIsAnErrorNamingIt) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("'moon'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("factory, cocopark, park or flat"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("factory, cocopark, park, city or flat"), std::string::npos) << e.what();
   }
   try {
     World::create({"factory", 1, 10});
