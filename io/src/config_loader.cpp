@@ -342,6 +342,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositive("gate_fraction", l.gate_fraction);
     s.getNonNegative("attempt_interval", l.attempt_interval);
     s.getNonNegative("ambiguity_shift", l.ambiguity_shift);  // 0 = no ambiguity test
+    s.getPositive("ambiguity_reach", l.ambiguity_reach);
     s.getPositive("ambiguity_ratio", l.ambiguity_ratio);
     s.getPositiveInt("ambiguity_min_support", l.ambiguity_min_support);
     s.getPositive("inlier_distance", l.inlier_distance);
@@ -640,7 +641,8 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  max_rmse: " << e.loop.max_rmse << "\n  coarse_search: " << e.loop.coarse_search
     << "\n  gate_min: " << e.loop.gate_min << "\n  gate_fraction: " << e.loop.gate_fraction
     << "\n  attempt_interval: " << e.loop.attempt_interval << "\n  ambiguity_shift: " << e.loop.ambiguity_shift
-    << "\n  ambiguity_ratio: " << e.loop.ambiguity_ratio << "\n  ambiguity_min_support: " << e.loop.ambiguity_min_support
+    << "\n  ambiguity_reach: " << e.loop.ambiguity_reach << "\n  ambiguity_ratio: " << e.loop.ambiguity_ratio
+    << "\n  ambiguity_min_support: " << e.loop.ambiguity_min_support
     << "\n  inlier_distance: " << e.loop.inlier_distance << "\n  consistency_window: " << e.loop.consistency_window
     << "\n  consistency_trans: " << e.loop.consistency_trans << "\n  consistency_rot: " << e.loop.consistency_rot
     << "\n  sigmas: " << listOf(e.loop.sigmas) << "\n  robust_scale: " << e.loop.robust_scale << "\n";

@@ -109,14 +109,15 @@ inline Scene roomWithBoxes() {
 }
 
 /// A long hall with a pillar every 4 m on both sides: every 4 m along x looks the same.
-inline Scene pillarHall() {
+inline Scene pillarHall(double spacing = 4.0) {
   Scene scene;
   scene.planes.push_back({Eigen::Vector3d::UnitZ(), -1.0});
   scene.planes.push_back({Eigen::Vector3d::UnitY(), 6.0});
   scene.planes.push_back({-Eigen::Vector3d::UnitY(), 6.0});
   for (int i = -40; i <= 40; ++i) {
     for (double y : {-3.0, 3.0}) {
-      scene.boxes.push_back({Eigen::Vector3d(4.0 * i - 0.2, y - 0.2, -1), Eigen::Vector3d(4.0 * i + 0.2, y + 0.2, 3)});
+      scene.boxes.push_back(
+          {Eigen::Vector3d(spacing * i - 0.2, y - 0.2, -1), Eigen::Vector3d(spacing * i + 0.2, y + 0.2, 3)});
     }
   }
   return scene;

@@ -149,5 +149,25 @@ TEST(LoopClosure, FalseLoopInARepetitiveStreetIsRefusedAsAmbiguous) {
   EXPECT_GE(a.alternative_support, detector().config().ambiguity_ratio * a.support);
 }
 
+TEST(LoopClosure, RivalsAreSoughtAsFarAsTheDriftGateAllows) {
+  // Pillars 8 m apart and 7.5 m of drift after 200 m (10 m gate): registration snaps to the pillars 8 m
+  // ahead. Rivals sought only one 3 m shift away converge back to that false alignment and find none; the
+  // starts 6 and 9 m behind reach the true one.
+  const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
+  const Pose3 estimate = poseXYZYaw(7.8, 0.2, 0.0, 0);
+  Revisit r = makeRevisit(test::pillarHall(8.0), truth, estimate);
+  r.keyframes.back().path_length = r.keyframes[3].path_length + 200.0;
+  LoopClosureConfig near_only;
+  near_only.ambiguity_reach = near_only.ambiguity_shift;
+  const LoopAttempt naive = detector(near_only).tryClose(r.keyframes);
+  ASSERT_TRUE(naive.registered);
+  const Pose3 expected = r.keyframes[naive.candidate].T_world_base.inverse() * truth;
+  ASSERT_GT((naive.T_candidate_newest.t - expected.t).norm(), 6.0) << "registered one pillar spacing off";
+  EXPECT_TRUE(naive.accepted) << "no rival within one shift: the false loop passes";
+  const LoopAttempt a = detector().tryClose(r.keyframes);
+  EXPECT_TRUE(a.ambiguous);
+  EXPECT_FALSE(a.accepted);
+}
+
 }  // namespace
 }  // namespace legslam

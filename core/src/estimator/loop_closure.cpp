@@ -104,8 +104,7 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
     a.inliers = matchedCount(best);
     const double s = config_.ambiguity_shift;
     bool rival_seen = false;
-    for (const Eigen::Vector3d& shift : {Eigen::Vector3d(s, 0, 0), Eigen::Vector3d(-s, 0, 0), Eigen::Vector3d(0, s, 0),
-                                        Eigen::Vector3d(0, -s, 0)}) {
+    for (const Eigen::Vector3d& shift : rivalStarts(now.T_world_base, a.gate)) {
       Pose3 start = m.pose;
       start.t += shift;
       const MatchResult alt = registerFrom(*now.features, map, start);
@@ -130,6 +129,23 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
   }
   a.accepted = true;
   return a;
+}
+
+std::vector<Eigen::Vector3d> LoopDetector::rivalStarts(const Pose3& T_world_base, double gate) const {
+  // Streets run along the way the robot walks: a repetitive street's rivals lie ahead and behind, one period
+  // or several, up to what the drift gate allows (and ambiguity_reach); across it, one shift each way.
+  const Eigen::Vector3d heading = T_world_base.R().col(0);
+  const Eigen::Vector3d along = Eigen::Vector3d(heading.x(), heading.y(), 0).normalized();
+  const Eigen::Vector3d across(-along.y(), along.x(), 0);
+  const double s = config_.ambiguity_shift;
+  std::vector<Eigen::Vector3d> starts;
+  for (double d = s; d <= std::max(s, std::min(gate, config_.ambiguity_reach)) + 1e-9; d += s) {
+    starts.push_back(d * along);
+    starts.push_back(-d * along);
+  }
+  starts.push_back(s * across);
+  starts.push_back(-s * across);
+  return starts;
 }
 
 std::vector<FeatureMatch> LoopDetector::matches(const FeatureCloud& features, const LocalMap& map,

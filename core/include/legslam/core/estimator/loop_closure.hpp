@@ -4,12 +4,15 @@
 // keyframe; a registration that fits well and moves the pose by no more than the drift the odometry can
 // plausibly have accumulated becomes a relative pose factor (with a robust kernel) between the two.
 //
-// Two tests guard against false loops. The ambiguity test rejects a false candidate in a repetitive scene:
+// Three tests guard against false loops. The ambiguity test rejects a false candidate in a repetitive scene:
 // a row of identical pillars registers just as well one spacing off, so the registration is repeated from
-// starts shifted sideways and along the way, and a second, different alignment that fits about as well and
-// is also within the drift gate means the match is not unique. The drift gate rejects a correction larger
-// than what the path since the old keyframe could plausibly have drifted (and so rules out alternatives
-// that are further off: a warehouse with evenly spaced pillars still closes loops while the drift is small).
+// starts shifted ahead, behind and sideways, and a second alignment within the drift gate that is about as
+// well supported means the match is not unique. Support counts only the features one alignment explains and
+// the other moves off their surface: along a street the ground and the facades fit every shift, so a plain
+// inlier count calls every repetitive street ambiguous, while its lamp posts, cars and alleys tell the true
+// alignment apart. The drift gate rejects a correction larger than what the path since the old keyframe could
+// plausibly have drifted (and so rules out alternatives that are further off). Pairwise consistency
+// (LoopCloser) accepts a loop only when the registration before it agrees.
 #include <optional>
 #include <vector>
 
@@ -33,22 +36,25 @@ struct LoopClosureConfig {
   /// Gate: the correction may not exceed max(gate_min, gate_fraction * path since the candidate).
   double gate_min = 1.0;        ///< m
   double gate_fraction = 0.05;  ///< of the path length
-  /// Ambiguity test: registrations started this far off (m, +-x and +-y) that converge elsewhere (more than
-  /// half of it away) and lie within the drift gate too are the best alignment's rivals. Each pair is compared
-  /// by its support, the features (within inlier_distance of the map) that one alignment explains and the
-  /// other does not: the loop is ambiguous when the best alignment's support is below ambiguity_min_support
-  /// or a rival's reaches ambiguity_ratio of it. 0 = off.
+  /// Ambiguity test: registrations started from shifted poses that converge elsewhere (more than half of
+  /// ambiguity_shift away) and lie within the drift gate too are the best alignment's rivals. The starts lie
+  /// ambiguity_shift (m) apart along the robot's heading, ahead and behind, as far as the gate allows up to
+  /// ambiguity_reach (m), and one ambiguity_shift to either side. The best alignment and each rival are
+  /// compared by their support: the features (within inlier_distance of the map) that one explains and that
+  /// the other moves off their line or plane. The loop is ambiguous when the best alignment's support is below
+  /// ambiguity_min_support or a rival's reaches ambiguity_ratio of it. ambiguity_shift 0 = no test.
   double ambiguity_shift = 3.0;
+  double ambiguity_reach = 9.0;
   double ambiguity_ratio = 0.5;
   int ambiguity_min_support = 30;
   double inlier_distance = 0.1;  ///< m
-  /// Loop factor sigmas [rot rad x3; trans m x3] and the Cauchy kernel scale on the whitened residual.
   /// Pairwise consistency: a loop is accepted only when a registration at most consistency_window seconds
   /// before it (accepted or not, to any old keyframe) agrees with it: their relative pose against the
   /// odometry's, m and rad. 0 = no such test.
   double consistency_window = 6.0;
   double consistency_trans = 0.1;
   double consistency_rot = 0.02;
+  /// Loop factor sigmas [rot rad x3; trans m x3] and the Cauchy kernel scale on the whitened residual.
   Vector6d sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished();
   double robust_scale = 3.0;  ///< 1 refuses a true loop that the serial design's overconfident odometry disagrees with
 };
@@ -144,6 +150,8 @@ class LoopDetector {
   MatchResult registerFrom(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const;
   /// The fine pass alone (the usual neighbour search; the map's points, not its surfels).
   MatchResult fineRegistration(const FeatureCloud& features, const LocalMap& map, const Pose3& start) const;
+  /// Where the ambiguity test starts its rival registrations, as shifts from the registered pose (world frame).
+  std::vector<Eigen::Vector3d> rivalStarts(const Pose3& T_world_base, double gate) const;
   /// Each feature's match within inlier_distance at a pose (matchFeatures).
   std::vector<FeatureMatch> matches(const FeatureCloud& features, const LocalMap& map, const Pose3& T_world_lidar) const;
   /// Alignment A's support against B: features that match at A, not at B, and that B moves more than
