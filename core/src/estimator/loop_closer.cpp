@@ -30,7 +30,7 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
     return false;
   }
   // Compared with the registration before it, ambiguous or not, then remembered for the next one.
-  const RegisteredKeyframe now{k, keyframes[static_cast<size_t>(c)].T_world_base * a.T_candidate_newest};
+  const RegisteredKeyframe now{k, c, a.T_candidate_newest};
   const bool previous = last_registration_ && keyframes[k].t - last_registration_t_ <= config_.consistency_window;
   const bool agrees = previous && registrationsAgree(*last_registration_, now, keyframes, config_.consistency_trans,
                                                      config_.consistency_rot);

@@ -16,9 +16,10 @@ int matchedCount(const std::vector<FeatureMatch>& m) {
 
 bool registrationsAgree(const RegisteredKeyframe& a, const RegisteredKeyframe& b,
                         const std::vector<LoopKeyframe>& keyframes, double trans, double rot) {
-  const Pose3 odometry = keyframes[static_cast<size_t>(a.keyframe)].T_world_base.inverse() *
-                         keyframes[static_cast<size_t>(b.keyframe)].T_world_base;
-  const Pose3 e = odometry.inverse() * (a.registered.inverse() * b.registered);
+  const auto at = [&](int i) { return keyframes[static_cast<size_t>(i)].T_world_base; };
+  const Pose3 odometry = at(a.keyframe).inverse() * at(b.keyframe);
+  const Pose3 registered = (at(a.old) * a.T_old_keyframe).inverse() * (at(b.old) * b.T_old_keyframe);
+  const Pose3 e = odometry.inverse() * registered;
   return e.t.norm() <= trans && so3::log(e.q).norm() <= rot;
 }
 

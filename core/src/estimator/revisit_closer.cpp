@@ -41,11 +41,11 @@ std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<
     ++diag.revisit_rejected;
     return {};
   }
-  Registration now{{c, k, a.T_candidate_newest}, keyframes[static_cast<size_t>(c)].T_world_base * a.T_candidate_newest,
-                   a.correction};
+  Registration now{{c, k, a.T_candidate_newest}, a.correction};
   std::vector<Revisit> added;
   if (recent) {
-    if (registrationsAgree({last_->revisit.to, last_->registered}, {now.revisit.to, now.registered}, keyframes,
+    const auto registration = [](const Revisit& r) { return RegisteredKeyframe{r.to, r.from, r.T_from_to}; };
+    if (registrationsAgree(registration(last_->revisit), registration(now.revisit), keyframes,
                            config_.consistency_trans, config_.consistency_rot)) {
       if (!last_->committed) added.push_back(last_->revisit);
       added.push_back(now.revisit);

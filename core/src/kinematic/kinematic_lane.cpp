@@ -103,7 +103,7 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
     const Eigen::Vector3d rp_leg = rpyFromRotation(node.leg->R()), rp_x = rpyFromRotation(x.R());
     tilt_estimator_.add(rp_leg.head<2>(), rp_x.head<2>(), rp_x.z(), prev ? t - prev->t : 0.0);
     // The elevation priors already in the graph read the tilt at their next solve; the steps take it from now.
-    *applied_tilt_ = tilt_estimator_.significant() ? tilt_estimator_.tilt() : Eigen::Vector2d::Zero();
+    *applied_tilt_ = tilt_estimator_.applied();
     if (tilt_estimator_.significant() && stats_.tilt_applied_after_s < 0) {
       stats_.tilt_applied_after_s = t - nodes_[0].t;
     }

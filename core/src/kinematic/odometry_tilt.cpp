@@ -49,4 +49,12 @@ void OdometryTiltEstimator::solve() {
   sigma_ = std::sqrt(std::max(cov(0, 0), cov(1, 1)));
 }
 
+Eigen::Vector2d OdometryTiltEstimator::applied() const {
+  const double m = config_.min_tilt_deg * kDegToRad, norm = e_.norm();
+  if (!determined() || norm <= 0.5 * m) return Eigen::Vector2d::Zero();
+  if (norm >= 1.5 * m) return e_;
+  const double u = (norm - 0.5 * m) / m;  // 0..1 over the ramp
+  return e_ * (u * u * (3.0 - 2.0 * u));  // smoothstep: continuous in value and slope
+}
+
 }  // namespace legslam

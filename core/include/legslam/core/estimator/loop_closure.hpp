@@ -90,16 +90,17 @@ struct LoopKeyframe {
   const FeatureCloud* features;  ///< lidar frame
 };
 
-/// A registration of keyframe `keyframe` to an old one: where the old map places it (T_world_base).
+/// A registration of keyframe `keyframe` to the old keyframe `old`: the relative pose between them.
 struct RegisteredKeyframe {
-  int keyframe = -1;
-  Pose3 registered;
+  int keyframe = -1, old = -1;
+  Pose3 T_old_keyframe;
 };
-/// Whether two registrations agree: the old map moves the keyframe the way the odometry (the current
-/// estimates) does between them, within trans (m) and rot (rad). Two right registrations do, wherever they
-/// were registered to; a false one is off by what made it false.
-bool registrationsAgree(const RegisteredKeyframe& a, const RegisteredKeyframe& b, const std::vector<LoopKeyframe>& keyframes,
-                        double trans, double rot);
+/// Whether two registrations agree: the old map moves the keyframe the way the odometry does between them
+/// (both read from the keyframes' current estimates, so a solve in between changes neither), within trans (m)
+/// and rot (rad). Two right registrations do, whichever old keyframes they were registered to; a false one is
+/// off by what made it false.
+bool registrationsAgree(const RegisteredKeyframe& a, const RegisteredKeyframe& b,
+                        const std::vector<LoopKeyframe>& keyframes, double trans, double rot);
 
 /// What one attempt found (for the summary and for tests).
 struct LoopAttempt {

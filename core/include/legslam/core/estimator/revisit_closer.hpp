@@ -33,7 +33,6 @@ class RevisitCloser {
   /// A registration that passed the tests, waiting for a consistent neighbour or already a factor.
   struct Registration {
     Revisit revisit;  ///< `to` is the registered keyframe
-    Pose3 registered;  ///< T_world_base of the keyframe as the old map places it
     double correction = 0;  ///< m, how far that is from the estimate
     bool committed = false;
   };

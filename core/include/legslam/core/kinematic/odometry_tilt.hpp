@@ -17,9 +17,10 @@ struct OdometryTiltConfig {
   bool estimate = true;
   double window_s = 600.0;        ///< s, forgetting time of the fit
   double max_sigma_deg = 0.02;    ///< the tilt is applied once the fit's sigma on it is below this
-  /// ... and once it is larger than this: the LiDAR lane's own body-fixed attitude error (its mounting
-  /// calibration) is of this order, so a smaller tilt cannot be told from it (measured on simulated loops with
-  /// an exact controller: fitted 0.03-0.11 deg).
+  /// ... in proportion to how far it is above the LiDAR lane's own body-fixed attitude error (its mounting
+  /// calibration), which is of this order, so a smaller tilt cannot be told from it (measured on simulated
+  /// loops with an exact controller: fitted 0.03-0.11 deg): nothing below half of it, all of it above 1.5 times
+  /// it, a smooth ramp between, so that an estimate near the threshold does not switch the correction on and off.
   double min_tilt_deg = 0.1;
   double max_sample_deg = 2.0;    ///< a keyframe further than this from the fit is an outlier (a turn's transient)
   double prior_sigma_deg = 1.0;   ///< prior on the odometry's tilt and the map's (keeps the fit well posed)
@@ -39,8 +40,11 @@ class OdometryTiltEstimator {
   /// The fitted tilt of the LiDAR lane's map (world frame, rad).
   Eigen::Vector2d mapTilt() const { return theta_.tail<2>(); }
   bool determined() const { return samples_ > 4 && sigma_ < config_.max_sigma_deg * kDegToRad; }
-  /// Determined and large enough to be the odometry's, not the LiDAR lane's attitude error.
-  bool significant() const { return determined() && e_.norm() > config_.min_tilt_deg * kDegToRad; }
+  /// The tilt the elevation is corrected by: once determined, the fitted tilt scaled by how clearly it is the
+  /// odometry's and not the LiDAR lane's attitude error (OdometryTiltConfig::min_tilt_deg); zero before.
+  Eigen::Vector2d applied() const;
+  /// Some of the tilt is applied.
+  bool significant() const { return applied().squaredNorm() > 0.0; }
   size_t samples() const { return samples_; }
   size_t outliers() const { return outliers_; }
 
