@@ -31,6 +31,28 @@ def row(label, s, extra=""):
         "%.1f" % s["metrics"]["path_length_m"] if s and s.get("metrics") else "-", extra)
 
 
+def revisit_and_loop_rows(world):
+    """The compare --revisits and compare --loop-closure rows of a world."""
+    rows = []
+    for mode in ("off", "serial", "parallel"):
+        s = load(os.path.join(world, "compare_revisits", mode))
+        rv = (s or {}).get("revisit", {})
+        label = "%s + revisits" % ("baseline" if mode == "off" else mode)
+        if rv:
+            label += " (%s factors)" % rv.get("factors", "-")
+        rows.append(row(label, s))
+    for mode in ("off", "serial", "parallel"):
+        s = load(os.path.join(world, "compare_loop_closure", mode))
+        lc = (s or {}).get("loop_closure", {})
+        refused = sum(lc.get(k, 0) for k in ("rejected_fitness", "rejected_gate", "rejected_ambiguous",
+                                             "rejected_inconsistent"))
+        label = "%s + loop closure" % ("baseline" if mode == "off" else mode)
+        if lc:
+            label += " (%s loops accepted, %s refused)" % (lc.get("accepted", "-"), refused)
+        rows.append(row(label, s))
+    return rows
+
+
 head = "| run | dz (m) | dxy (m) | ATE (m) | max abs dz (m) | diverged | path (m) |\n|---|---|---|---|---|---|---|"
 lines = ["# legslam results", "",
          "Regenerate with `scripts/results` (simulates the loops, runs every configuration, rewrites this file).",
@@ -76,21 +98,7 @@ for world in ("factory", "cocopark"):
         lines.append(row(label, load(os.path.join(world, "compare", mode))))
     lines.append(row("parallel (body z, paper's sigmas)", load(os.path.join(world, "parallel_body"))))
     lines.append(row("parallel (body z, rotation sigma 0.02)", load(os.path.join(world, "parallel_body_tight"))))
-    for mode in ("off", "serial", "parallel"):
-        s = load(os.path.join(world, "compare_revisits", mode))
-        rv = (s or {}).get("revisit", {})
-        label = "%s + revisits" % ("baseline" if mode == "off" else mode)
-        if rv:
-            label += " (%s factors)" % rv.get("factors", "-")
-        lines.append(row(label, s))
-    for mode in ("off", "serial", "parallel"):
-        s = load(os.path.join(world, "compare_loop_closure", mode))
-        lc = (s or {}).get("loop_closure", {})
-        refused = sum(lc.get(k, 0) for k in ("rejected_fitness", "rejected_gate", "rejected_ambiguous"))
-        label = "%s + loop closure" % ("baseline" if mode == "off" else mode)
-        if lc:
-            label += " (%s loops accepted, %s refused)" % (lc.get("accepted", "-"), refused)
-        lines.append(row(label, s))
+    lines += revisit_and_loop_rows(world)
     lines.append(row("parallel, FK odometry from raw joints", load(os.path.join(world, "parallel_joints"))))
     lines.append(row("symmetric, FK odometry from raw joints", load(os.path.join(world, "symmetric_joints"))))
     lines.append(row("parallel, FK odometry without the standing start's gyro bias",
@@ -108,6 +116,16 @@ for world in ("factory", "cocopark"):
                      load(os.path.join(world, "parallel_imu_tilt_controller_paper_lane"))))
     lines.append(row("... the same with loop closure", load(os.path.join(world, "parallel_imu_tilt_controller_loop_closure"))))
     lines.append("")
+lines += ["## city (repetitive streets)", "",
+          "`legslam sim --world city` (~400 m around one block of identical building modules, pillars exactly every",
+          "5 m, lamp posts every 15 m, parked cars; docs/config.md, \"Repetitive streets\"): whether revisits and",
+          "loop closure find the true alignment where the one a pillar spacing off fits about as many features",
+          "(loops.csv in each loop-closure run lists every attempt with its registered pose).", "",
+          head]
+for mode, label in (("off", "baseline (off)"), ("serial", "serial"), ("parallel", "parallel (world z, default)")):
+    lines.append(row(label, load(os.path.join("city", "compare", mode))))
+lines += revisit_and_loop_rows("city")
+lines.append("")
 lines += ["## park (natural terrain)", "",
           "`legslam sim --world park` (rolling grass hills, ~10 m of relief per 350 m, open tree crowns, people",
           "walking about; docs/terrain.md) on three seeds, the 16-ring LiDAR at its default 1800 columns and, on one",
