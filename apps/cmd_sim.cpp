@@ -44,6 +44,8 @@ int runSim(const SimOptions& o) {
   if (!std::isfinite(o.duration_s) || o.duration_s < 0.0) throw Error("--duration-s: expected >= 0 s");
   if (!std::isfinite(o.slip_rate_per_min) || o.slip_rate_per_min < 0.0 || o.slip_rate_per_min > 600.0)
     throw Error("--slip-rate: expected in [0, 600] per minute");
+  if (!std::isfinite(o.slip_height_m) || o.slip_height_m < 0.0 || o.slip_height_m > 0.2)
+    throw Error("--slip-height: expected in [0, 0.2] m");
   sim::SimConfig c;
   c.world.name = o.world;
   c.world.seed = o.seed;
@@ -57,6 +59,7 @@ int runSim(const SimOptions& o) {
   c.lz4 = o.lz4;
   c.mcap = o.format == "mcap";
   c.leg.slip_rate_per_min = o.slip_rate_per_min;
+  c.leg.slip_height = o.slip_height_m;
   for (const std::string& text : o.occlusions) c.occlusions.push_back(parseOcclusion(text));
   if (o.no_errors) c = sim::withoutErrors(c);
   c.gnss.enabled = o.gnss;

@@ -78,6 +78,7 @@ struct SimOptions {
   double duration_s = 0.0;    ///< 0 = the whole loop
   int laps = 1;               ///< times round the loop
   double slip_rate_per_min = 0.0;
+  double slip_height_m = 0.0;
   std::vector<std::string> occlusions;  ///< START:DURATION[:SECTOR_DEG] each
   bool gnss = false;          ///< also write a noisy GNSS topic (/gnss/fix)
   bool no_errors = false;     ///< switch every simulated error source off (ideal sensors)

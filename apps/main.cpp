@@ -186,6 +186,10 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     cmd->add_option("--slip-rate", opts->slip_rate_per_min, "foot slips per minute (default off)")
         ->capture_default_str();
+    cmd->add_option("--slip-height", opts->slip_height_m,
+                    "m: at each slip the gait controller's contact chain also climbs by 0.5-1.5 times this (a "
+                    "loaded foot sinking into soft ground, taken for fixed; the joints see the true motion)")
+        ->capture_default_str();
     cmd->add_option("--occlude", opts->occlusions,
                     "START:DURATION[:SECTOR_DEG]: block the LiDAR's view for DURATION s from START s, leaving only the "
                     "returns within a SECTOR_DEG-wide sector ahead (default 10); repeatable")

@@ -121,6 +121,7 @@ LegSimulator::LegSimulator(const LegSimConfig& config, const GaitTrajectory& tra
           "finite and below 0.1 rad per axis");
   require(c.slip_rate_per_min >= 0 && c.slip_rate_per_min <= 600, "slip_rate_per_min", "in [0, 600]");
   require(c.slip_magnitude >= 0 && c.slip_magnitude < 0.5, "slip_magnitude", "in [0, 0.5) m");
+  require(c.slip_height >= 0 && c.slip_height <= 0.2, "slip_height", "in [0, 0.2] m");
   require(c.slip_duration_s > 0 && c.slip_duration_s <= 0.5 / f, "slip_duration_s", "in (0, stance duration]");
   const double reach = c.geometry.thigh_length + c.geometry.calf_length;
   require(reach > traj_.config().body_height + 0.02, "geometry", "legs longer than the body height");
@@ -165,7 +166,9 @@ LegSimulator::LegSimulator(const LegSimConfig& config, const GaitTrajectory& tra
         // Pair touching down at j: even j -> FL/RR (offset 0), odd j -> FR/RL.
         const int leg = (j % 2 == 0) ? (pick(rng_) ? 0 : 3) : (pick(rng_) ? 1 : 2);
         const double yaw = yawOf(s.pose.q);
-        slips_.push_back({t0, leg, -Eigen::Vector2d(std::cos(yaw), std::sin(yaw))});
+        // The height is drawn only when asked for, so that bags without it keep their bytes.
+        const double height = c.slip_height > 0 ? c.slip_height * std::uniform_real_distribution<double>(0.5, 1.5)(rng_) : 0.0;
+        slips_.push_back({t0, leg, -Eigen::Vector2d(std::cos(yaw), std::sin(yaw)), height});
       }
       t = std::max(t0 + half, t + gap(rng_));
     }
@@ -214,6 +217,13 @@ double LegSimulator::odomSlipDisplacement(double t) const {
   double total = 0.0;
   for (const Slip& s : slips_)
     if (t > s.t0) total += config_.slip_magnitude * smooth5((t - s.t0) / config_.slip_duration_s);
+  return total;
+}
+
+double LegSimulator::odomSlipHeight(double t) const {
+  double total = 0.0;
+  for (const Slip& s : slips_)
+    if (t > s.t0) total += s.height * smooth5((t - s.t0) / config_.slip_duration_s);
   return total;
 }
 
@@ -371,7 +381,7 @@ LegOdometry LegSimulator::odometry(double t) {
                                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
   LegOdometry odo;
   odo.t = t;
-  odo.pose = Pose3(q, Eigen::Vector3d(odom_xy_.x(), odom_xy_.y(), s.pose.t.z() + step_error(t).z() + tilt_z_));
+  odo.pose = Pose3(q, Eigen::Vector3d(odom_xy_.x(), odom_xy_.y(), s.pose.t.z() + step_error(t).z() + tilt_z_ + odomSlipHeight(t)));
   Eigen::Vector3d v_body = s.pose.R().transpose() * s.velocity;
   v_body.head<2>() *= 1.0 + c.scale_error;
   odo.linear_velocity = v_body;

@@ -226,7 +226,8 @@ std::string describeDefaults() {
     << " %, yaw-rate bias " << fmt(c.leg.yaw_rate_bias_deg_s) << " deg/s, per-step height error "
     << fmt(c.leg.step_height_sigma * 1e3) << " mm, per-step xy error " << fmt(c.leg.step_xy_sigma * 1e3)
     << " mm, roll/pitch truth + " << fmt(c.leg.attitude_noise_deg)
-    << " deg noise (--controller-imu-tilt: levelled by the IMU), slips " << fmt(c.leg.slip_rate_per_min) << "/min\n"
+    << " deg noise (--controller-imu-tilt: levelled by the IMU), slips " << fmt(c.leg.slip_rate_per_min)
+    << "/min (--slip-height: the contact chain climbs at each, " << fmt(c.leg.slip_height * 100) << " cm)\n"
     << "  motion: " << fmt(c.motion.cruise_speed) << " m/s trot at " << fmt(c.motion.gait_frequency_hz)
     << " Hz, body height " << fmt(c.motion.body_height) << " m, bounce " << fmt(c.motion.bounce_amplitude * 100)
     << " cm, roll/pitch oscillation " << fmt(c.motion.roll_amplitude_deg) << "/" << fmt(c.motion.pitch_amplitude_deg)

@@ -16,7 +16,9 @@
 //     with a real IMU inherits the accelerometer's bias and the IMU's mounting error as such a tilt
 //     (controllerTiltFromImu), and its elevation climbs by that tilt times the distance walked;
 //   * optional slips (default off): a stance foot slides back by slip_magnitude over slip_duration_s and the
-//     odometry, which assumes stance feet fixed, over-reports the displacement by the same amount.
+//     odometry, which assumes stance feet fixed, over-reports the displacement by the same amount; with
+//     slip_height, the controller's contact chain also climbs at each slip (a loaded foot sinking into soft
+//     ground, taken for fixed), by 0.5-1.5 times slip_height.
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
@@ -77,6 +79,9 @@ struct LegSimConfig {
   double slip_rate_per_min = 0.0;      ///< Poisson rate of slips
   double slip_magnitude = 0.05;        ///< m a slipping stance foot slides back
   double slip_duration_s = 0.2;        ///< s a slip lasts
+  /// m, mean height the controller's contact chain gains at each slip (uniform in 0.5-1.5 times it; 0: none).
+  /// Only the controller's odometry: the joints see the foot's true motion.
+  double slip_height = 0.0;
 };
 
 /// The (roll, pitch) error, rad, of an attitude filter that levels the base with the accelerometer of an IMU
@@ -116,6 +121,7 @@ class LegSimulator {
     double t0;
     int leg;
     Eigen::Vector2d direction;  // unit, world, the way the foot slides
+    double height = 0.0;        // m the controller's contact chain climbs by it
   };
   Eigen::Vector3d foothold(int leg, long k) const;         // stance k of leg (precomputed)
   bool steps(int leg, long k) const;                        // swing after stance k lifts the foot
@@ -123,6 +129,7 @@ class LegSimulator {
   Eigen::Vector3d nominalFootBase(int leg) const;
   Eigen::Vector2d slipOffset(int leg, double t) const;  // foot slide so far (world xy)
   double odomSlipDisplacement(double t) const;           // total slide of all slips so far
+  double odomSlipHeight(double t) const;                 // contact-chain climb of all slips so far
   std::array<double, kLegCount> normalForces(double t) const;
 
   LegSimConfig config_;
