@@ -407,8 +407,8 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getVector<6>("min_step_sigmas", e.kinematic.min_step_sigmas, true);
     s.get("elevation_priors", e.kinematic.elevation_priors);
     s.getNonNegative("lidar_z_sigma", e.kinematic.lidar_z_sigma);
-    // true, false or auto: on when the odometry comes from the joints, whose own check catches the slips that
-    // the climb state would otherwise let pile up (docs/kinematic_lane.md).
+    // true, false or auto (the default, now on for both odometry sources: the IMU slip check catches the slips
+    // the climb state would otherwise let pile up; before it, auto meant on for the joints only).
     std::string lidar_climb = "auto";
     s.get("lidar_climb", lidar_climb);
     s.getPositive("lidar_climb_sigma", e.kinematic.lidar_climb_sigma);
@@ -425,6 +425,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     SlipDetectionConfig& sc = e.kinematic.slips;
     s.get("slip_detect", sc.enabled);
     s.getPositive("slip_z_gate", sc.z_gate);
+    s.getNonNegative("slip_imu_gate", sc.imu_gate);
     s.getPositive("slip_xy_gate", sc.xy_gate);
     s.getNonNegative("slip_xy_fraction", sc.xy_fraction);
     s.getPositive("slip_inflation", sc.inflation);
@@ -435,8 +436,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     if (c.robot.leg_odometry_source != "controller" && c.robot.leg_odometry_source != "joints") {
       s.fail("source", "expected controller or joints, got '" + c.robot.leg_odometry_source + "'");
     }
-    if (lidar_climb == "auto") e.kinematic.lidar_climb = c.robot.leg_odometry_source == "joints";
-    else if (lidar_climb == "true") e.kinematic.lidar_climb = true;
+    if (lidar_climb == "auto" || lidar_climb == "true") e.kinematic.lidar_climb = true;
     else if (lidar_climb == "false") e.kinematic.lidar_climb = false;
     else s.fail("lidar_climb", "expected true, false or auto, got '" + lidar_climb + "'");
     s.done();
@@ -679,7 +679,7 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  tilt_max_sigma_deg: " << e.kinematic.tilt.max_sigma_deg << "\n  tilt_min_deg: " << e.kinematic.tilt.min_tilt_deg
     << "\n  tilt_prior_sigma_deg: " << e.kinematic.tilt.prior_sigma_deg
     << "\n  slip_detect: " << (e.kinematic.slips.enabled ? "true" : "false")
-    << "\n  slip_z_gate: " << e.kinematic.slips.z_gate << "\n  slip_xy_gate: " << e.kinematic.slips.xy_gate
+    << "\n  slip_z_gate: " << e.kinematic.slips.z_gate << "\n  slip_imu_gate: " << e.kinematic.slips.imu_gate << "\n  slip_xy_gate: " << e.kinematic.slips.xy_gate
     << "\n  slip_xy_fraction: " << e.kinematic.slips.xy_fraction << "\n  slip_inflation: " << e.kinematic.slips.inflation
     << "\n  time_offset: " << e.kinematic.buffer.time_offset << "\n  max_gap: " << e.kinematic.buffer.max_gap
     << "\n  reset_jump: " << e.kinematic.buffer.reset_jump << "\n  source: " << c.robot.leg_odometry_source << "\n";

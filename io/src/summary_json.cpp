@@ -19,6 +19,7 @@ nlohmann::json kinematicLaneJson(const KinematicLaneStats& k) {
           {"loop_height_removed_m", k.loop_height_removed},
           {"slips", k.slips},
           {"slip_height_removed_m", k.slip_height_removed},
+          {"imu_slips", k.imu_slips},
           {"tilt_applied_after_s", k.tilt_applied_after_s},
           {"lidar_climb_percent", k.lidar_climb * 100.0}};
 }

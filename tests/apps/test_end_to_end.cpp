@@ -608,8 +608,9 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // 100 m factory loop with 12 foot slips per minute, leg odometry from raw joints (kinematic.source joints),
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its
   // best attitude on a run this short). Slips are caught twice: by the FK odometry (a stance foot moving) and
-  // by the kinematic lane (a step whose height disagrees with the LiDAR's). Measured max |dz|: baseline
-  // 0.238 m; neither 0.380 m; the lane only 0.092 m; both (with the climb state) 0.099 m.
+  // by the kinematic lane (a step whose height disagrees with the LiDAR's or jumps against the IMU). Measured
+  // max |dz| (2026-12-24, revisits on): baseline 0.111 m; neither 0.084 m; the lane only 0.044 m; both (with the
+  // climb state) 0.055 m (before revisits: 0.238, 0.380, 0.092, 0.099 m).
   const SimulatedSequence seq("slip", "--world factory --seed 3 --length-m 100 --slip-rate 12");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");
@@ -631,12 +632,32 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   EXPECT_LT(metric(both, "dz"), 0.1);
 }
 
+TEST(EndToEndSlip, TheImuCheckCatchesTheControllersSinkingFeet) {
+  // 100 m city loop whose gait controller's contact chain climbs 1-3 cm at each of ~6 slips (`sim --slip-rate 3
+  // --slip-height 0.02`, a loaded foot sinking into soft ground, taken for fixed): below the LiDAR step check's
+  // 0.04 m gate, so only the IMU check (the odometry's height jump against the IMU between two keyframes) sees
+  // them. Measured: 6 slips, all by the IMU check, 0.091 m of height taken out; max |dz| off 0.078 m, parallel
+  // 0.082 m.
+  const SimulatedSequence seq("sinking", "--world city --seed 2 --length-m 100 --slip-rate 3 --slip-height 0.02");
+  ASSERT_TRUE(seq.ok());
+  const auto off = seq.run("off", "--mode off");
+  const auto parallel = seq.run("parallel", "--mode parallel");
+  const auto& lane = parallel["diagnostics"]["kinematic_lane"];
+  std::printf("max |dz|: off %.3f, parallel %.3f; slips %d (IMU %d), %.3f m removed\n", metric(off, "max_abs_dz"),
+              metric(parallel, "max_abs_dz"), lane["slips"].get<int>(), lane["imu_slips"].get<int>(),
+              lane["slip_height_removed_m"].get<double>());
+  EXPECT_GE(lane["imu_slips"].get<int>(), 4);
+  EXPECT_LE(lane["imu_slips"].get<int>(), 9);
+  EXPECT_GT(lane["slip_height_removed_m"].get<double>(), 0.05);
+  EXPECT_LE(metric(parallel, "max_abs_dz"), metric(off, "max_abs_dz") + 0.02);
+}
+
 TEST(EndToEndImuTilt, TheLaneEstimatesTheTiltOfOdometryLevelledByTheImu) {
   // 150 m factory loop on which the gait controller's odometry levels its attitude with the robot's IMU
   // (`sim --controller-imu-tilt`: 0.26 deg roll, 0.19 deg pitch from the accelerometer bias and the IMU
   // mounting error), as a real controller's does; legslam's own FK odometry from the joints of the same bag
-  // levels with the same IMU. Measured max |dz|: baseline 0.494 m; controller 0.079 m (0.356 m without the
-  // tilt estimate, the paper's lane); FK, with the climb state its default brings, 0.085 m (0.256 m).
+  // levels with the same IMU. Measured max |dz|: baseline 0.494 m; controller 0.088 m (0.350 m without the
+  // tilt estimate, the paper's lane); FK 0.071 m (0.254 m); both with the climb state and the IMU slip check.
   // Revisits off, as in the paper's comparison: the loop's last metres over its start would pull the drift out.
   const SimulatedSequence seq("imu_tilt", "--world factory --seed 1 --length-m 150 --controller-imu-tilt");
   ASSERT_TRUE(seq.ok());

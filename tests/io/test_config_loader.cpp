@@ -135,10 +135,15 @@ TEST(ConfigLoader, OverridesReplaceKeysAndAreValidated) {
   }
 }
 
-TEST(ConfigLoader, LidarClimbAutoFollowsTheOdometrySource) {
-  // auto: on for the FK odometry from the joints (its own check catches slips), off for the controller's.
-  EXPECT_FALSE(parseConfig("", "a.yaml").estimator.kinematic.lidar_climb);
+TEST(ConfigLoader, LidarClimbIsOnUnlessTurnedOffAndTheSlipChecksHaveTheirKeys) {
+  // auto (the default): on for both odometry sources, now that the IMU slip check catches the slips.
+  EXPECT_TRUE(parseConfig("", "a.yaml").estimator.kinematic.lidar_climb);
+  EXPECT_TRUE(parseConfig("kinematic: {lidar_climb: auto}", "a.yaml").estimator.kinematic.lidar_climb);
+  EXPECT_FALSE(parseConfig("kinematic: {lidar_climb: false}", "a.yaml").estimator.kinematic.lidar_climb);
   EXPECT_TRUE(parseConfig("kinematic: {source: joints}", "a.yaml").estimator.kinematic.lidar_climb);
+  EXPECT_DOUBLE_EQ(parseConfig("", "a.yaml").estimator.kinematic.slips.imu_gate, 0.01);
+  EXPECT_DOUBLE_EQ(parseConfig("kinematic: {slip_imu_gate: 0}", "a.yaml").estimator.kinematic.slips.imu_gate, 0.0);
+  EXPECT_NE(errorOf("kinematic: {slip_imu_gate: -1}").find("kinematic.slip_imu_gate"), std::string::npos);
   EXPECT_TRUE(parseConfig("", "a.yaml", {"kinematic.lidar_climb=true"}).estimator.kinematic.lidar_climb);
   EXPECT_FALSE(
       parseConfig("kinematic: {source: joints, lidar_climb: false}", "a.yaml").estimator.kinematic.lidar_climb);

@@ -243,6 +243,40 @@ struct Estimator::Impl {
     return states.front();
   }
 
+  /// The leg odometry's height jump against the IMU's vertical motion before time t, where keyframe K is the
+  /// newest (kinematic slip check). The window starts at keyframe K-1 (from its state), so that a jump across
+  /// K's time is seen whole; the jump is placed after K's time less kJumpMargin (earlier ones were the previous
+  /// check's) and kJumpMargin before t at the latest (later ones are the next check's). The jump the previous
+  /// check took out is taken out of the odometry first. Sampled every 10 ms; nullopt when the check is off or
+  /// the odometry does not cover the window in one segment.
+  std::optional<ChainJump> chainJumpBefore(int K, double t) const {
+    const KinematicConfig& kc = config.kinematic;
+    if (kc.mode == FusionMode::kOff || !kc.slips.enabled || kc.slips.imu_gate <= 0) return std::nullopt;
+    const LegOdometryBuffer& legs = lane.odometry();
+    const double tK = smoother.time(K);
+    const int segment = legs.segmentAt(t);
+    if (!(t > tK) || segment < 0 || legs.segmentAt(tK) != segment) return std::nullopt;
+    const int first = K > 0 && legs.segmentAt(smoother.time(K - 1)) == segment ? K - 1 : K;
+    constexpr double kSpacing = 0.01, kJumpMargin = 0.1, kOverlap = 0.3;
+    const double t_first = smoother.time(first), t0 = std::max(t_first, tK - kOverlap);
+    const std::optional<ChainJump>& taken = lane.lastChainJump();
+    std::vector<double> times, odometry_z, imu_z;
+    for (int i = 0;; ++i) {
+      const double ti = std::min(t0 + i * kSpacing, t);
+      const std::optional<Pose3> leg = legs.interpolate(ti);
+      if (!leg) return std::nullopt;
+      times.push_back(ti);
+      odometry_z.push_back(leg->t.z() - (taken && taken->time > t0 && ti >= taken->time ? taken->height : 0.0));
+      if (ti >= t) break;
+    }
+    const ImuState s0{smoother.pose(first) * T_base_imu, smoother.velocity(first)};
+    const ImuBias b0 = smoother.bias(first);
+    for (const ImuState& s : propagateImu(imu, s0, t_first, times, b0.acc, b0.gyro, config.imu.noise.gravity)) {
+      imu_z.push_back((s.pose * T_imu_base).t.z());
+    }
+    return fitChainJump(times, odometry_z, imu_z, first == K ? t0 : tK - kJumpMargin, kJumpMargin);
+  }
+
   std::optional<ScanResult> process(Scan scan) {
     const auto start = Clock::now();
     if (scan.points.empty()) {
@@ -409,7 +443,8 @@ struct Estimator::Impl {
       kf.cloud = mapCloud(scan);
       keyframes.push_back(std::move(kf));
       path_length.push_back(path_length.back() + (pose.t - xK.t).norm());
-      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered, lidar_step, revisits.pulled(K));
+      lane.addKeyframe(smoother, k, keyframes[k].t, keyframes[k].registered, lidar_step, revisits.pulled(K),
+                       chainJumpBefore(K, scan.stamp));
       gnss.addKeyframe(smoother, k, keyframes[k].t, path_length, diag);
       const bool loop_due = loops.due(keyframes[k].t);
       const std::vector<LoopKeyframe> loop_keyframes =

@@ -37,7 +37,14 @@ Vector6d KinematicLane::stepSigmas(double ti, double tj) {
   return s.cwiseMax(config_.min_step_sigmas);
 }
 
-bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Eigen::Vector3d>& lidar_step) {
+void KinematicLane::removeJump(double height) {
+  z_correction_ -= height;
+  slip_correction_ -= height;
+  stats_.slip_height_removed += std::abs(height);
+}
+
+bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Eigen::Vector3d>& lidar_step,
+                            const std::optional<ChainJump>& chain_jump) {
   bool slipped = false;
   const Pose3 W = T_world_odom_ * *node.leg;
   if (prev) {
@@ -53,26 +60,31 @@ bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Ei
     const double climb = (R * e.cross(d_body)).z();
     z_correction_ -= climb;
     const SlipDetectionConfig& sc = config_.slips;
+    double jump = 0.0;
+    if (sc.enabled && sc.imu_gate > 0 && chain_jump && std::abs(chain_jump->height) > sc.imu_gate) {
+      jump = chain_jump->height;
+      removeJump(jump);
+      last_chain_jump_ = chain_jump;
+      slipped = true;
+      ++stats_.imu_slips;
+    }
     if (sc.enabled && lidar_step) {
-      const double dz = (d.z() - climb) - lidar_step->z();
+      const double dz = (d.z() - climb - jump) - lidar_step->z();
       const double dx = lidar_step->head<2>().norm();
       const bool z_slip = std::abs(dz) > sc.z_gate;
       const bool xy_slip = std::abs(d.head<2>().norm() - dx) > sc.xy_gate + sc.xy_fraction * dx;
-      if (z_slip) {
-        z_correction_ -= dz;
-        slip_correction_ -= dz;
-        stats_.slip_height_removed += std::abs(dz);
-      }
-      slipped = z_slip || xy_slip;
-      if (slipped) ++stats_.slips;
+      if (z_slip) removeJump(dz);
+      slipped = slipped || z_slip || xy_slip;
     }
+    if (slipped) ++stats_.slips;
   }
   node.corrected = Pose3(W.q, W.t + Eigen::Vector3d(0, 0, z_correction_));
   return slipped;
 }
 
 void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool registered,
-                                const std::optional<Eigen::Vector3d>& lidar_step, bool pulled) {
+                                const std::optional<Eigen::Vector3d>& lidar_step, bool pulled,
+                                const std::optional<ChainJump>& chain_jump) {
   const KinematicConfig& kc = config_;
   if (kc.mode == FusionMode::kOff) return;
   if (static_cast<int>(nodes_.size()) != k) throw Error("kinematic lane: keyframe " + std::to_string(k) +
@@ -109,7 +121,7 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
     }
   }
   if (smoother.hasLidarClimb(k)) stats_.lidar_climb = smoother.lidarClimb(k);
-  const bool slipped = correct(node, prev, lidar_step);
+  const bool slipped = correct(node, prev, lidar_step, chain_jump);
   const Pose3 Z = prev ? prev->corrected.inverse() * node.corrected : Pose3();
   const double inflation = slipped ? kc.slips.inflation : 1.0;
   if (kc.mode == FusionMode::kSerial) {

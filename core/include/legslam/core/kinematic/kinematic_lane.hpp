@@ -7,9 +7,10 @@
 //   chain climbs by that tilt times the distance walked (0.2 deg is 0.35 m per 100 m). The lane fits the bias
 //   from the odometry's roll/pitch against the LiDAR-inertial lane's, apart from that lane's own map tilt
 //   (odometry_tilt.hpp), and removes the climb it causes from every step and elevation prior.
-// - slips: a step whose height change disagrees with the LiDAR's measured step by more than a gate (a slip is
-//   sudden, the LiDAR lane's own drift slow) is a slip: the lane drops its height jump from the elevation chain
-//   and down-weights the step.
+// - slips: a sudden jump of the odometry's height against the IMU's vertical motion between two keyframes
+//   (chain_jump.hpp), or a step whose height change disagrees with the LiDAR's measured step by more than a
+//   gate (a slip is sudden, the LiDAR lane's own drift slow), is a slip: the lane drops its height jump from the
+//   elevation chain and down-weights the step.
 // docs/kinematic_lane.md has the figures and the limits.
 #include <memory>
 #include <optional>
@@ -17,6 +18,7 @@
 #include <vector>
 
 #include "legslam/core/backend/smoother.hpp"
+#include "legslam/core/kinematic/chain_jump.hpp"
 #include "legslam/core/kinematic/leg_odometry_buffer.hpp"
 #include "legslam/core/kinematic/odometry_tilt.hpp"
 
@@ -34,6 +36,9 @@ FusionMode fusionModeFromString(const std::string& s);  ///< throws legslam::Err
 struct SlipDetectionConfig {
   bool enabled = true;
   double z_gate = 0.04;        ///< m, height disagreement of one keyframe step that counts as a slip
+  /// m, a jump of the odometry's height against the IMU's between two keyframes that counts as a slip (0: the
+  /// IMU check is off). The simulated contact chain's own per-step error is 4 mm.
+  double imu_gate = 0.01;
   double xy_gate = 0.10;       ///< m, horizontal disagreement (plus xy_fraction of the step) that does
   double xy_fraction = 0.10;
   double inflation = 10.0;     ///< the step's sigmas are multiplied by this after a slip
@@ -70,9 +75,9 @@ struct KinematicConfig {
   /// (climbing_between_factor.hpp): the smoother then takes the LiDAR's slow apparent climb up there instead
   /// of pitching the LiDAR lane. Per metre of horizontal step: its start sigma and its random walk per
   /// sqrt(metre walked). It also lets small undetected slips pile up in the elevation (the LiDAR's steps no
-  /// longer resist a slow drift of the chain), so the config's `auto` turns it on only for the FK odometry
-  /// from the joints, which catches slips at the feet; docs/kinematic_lane.md has both sides.
-  bool lidar_climb = false;
+  /// longer resist a slow drift of the chain): the IMU slip check (SlipDetectionConfig::imu_gate) and, for
+  /// the FK odometry, its check at the feet are what catch them; docs/kinematic_lane.md has both sides.
+  bool lidar_climb = true;
   double lidar_climb_sigma = 0.02;
   double lidar_climb_walk = 0.001;
   bool elevation_priors = true;
@@ -102,6 +107,7 @@ struct KinematicLaneStats {
   size_t loop_corrections = 0;         ///< loop closures that re-levelled the chain
   double loop_height_removed = 0;      ///< m, sum of the chain misclosures they removed
   size_t slips = 0;                    ///< steps detected as slips (height or horizontal)
+  size_t imu_slips = 0;                ///< ... of which the IMU check found (a height jump against the IMU)
   double slip_height_removed = 0;      ///< m, sum of the height jumps taken out of the elevation chain
   bool active = false;                 ///< the mode asks for leg odometry and some arrived
 };
@@ -118,9 +124,11 @@ class KinematicLane {
   /// map (if not, the legs carry x_k in every axis); `lidar_step`, when the LiDAR measured the step from
   /// keyframe k-1 to k, is that step's translation in the world frame (slip detection compares with it);
   /// `pulled`: revisits are moving the LiDAR lane towards an old map, so x_k's attitude is no reference for
-  /// the odometry's tilt.
+  /// the odometry's tilt; `chain_jump`: the odometry's height jump against the IMU since keyframe k-1
+  /// (fitChainJump), when it could be fitted.
   void addKeyframe(Smoother& smoother, int k, double t, bool registered,
-                   const std::optional<Eigen::Vector3d>& lidar_step = std::nullopt, bool pulled = false);
+                   const std::optional<Eigen::Vector3d>& lidar_step = std::nullopt, bool pulled = false,
+                   const std::optional<ChainJump>& chain_jump = std::nullopt);
 
   /// A loop closed from keyframe `from` to `to` with the relative pose T_from_to: the chain's elevation
   /// change between the two should be the loop's; what it is off by (its accumulated climb) is taken out of
@@ -136,6 +144,8 @@ class KinematicLane {
            nodes_.back().leg.has_value();
   }
   const LegOdometryBuffer& odometry() const { return legs_; }
+  /// The last height jump the IMU check took out of the chain (a later check's window may still hold it).
+  const std::optional<ChainJump>& lastChainJump() const { return last_chain_jump_; }
 
  private:
   struct Node {
@@ -153,7 +163,10 @@ class KinematicLane {
   /// Sets node.corrected, the odometry pose in the world with the climb of its tilt and the slips so far
   /// removed; `prev` is the previous node of the same segment (nullptr at a segment's first node). Returns
   /// whether this step slipped.
-  bool correct(Node& node, const Node* prev, const std::optional<Eigen::Vector3d>& lidar_step);
+  bool correct(Node& node, const Node* prev, const std::optional<Eigen::Vector3d>& lidar_step,
+               const std::optional<ChainJump>& chain_jump);
+  /// Takes a slip's height jump out of the elevation chain (the steps from here and every later prior).
+  void removeJump(double height);
 
   KinematicConfig config_;
   LegOdometryBuffer legs_;
@@ -163,6 +176,7 @@ class KinematicLane {
   Pose3 T_world_odom_;
   double z_correction_ = 0;  ///< m, added to the odometry's height in the steps: - (tilt climb + slip jumps)
   double slip_correction_ = 0;  ///< m, the slips' height jumps removed so far (this segment)
+  std::optional<ChainJump> last_chain_jump_;  ///< the last jump the IMU check took out (lastChainJump)
   OdometryTiltEstimator tilt_estimator_;
   /// The tilt that corrects the elevation priors, read by them at every solve (zero until determined).
   std::shared_ptr<Eigen::Vector2d> applied_tilt_ = std::make_shared<Eigen::Vector2d>(Eigen::Vector2d::Zero());
