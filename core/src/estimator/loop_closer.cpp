@@ -31,11 +31,11 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
   }
   // Compared with the registration before it, ambiguous or not, then remembered for the next one.
   const RegisteredKeyframe now{k, c, a.T_candidate_newest};
-  const bool previous = last_registration_ && keyframes[k].t - last_registration_t_ <= config_.consistency_window;
+  const bool previous = last_registration_ &&
+                        keyframes[k].t - keyframes[last_registration_->keyframe].t <= config_.consistency_window;
   const bool agrees = previous && registrationsAgree(*last_registration_, now, keyframes, config_.consistency_trans,
                                                      config_.consistency_rot);
   last_registration_ = now;
-  last_registration_t_ = keyframes[k].t;
   if (a.ambiguous) {
     ++diag.loop_rejected_ambiguous;
     r.outcome = "ambiguous";

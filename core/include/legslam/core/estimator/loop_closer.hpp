@@ -37,7 +37,6 @@ class LoopCloser {
   std::vector<LoopRecord> attempts_;
   /// The last registration that passed fitness and gate (ambiguous or not), for pairwise consistency.
   std::optional<RegisteredKeyframe> last_registration_;
-  double last_registration_t_ = 0;
 };
 
 }  // namespace legslam
