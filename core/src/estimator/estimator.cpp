@@ -244,10 +244,12 @@ struct Estimator::Impl {
   }
 
   /// The leg odometry's height jump against the IMU's vertical motion before time t, where keyframe K is the
-  /// newest (kinematic slip check). The window starts at keyframe K-1 (from its state), so that a jump across
-  /// K's time is seen whole; the jump is placed after K's time less kJumpMargin (earlier ones were the previous
-  /// check's) and kJumpMargin before t at the latest (later ones are the next check's). The jump the previous
-  /// check took out is taken out of the odometry first. Sampled every 10 ms; nullopt when the check is off or
+  /// newest (kinematic slip check). The window starts kOverlap before K's time (the IMU propagated from
+  /// keyframe K-1's state), so that a jump across K's time is seen whole; the jump is placed after K's time
+  /// less kJumpMargin (earlier ones were the previous check's) and kJumpMargin before t at the latest (later
+  /// ones are the next check's). The jump the previous check took out is taken out of the odometry first. A
+  /// window of two whole keyframe intervals was tried: the chain's own errors then passed the gate 26 times on
+  /// the factory loop instead of 3. Sampled every 10 ms; nullopt when the check is off or
   /// the odometry does not cover the window in one segment.
   std::optional<ChainJump> chainJumpBefore(int K, double t) const {
     const KinematicConfig& kc = config.kinematic;

@@ -6,7 +6,7 @@
 // IMU, propagated from the first keyframe's state, follows the body's height to within millimetres apart from
 // a slow error (the velocity and bias estimates: a line and a parabola over that second), and the odometry
 // carries the same body motion (the trot's bounce) plus its own errors. Their difference is therefore smooth
-// except where the chain jumped: fitting it with a line plus one step finds the jump, far below what one
+// except where the chain jumped: fitting it with a parabola plus one step finds the jump, far below what one
 // keyframe step compared with the LiDAR's can tell (that comparison has ~1.3 cm of noise per step).
 #include <optional>
 #include <vector>
