@@ -192,6 +192,12 @@ Scan readPcd(const std::string& path, size_t* dropped_points) {
                     std::to_string(h.sizes[i]) + ", which legslam cannot decode");
       // Other fields of unsupported types (e.g. 8-byte integers) are skipped as padding.
     }
+    // A field of more than kMaxPointStep bytes is no point field (a fuzzed COUNT of 1e13 wrapped the step).
+    constexpr size_t kMaxPointStep = size_t{1} << 20;
+    if (h.sizes[i] > kMaxPointStep || h.counts[i] > kMaxPointStep ||
+        point_step + h.sizes[i] * h.counts[i] > kMaxPointStep)
+      throw Error(source + ": implausible point layout (field '" + h.names[i] + "' of SIZE " +
+                  std::to_string(h.sizes[i]) + " x COUNT " + std::to_string(h.counts[i]) + ")");
     point_step += static_cast<uint32_t>(h.sizes[i] * h.counts[i]);
   }
   const uint64_t n = h.points;

@@ -167,6 +167,11 @@ TEST(PcdFiles, HeaderErrorsNameTheFile) {
   EXPECT_NE(e.find("truncated"), std::string::npos);
   e = errorOf([&] { readPcd((dir.path / "missing.pcd").string()); });
   EXPECT_NE(e.find("missing.pcd"), std::string::npos);
+  // A COUNT whose byte size wraps 32 bits (found by fuzz_pcd): refused, not allocated.
+  std::ofstream(path) << "FIELDS x y z intensity\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 10000000000000\n"
+                         "WIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n1 2 3 4\n";
+  e = errorOf([&] { readPcd(path); });
+  EXPECT_NE(e.find("implausible point layout (field 'intensity'"), std::string::npos) << e;
 }
 
 TEST(Lzf, HandEncodedLiteralAndOverlappingBackReference) {
