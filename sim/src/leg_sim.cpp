@@ -213,17 +213,11 @@ Eigen::Vector2d LegSimulator::slipOffset(int leg, double t) const {
   return off;
 }
 
-double LegSimulator::odomSlipDisplacement(double t) const {
-  double total = 0.0;
+Eigen::Vector2d LegSimulator::odomSlipEffect(double t) const {
+  Eigen::Vector2d total = Eigen::Vector2d::Zero();
   for (const Slip& s : slips_)
-    if (t > s.t0) total += config_.slip_magnitude * smooth5((t - s.t0) / config_.slip_duration_s);
-  return total;
-}
-
-double LegSimulator::odomSlipHeight(double t) const {
-  double total = 0.0;
-  for (const Slip& s : slips_)
-    if (t > s.t0) total += s.height * smooth5((t - s.t0) / config_.slip_duration_s);
+    if (t > s.t0)
+      total += Eigen::Vector2d(config_.slip_magnitude, s.height) * smooth5((t - s.t0) / config_.slip_duration_s);
   return total;
 }
 
@@ -342,6 +336,7 @@ LegOdometry LegSimulator::odometry(double t) {
     return Eigen::Vector3d(step_error_sums_[n - 1] +
                            std::min(1.0, (tt - step_times_[n - 1]) / half) * step_errors_[n - 1]);
   };
+  const Eigen::Vector2d slip_effect = odomSlipEffect(t);  // slide and chain climb of the slips so far
   const double yaw = yawOf(s.pose.q);
   if (!started_) {
     started_ = true;
@@ -356,7 +351,7 @@ LegOdometry LegSimulator::odometry(double t) {
     const double mid_odom = odom_yaw_ + 0.5 * dyaw_odom;
     Eigen::Vector2d d_local = rot2(-mid_true) * (s.pose.t - last_true_.t).head<2>() * (1.0 + c.scale_error);
     // Slips: stance feet assumed fixed, so a foot sliding back reads as extra forward motion.
-    const double slip = odomSlipDisplacement(t);
+    const double slip = slip_effect.x();
     d_local.x() += slip - last_slip_;
     last_slip_ = slip;
     const Eigen::Vector3d de = step_error(t) - step_error(last_t_);
@@ -381,7 +376,8 @@ LegOdometry LegSimulator::odometry(double t) {
                                Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
   LegOdometry odo;
   odo.t = t;
-  odo.pose = Pose3(q, Eigen::Vector3d(odom_xy_.x(), odom_xy_.y(), s.pose.t.z() + step_error(t).z() + tilt_z_ + odomSlipHeight(t)));
+  const double odom_z = s.pose.t.z() + step_error(t).z() + tilt_z_ + slip_effect.y();
+  odo.pose = Pose3(q, Eigen::Vector3d(odom_xy_.x(), odom_xy_.y(), odom_z));
   Eigen::Vector3d v_body = s.pose.R().transpose() * s.velocity;
   v_body.head<2>() *= 1.0 + c.scale_error;
   odo.linear_velocity = v_body;

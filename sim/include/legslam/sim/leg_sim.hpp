@@ -128,8 +128,9 @@ class LegSimulator {
   Eigen::Vector3d nominalFoothold(int leg, long k) const;  // under the body at mid-stance, on the terrain
   Eigen::Vector3d nominalFootBase(int leg) const;
   Eigen::Vector2d slipOffset(int leg, double t) const;  // foot slide so far (world xy)
-  double odomSlipDisplacement(double t) const;           // total slide of all slips so far
-  double odomSlipHeight(double t) const;                 // contact-chain climb of all slips so far
+  // What all slips so far did to the controller's odometry: the slide it reads as forward motion (x) and
+  // the climb of its contact chain (y).
+  Eigen::Vector2d odomSlipEffect(double t) const;
   std::array<double, kLegCount> normalForces(double t) const;
 
   LegSimConfig config_;
