@@ -174,5 +174,47 @@ TEST(MarginalPrior, PriorRebuiltAfterALoopKeepsTheCorrection) {
   EXPECT_LT(std::abs(batch.t.x() - 280.0 - 19 * 1.002), 0.15) << "the loop moved the end (dead reckoning: 0.6 m off): " << batch.t.transpose();
 }
 
+
+/// Four laps of a 60-keyframe route whose odometry is exact on the first and then over-reads every step by
+/// 2 cm (3.6 m by the end), each keyframe of laps two to four tied by a revisit factor to the same place one
+/// lap before, in the span the prior is rebuilt from (each revisit rebuilds it). The window must use them
+/// online, and the rebuilt prior must stay on the window's first keyframe: folding the revisits in tied every
+/// pose they reach into it, and it grew dense (a 60 m lap bag then ran ~20 times slower than real time).
+/// Measured: the prior on 1 block, 0.17 s, online end 0.014 m from the truth (dead reckoning 3.6 m); before,
+/// 338 s and 0.077 m.
+TEST(MarginalPrior, RevisitsOfTheLastLapAreUsedAndThePriorStaysSparse) {
+  SmootherConfig cfg;
+  cfg.window_keyframes = 10;
+  Smoother s(cfg);
+  const Vector6d odo_sigmas = (Vector6d() << 0.001, 0.001, 0.001, 0.01, 0.01, 0.01).finished();
+  const Vector6d revisit_sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.02, 0.02, 0.02).finished();
+  const int lap = 60;
+  const auto truth = [&](int k) {
+    return Pose3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(k % lap, 0.0, 0.0));
+  };
+  s.addKeyframe(0, truth(0), Eigen::Vector3d::Zero(), ImuBias());
+  s.addPosePrior(0, truth(0), Vector6d::Constant(1e-3));
+  size_t largest_prior = 0;
+  for (int k = 1; k < 4 * lap; ++k) {
+    Pose3 step = truth(k - 1).inverse() * truth(k);
+    if (k > lap) step.t.x() += 0.02;  // the odometry's error after the first lap
+    s.addKeyframe(k, s.pose(k - 1) * step, Eigen::Vector3d::Zero(), ImuBias());
+    s.addLidarOdometry(k - 1, k, step, odo_sigmas);
+    if (k >= lap) s.addRevisit(k - lap, k, Pose3(), revisit_sigmas, 1.0);
+    s.optimizeWindow();
+    largest_prior = std::max(largest_prior, s.priorBlocks());
+  }
+  const int last = 4 * lap - 1;
+  const Pose3 online = s.pose(last);
+  EXPECT_LE(largest_prior, 5u);
+  s.optimizeAll();
+  const Pose3 batch = s.pose(last);
+  std::cout << "prior rebuilds " << s.priorRebuilds() << ", largest prior " << largest_prior
+            << " blocks, online - batch " << (online.t - batch.t).norm()
+            << " m, online - truth " << (online.t - truth(last).t).norm() << " m\n";
+  EXPECT_LT((online.t - batch.t).norm(), 0.15);
+  EXPECT_LT((online.t - truth(last).t).norm(), 0.1) << "dead reckoning is 3.6 m off";
+}
+
 }  // namespace
 }  // namespace legslam

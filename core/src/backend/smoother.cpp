@@ -166,6 +166,12 @@ int Smoother::minKeyframe(const Factor& f) const {
   return *std::min_element(f.block_keyframe.begin(), f.block_keyframe.end());
 }
 
+bool Smoother::farPoseFactor(const Factor& f) {
+  const auto [lo, hi] = std::minmax_element(f.block_keyframe.begin(), f.block_keyframe.end());
+  const bool poses_only = std::all_of(f.block_is_pose.begin(), f.block_is_pose.end(), [](bool p) { return p; });
+  return *hi - *lo > 1 && poses_only;
+}
+
 void Smoother::slideWindowTo(int first) {
   // Rebuild the prior at the current values from kPriorRebuildSpan keyframes before the window, with those
   // keyframes' poses anchored at their estimates: the poses already hold what came before (loop corrections
@@ -174,21 +180,30 @@ void Smoother::slideWindowTo(int first) {
   // the whole graph, and every loop closure folded in would tie its far end into the prior, which grows
   // dense along a revisit (a loop every 5 keyframes made the update after a loop 6.9 s at 600 keyframes,
   // 14 ms with the span; bench BM_BackendLoopClosure).
+  // A rebuild does not fold pose-only factors between keyframes more than one apart (revisits, loops, a
+  // LiDAR step over a lost stretch): its poses are anchored, and folded they would tie every later pose they
+  // reach into the prior, which grew dense (60 m laps with revisits to the last lap: ~60 poses, rebuilt at
+  // every keyframe, 20 times slower than real time). They are solved with their old end fixed while their
+  // other end is in the window, as those behind the origin are.
   int anchored_until = 0;
+  const bool rebuild = prior_stale_;
   if (prior_stale_) {
     prior_.reset();
     window_start_ = prior_origin_ = std::max(0, first - kPriorRebuildSpan);
     if (prior_origin_ > 0) anchored_until = first;
     prior_stale_ = false;
+    ++prior_rebuilds_;
   }
   if (window_start_ >= first) return;
   // The factors to fold, by the keyframe they leave with (their oldest), in one pass: a factor whose oldest
   // keyframe is m was added after m was created.
   std::vector<std::vector<FactorRef>> fold(static_cast<size_t>(first - window_start_));
   for (size_t i = first_factor_of_keyframe_[window_start_]; i < factors_.size(); ++i) {
-    const Factor& f = factors_[i];
+    Factor& f = factors_[i];
     const int m = minKeyframe(f);
-    if (m >= window_start_ && m < first) {
+    if (m < window_start_ || m >= first) continue;
+    f.old_end_fixed = rebuild && farPoseFactor(f);
+    if (!f.old_end_fixed) {
       fold[static_cast<size_t>(m - window_start_)].push_back({f.cost.get(), f.loss.get(), f.blocks, f.block_is_pose});
     }
   }
@@ -249,7 +264,7 @@ double Smoother::solve(int first_keyframe, int iterations) {
     const int kmax = *std::max_element(f.block_keyframe.begin(), f.block_keyframe.end());
     if (kmax < first_keyframe) continue;
     const int m = minKeyframe(f);
-    if (with_prior && m >= prior_origin_ && m < first_keyframe) continue;
+    if (with_prior && m >= prior_origin_ && m < first_keyframe && !f.old_end_fixed) continue;
     problem.AddResidualBlock(f.cost.get(), f.loss.get(), f.blocks);
     for (size_t b = 0; b < f.blocks.size(); ++b) {
       if (f.block_is_pose[b]) problem.SetManifold(f.blocks[b], pose_manifold_.get());

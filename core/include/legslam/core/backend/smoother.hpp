@@ -96,6 +96,10 @@ class Smoother {
 
   int numKeyframes() const { return static_cast<int>(nodes_.size()); }
   size_t numFactors() const { return factors_.size(); }
+  /// Times the window's prior was rebuilt (after whole-graph solves and factors reaching behind the window).
+  size_t priorRebuilds() const { return prior_rebuilds_; }
+  /// Parameter blocks the window's prior is on (a keyframe's x, v, b and its lane's y, c: up to five).
+  size_t priorBlocks() const { return prior_ ? prior_->blocks().size() : 0; }
   double time(int k) const { return nodes_[k]->t; }
   Pose3 pose(int k) const;
   Pose3 kinematicPose(int k) const;
@@ -120,6 +124,10 @@ class Smoother {
     std::vector<double*> blocks;
     std::vector<int> block_keyframe;  ///< keyframe owning each block
     std::vector<bool> block_is_pose;
+    /// Not in prior_ although its oldest keyframe is: a pose-only factor between keyframes more than one
+    /// apart (a revisit, a loop) when the prior was rebuilt; solved with that end held fixed instead
+    /// (smoother.cpp, slideWindowTo).
+    bool old_end_fixed = false;
   };
   enum class Block { kX, kV, kB, kY, kC };
   double* block(int k, Block which);
@@ -129,6 +137,8 @@ class Smoother {
   /// Folds every factor older than keyframe `first` into prior_ (a prior on `first`'s nodes).
   void slideWindowTo(int first);
   int minKeyframe(const Factor& f) const;
+  /// Between poses only, and of keyframes more than one apart.
+  static bool farPoseFactor(const Factor& f);
 
   SmootherConfig config_;
   std::deque<std::unique_ptr<Node>> nodes_;
@@ -141,6 +151,7 @@ class Smoother {
   /// ... from this keyframe on: prior_ was last rebuilt from here, poses anchored at their estimates. Older
   /// factors that reach into the window (loop closures) are solved with their old keyframes held fixed.
   int prior_origin_ = 0;
+  size_t prior_rebuilds_ = 0;
   bool prior_stale_ = false;  ///< a whole-graph solve or an old factor invalidated prior_: rebuild it
 };
 
