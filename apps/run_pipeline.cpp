@@ -89,6 +89,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
 
   EstimatorConfig ec_cfg = req.config.estimator;
   ec_cfg.matcher.threads = std::max(ec_cfg.matcher.threads, req.threads);
+  // Every keyframe's cloud was asked for: none is released on the way (memory then grows with the run).
+  if (req.write_keyframe_clouds) ec_cfg.map.retirement.settle_time = 0.0;
   Estimator estimator(ec_cfg);
   // The topics to read, and the FK leg odometry from raw joints when the config asks for it (io/run_setup.hpp).
   io::RunInputs inputs = io::runInputsFor(req.config);
@@ -136,6 +138,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
       rss_by_time.push_back({{"data_s", std::max(0.0, feed.lastScanStamp() - feed.firstScanStamp())},
                              {"scans", d.scans},
                              {"keyframes", d.keyframes},
+                             {"keyframes_retired", d.keyframes_retired},
                              {"rss_mb", statusMb("VmRSS:")}});
     }
   };
@@ -192,6 +195,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
   j["completed"] = completed;
   j["counts"] = {{"scans", d.scans},
                  {"keyframes", d.keyframes},
+                 {"keyframes_retired", d.keyframes_retired},
                  {"factors", d.factors},
                  {"imu", stats.imu},
                  {"leg_odometry", stats.leg_odometry},

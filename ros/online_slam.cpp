@@ -392,6 +392,7 @@ std::string OnlineSlam::writeOutputs(bool final) {
   if (!error_.empty()) j["error"] = error_;
   j["counts"] = {{"scans", d.scans},
                  {"keyframes", d.keyframes},
+                 {"keyframes_retired", d.keyframes_retired},
                  {"factors", d.factors},
                  {"scan_messages", scan_messages_.load()},
                  {"imu", imu_},

@@ -297,6 +297,9 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositive("edge_leaf", e.map.edge_leaf);
     s.getPositive("surf_leaf", e.map.surf_leaf);
     s.getPositive("map_leaf", e.map.map_leaf);
+    s.getNonNegative("retire_after", e.map.retirement.settle_time);
+    s.getPositive("retire_pass_gap", e.map.retirement.pass_gap);
+    s.getPositiveInt("retire_pass_keyframes", e.map.retirement.pass_keyframes);
     s.done();
   }
   {
@@ -631,7 +634,10 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  max_interval: " << e.keyframes.max_interval << "\n";
   o << "mapping:\n  radius: " << e.map.radius << "\n  keyframe_density: " << e.map.keyframe_density
     << "\n  recent_time: " << e.map.recent_time << "\n  edge_leaf: " << e.map.edge_leaf
-    << "\n  surf_leaf: " << e.map.surf_leaf << "\n  map_leaf: " << e.map.map_leaf << "\n";
+    << "\n  surf_leaf: " << e.map.surf_leaf << "\n  map_leaf: " << e.map.map_leaf
+    << "\n  retire_after: " << e.map.retirement.settle_time
+    << "\n  retire_pass_gap: " << e.map.retirement.pass_gap
+    << "\n  retire_pass_keyframes: " << e.map.retirement.pass_keyframes << "\n";
   o << "lidar_odometry:\n  sigmas: " << listOf(e.lidar_odometry.sigmas)
     << "\n  degenerate_inflation: " << e.lidar_odometry.degenerate_inflation
     << "\n  max_degenerate_directions: " << e.lidar_odometry.max_degenerate_directions

@@ -480,6 +480,27 @@ TEST(EndToEndRevisit, TheOldMapPullsTheLoopsEndBackWithLoopClosureOff) {
   EXPECT_LT(metric(parallel, "dxy"), 0.05);
 }
 
+TEST(EndToEndLaps, OldPassesReleaseTheirCloudsAndTheEstimateStaysAsItWas) {
+  // Three laps of a 60 m factory loop (~95 s each with the stop between): the keyframes of lap two release
+  // their clouds where lap three has passed the same place more than a minute ago (mapping.retire_after); the
+  // first lap keeps its clouds, and the run ends before the rest of lap two could go. The estimate must not
+  // suffer: the submap only ever used the newest keyframe of each cell, and revisits find the first lap.
+  // Measured: 21 of 181 keyframes retired; parallel ATE 0.028 / 0.028 m, max abs dz 0.118 / 0.126 m with
+  // retirement and without (four laps: 65 of 243, 0.026 / 0.026 m and 0.149 / 0.135 m).
+  const SimulatedSequence seq("laps", "--world factory --seed 1 --length-m 60 --laps 3 --lidar-columns 900");
+  ASSERT_TRUE(seq.ok());
+  const auto kept = seq.run("kept", "--mode parallel --set mapping.retire_after=0");
+  const auto retired = seq.run("retired", "--mode parallel");
+  EXPECT_EQ(kept["counts"]["keyframes_retired"].get<int>(), 0);
+  const int keyframes = retired["counts"]["keyframes"].get<int>();
+  const int released = retired["counts"]["keyframes_retired"].get<int>();
+  EXPECT_GT(released, keyframes / 20) << keyframes;
+  EXPECT_LT(released, keyframes / 3) << "the first lap and the unsettled end keep theirs";
+  EXPECT_NEAR(metric(retired, "ate_rmse"), metric(kept, "ate_rmse"), 0.02);
+  EXPECT_NEAR(metric(retired, "max_abs_dz"), metric(kept, "max_abs_dz"), 0.03);
+  EXPECT_LT(metric(retired, "ate_rmse"), 0.1);
+}
+
 TEST(EndToEndCity, LoopsCloseInARepetitiveStreetAndNoneIsFalse) {
   // 400 m around a city block whose facades are one module repeated (pillars exactly every 5 m), with the
   // simulator's biased LiDAR (2.1 m of elevation drift and 0.9 m horizontally without help). The alignment one

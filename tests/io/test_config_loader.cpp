@@ -166,5 +166,19 @@ TEST(ConfigLoader, LidarClimbWalkDependsOnTheOdometrySourceUnlessGiven) {
   EXPECT_NE(errorOf("kinematic: {lidar_climb_walk: fast}").find("kinematic.lidar_climb_walk"), std::string::npos);
 }
 
+TEST(ConfigLoader, KeyframeRetirementKeys) {
+  const RetirementConfig d = parseConfig("", "a.yaml").estimator.map.retirement;
+  EXPECT_DOUBLE_EQ(d.settle_time, 60.0);
+  const RetirementConfig c =
+      parseConfig("mapping: {retire_after: 0, retire_pass_gap: 20, retire_pass_keyframes: 4}", "a.yaml")
+          .estimator.map.retirement;
+  EXPECT_DOUBLE_EQ(c.settle_time, 0.0);
+  EXPECT_DOUBLE_EQ(c.pass_gap, 20.0);
+  EXPECT_EQ(c.pass_keyframes, 4);
+  EXPECT_NE(errorOf("mapping: {retire_after: -1}").find("mapping.retire_after"), std::string::npos);
+  EXPECT_NE(errorOf("mapping: {retire_pass_keyframes: 0}").find("mapping.retire_pass_keyframes"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace legslam::io

@@ -35,6 +35,8 @@ struct Estimator::Impl {
     FeatureCloud features;              ///< lidar frame at t
     std::vector<Eigen::Vector4f> cloud;  ///< downsampled deskewed cloud, lidar frame
     bool registered = true;             ///< its scan was matched to the map (otherwise its pose is predicted)
+    bool retired = false;               ///< its clouds were released (keyframe_retirement.hpp)
+    const FeatureCloud* featuresOrNull() const { return retired ? nullptr : &features; }
   };
   struct ScanRecord {
     double t;
@@ -149,10 +151,32 @@ struct Estimator::Impl {
     std::vector<SubmapKeyframe> kfs;
     kfs.reserve(keyframes.size());
     for (size_t i = 0; i < keyframes.size(); ++i) {
-      kfs.push_back({keyframes[i].t, smoother.pose(static_cast<int>(i)), keyframes[i].registered, &keyframes[i].features});
+      kfs.push_back({keyframes[i].t, smoother.pose(static_cast<int>(i)), keyframes[i].registered,
+                     keyframes[i].featuresOrNull()});
     }
     submap.rebuild(kfs, last_pose.t);
     map_dirty = false;
+    retireKeyframes(kfs);
+  }
+
+  /// Releases the clouds of old keyframes where later passes of the same place hold theirs (memory bounded by
+  /// the map on long runs). After the submap's rebuild: what it uses now stays.
+  void retireKeyframes(const std::vector<SubmapKeyframe>& kfs) {
+    const RetirementConfig& rc = config.map.retirement;
+    if (rc.settle_time <= 0.0) return;
+    std::vector<RetirementCandidate> candidates;
+    candidates.reserve(kfs.size());
+    for (size_t i = 0; i < kfs.size(); ++i) {
+      const bool in_use = submap.uses(static_cast<int>(i));
+      candidates.push_back({kfs[i].t, kfs[i].T_world_base.t, !keyframes[i].retired, in_use});
+    }
+    for (int i : keyframesToRetire(candidates, rc, config.map.keyframe_density)) {
+      Keyframe& kf = keyframes[static_cast<size_t>(i)];
+      kf.features = FeatureCloud{};
+      std::vector<Eigen::Vector4f>().swap(kf.cloud);
+      kf.retired = true;
+      ++diag.keyframes_retired;
+    }
   }
 
   /// Deskews the scan with the IMU-propagated lidar poses `lidar_at` (T_world_lidar at stamp + knot times).
@@ -486,7 +510,7 @@ struct Estimator::Impl {
     std::vector<LoopKeyframe> kfs;
     kfs.reserve(keyframes.size());
     for (int i = 0; i <= k; ++i) {
-      kfs.push_back({keyframes[i].t, smoother.pose(i), path_length[i], &keyframes[i].features});
+      kfs.push_back({keyframes[i].t, smoother.pose(i), path_length[i], keyframes[i].featuresOrNull()});
     }
     return kfs;
   }

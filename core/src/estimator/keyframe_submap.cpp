@@ -16,7 +16,7 @@ void KeyframeSubmap::rebuild(const std::vector<SubmapKeyframe>& keyframes, const
   std::vector<int> chosen;
   for (int i = static_cast<int>(keyframes.size()) - 1; i >= 0; --i) {
     const SubmapKeyframe& kf = keyframes[i];
-    if (!kf.registered) continue;
+    if (!kf.registered || !kf.features) continue;
     const Pose3& x = kf.T_world_base;
     if (newest - kf.t <= mc.recent_time) {
       chosen.push_back(i);

@@ -35,6 +35,7 @@ int LoopDetector::findCandidate(const std::vector<LoopKeyframe>& keyframes) cons
   for (size_t i = 0; i + 1 < keyframes.size(); ++i) {
     if (now.t - keyframes[i].t < config_.min_time_gap) break;  // keyframes are in time order
     if (now.path_length - keyframes[i].path_length < config_.min_path_gap) break;
+    if (!keyframes[i].features) continue;  // retired: a newer pass of that place holds its clouds
     const double d = (keyframes[i].T_world_base.t - now.T_world_base.t).norm();
     if (d <= config_.search_radius && d < best_d) {
       best_d = d;
@@ -55,6 +56,7 @@ LocalMap LoopDetector::candidateSubmap(const std::vector<LoopKeyframe>& keyframe
     const LoopKeyframe& kf = keyframes[static_cast<size_t>(i)];
     // Only the old visit.
     if (now.t - kf.t < config_.min_time_gap || now.path_length - kf.path_length < config_.min_path_gap) continue;
+    if (!kf.features) continue;
     const Pose3 T = kf.T_world_base * T_base_lidar_;
     const Eigen::Matrix3f R = T.R().cast<float>();
     const Eigen::Vector3f t = T.t.cast<float>();

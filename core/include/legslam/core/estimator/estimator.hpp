@@ -40,6 +40,7 @@ struct ScanResult {
 
 struct EstimatorDiagnostics {
   size_t scans = 0, keyframes = 0, factors = 0;
+  size_t keyframes_retired = 0;  ///< keyframes whose clouds were released (keyframe_retirement.hpp)
   size_t scans_waiting_for_imu = 0;   ///< scans dropped because no IMU covered them
   double standstill_init_s = 0;       ///< s of standstill the initial attitude and gyro bias were taken from
   size_t scans_without_time = 0;      ///< scans without per-point time (not deskewed)

@@ -1,6 +1,7 @@
 #pragma once
 // The whole estimator's configuration: one struct per module, each with documented defaults.
 // io/config_loader maps the YAML file onto these key by key (docs/config.md lists every key).
+#include "legslam/core/estimator/keyframe_retirement.hpp"
 #include "legslam/core/estimator/lidar_tracker.hpp"
 #include "legslam/core/estimator/loop_closure.hpp"
 #include "legslam/core/backend/smoother.hpp"
@@ -57,6 +58,7 @@ struct LocalMapConfig {
   double edge_leaf = 0.2;          ///< m, submap edge voxel (LIO-SAM: 0.2)
   double surf_leaf = 0.4;          ///< m, submap plane voxel (LIO-SAM: 0.4)
   double map_leaf = 0.2;           ///< m, voxel of the saved global map
+  RetirementConfig retirement;     ///< which old keyframes release their clouds (keyframe_retirement.hpp)
 };
 
 struct LidarOdometryConfig {

@@ -15,7 +15,7 @@ struct SubmapKeyframe {
   double t;
   Pose3 T_world_base;            ///< current estimate
   bool registered;               ///< its scan was matched (a predicted pose would smear its features)
-  const FeatureCloud* features;  ///< lidar frame
+  const FeatureCloud* features;  ///< lidar frame; null once retired (keyframe_retirement.hpp)
 };
 
 class KeyframeSubmap {
@@ -27,6 +27,8 @@ class KeyframeSubmap {
   /// Chooses the submap's keyframes around `here` and brings the map up to date with their poses.
   void rebuild(const std::vector<SubmapKeyframe>& keyframes, const Eigen::Vector3d& here);
   const LocalMap& map() const { return map_; }
+  /// Whether keyframe i's features are in the submap now.
+  bool uses(int i) const { return planes_.contains(i); }
 
  private:
   LocalMapConfig map_config_;

@@ -87,7 +87,7 @@ struct LoopKeyframe {
   double t;
   Pose3 T_world_base;    ///< current estimate
   double path_length;    ///< m travelled from the start to this keyframe
-  const FeatureCloud* features;  ///< lidar frame
+  const FeatureCloud* features;  ///< lidar frame; null once retired (keyframe_retirement.hpp)
 };
 
 /// A registration of keyframe `keyframe` to the old keyframe `old`: the relative pose between them.
