@@ -115,12 +115,6 @@ class Section {
 
   bool has(const std::string& key) const { return node_ && node_[key]; }
 
-  /// True when `key` is absent or says auto: the value is then the caller's to choose.
-  bool isAuto(const std::string& key) {
-    seen_.insert(key);
-    return !has(key) || (node_[key].IsScalar() && node_[key].Scalar() == "auto");
-  }
-
   /// Every key present must have been read.
   void done() const {
     if (!node_ || !node_.IsMap()) return;
@@ -421,8 +415,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     std::string lidar_climb = "auto";
     s.get("lidar_climb", lidar_climb);
     s.getPositive("lidar_climb_sigma", e.kinematic.lidar_climb_sigma);
-    const bool climb_walk_auto = s.isAuto("lidar_climb_walk");
-    if (!climb_walk_auto) s.getPositive("lidar_climb_walk", e.kinematic.lidar_climb_walk);
+    s.getPositive("lidar_climb_walk", e.kinematic.lidar_climb_walk);
     s.get("loop_corrects_chain", e.kinematic.loop_corrects_chain);
     s.getPositive("elevation_prior_sigma", e.kinematic.elevation_prior_sigma);
     OdometryTiltConfig& tc = e.kinematic.tilt;
@@ -446,10 +439,6 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     if (c.robot.leg_odometry_source != "controller" && c.robot.leg_odometry_source != "joints") {
       s.fail("source", "expected controller or joints, got '" + c.robot.leg_odometry_source + "'");
     }
-    // auto: the climb walks ten times slower under the controller's odometry, whose small slips the IMU check
-    // catches (ten long loops summed 1.79 -> 1.65 m max abs dz, four slip loops all lower); the FK odometry's
-    // chain follows its own tilt and wants the faster walk (cocopark seed 2: 0.252 m, 0.378 m with the slower).
-    if (climb_walk_auto) e.kinematic.lidar_climb_walk = c.robot.leg_odometry_source == "controller" ? 1e-4 : 1e-3;
     if (lidar_climb == "auto" || lidar_climb == "true") e.kinematic.lidar_climb = true;
     else if (lidar_climb == "false") e.kinematic.lidar_climb = false;
     else s.fail("lidar_climb", "expected true, false or auto, got '" + lidar_climb + "'");

@@ -152,20 +152,6 @@ TEST(ConfigLoader, LidarClimbIsOnUnlessTurnedOffAndTheSlipChecksHaveTheirKeys) {
   EXPECT_NE(e.find("auto"), std::string::npos) << e;
 }
 
-TEST(ConfigLoader, LidarClimbWalkDependsOnTheOdometrySourceUnlessGiven) {
-  const auto walk = [](const std::string& yaml, std::vector<std::string> sets = {}) {
-    return parseConfig(yaml, "a.yaml", sets).estimator.kinematic.lidar_climb_walk;
-  };
-  EXPECT_DOUBLE_EQ(walk(""), 1e-4);  // the controller's odometry (the default source)
-  EXPECT_DOUBLE_EQ(walk("kinematic: {lidar_climb_walk: auto}"), 1e-4);
-  EXPECT_DOUBLE_EQ(walk("kinematic: {source: joints}"), 1e-3);
-  EXPECT_DOUBLE_EQ(walk("kinematic: {source: joints}", {"kinematic.lidar_climb_walk=0.002"}), 0.002);
-  EXPECT_DOUBLE_EQ(walk("kinematic: {lidar_climb_walk: 0.0005}"), 0.0005);
-  const std::string e = errorOf("kinematic: {lidar_climb_walk: -1}");
-  EXPECT_NE(e.find("kinematic.lidar_climb_walk"), std::string::npos) << e;
-  EXPECT_NE(errorOf("kinematic: {lidar_climb_walk: fast}").find("kinematic.lidar_climb_walk"), std::string::npos);
-}
-
 TEST(ConfigLoader, KeyframeRetirementKeys) {
   const RetirementConfig d = parseConfig("", "a.yaml").estimator.map.retirement;
   EXPECT_DOUBLE_EQ(d.settle_time, 60.0);

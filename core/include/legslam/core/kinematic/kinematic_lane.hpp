@@ -79,7 +79,7 @@ struct KinematicConfig {
   /// the FK odometry, its check at the feet are what catch them; docs/kinematic_lane.md has both sides.
   bool lidar_climb = true;
   double lidar_climb_sigma = 0.02;
-  double lidar_climb_walk = 1e-4;  ///< for the controller's odometry; the config's auto gives FK odometry 1e-3
+  double lidar_climb_walk = 0.001;
   bool elevation_priors = true;
   /// An accepted loop closure re-levels the contact chain from then on (its elevation misclosure between the
   /// two keyframes is taken out of the later priors).
