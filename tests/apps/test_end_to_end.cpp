@@ -485,8 +485,8 @@ TEST(EndToEndLaps, OldPassesReleaseTheirCloudsAndTheEstimateStaysAsItWas) {
   // their clouds where lap three has passed the same place more than a minute ago (mapping.retire_after); the
   // first lap keeps its clouds, and the run ends before the rest of lap two could go. The estimate must not
   // suffer: the submap only ever used the newest keyframe of each cell, and revisits find the first lap.
-  // Measured: 21 of 181 keyframes retired; parallel ATE 0.028 / 0.028 m, max abs dz 0.118 / 0.126 m with
-  // retirement and without (four laps: 65 of 243, 0.026 / 0.026 m and 0.149 / 0.135 m).
+  // Measured: 24 of 183 keyframes retired; parallel ATE 0.025 / 0.025 m, max abs dz 0.110 / 0.120 m with
+  // retirement and without.
   const SimulatedSequence seq("laps", "--world factory --seed 1 --length-m 60 --laps 3 --lidar-columns 900");
   ASSERT_TRUE(seq.ok());
   const auto kept = seq.run("kept", "--mode parallel --set mapping.retire_after=0");
