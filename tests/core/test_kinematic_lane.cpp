@@ -7,6 +7,7 @@
 #include <iostream>
 
 #include <cmath>
+#include <random>
 
 #include "legslam/core/backend/smoother.hpp"
 #include "legslam/core/kinematic/kinematic_lane.hpp"
@@ -45,10 +46,21 @@ struct Result {
   double max_abs_z = 0;  // of the LiDAR lane after the final solve
   double end_z = 0;
   double max_abs_z_to_loop = 0;  // ... up to the loop's keyframe
+  double max_abs_y = 0;  // of the kinematic lane (y_k) after the final solve
 };
 
-/// loop_at >= 0: at that keyframe (back at the start) a loop closes to keyframe 0.
-Result run(bool estimate_tilt, int loop_at = -1) {
+/// Revisits (on): after the loop every keyframe is also registered to the one a lap (loop_at keyframes)
+/// before, as the revisit closer does on later laps, each registration off in z by bias + noise x N(0, 1).
+struct Revisits {
+  bool on = false;
+  double bias = 0.0, noise = 0.0;  // m
+};
+
+/// loop_at >= 0: at that keyframe (back at the start) a loop closes to keyframe 0. duration: s of walking
+/// (1 m/s, a lap is 80 s).
+Result run(bool estimate_tilt, int loop_at = -1, const Revisits& rv = {}, double duration = 160.0) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> gauss(0.0, 1.0);
   KinematicConfig kc;
   kc.tilt.estimate = estimate_tilt;
   KinematicLane lane(kc);
@@ -69,7 +81,6 @@ Result run(bool estimate_tilt, int loop_at = -1) {
       lane.addOdometry(odo);
     }
   };
-  constexpr double kDuration = 160.0;
   SmootherConfig sc;
   sc.window_keyframes = 20;
   Smoother smoother(sc);
@@ -79,7 +90,7 @@ Result run(bool estimate_tilt, int loop_at = -1) {
   // roll/pitch prior on every x_k stands in for the IMU's gravity, which carries the map tilt.
   const Vector6d gravity_sigmas = (Vector6d() << 1e-4, 1e-4, 10.0, 1e3, 1e3, 1e3).finished();
   Pose3 prev_x;
-  for (int k = 0; k <= static_cast<int>(kDuration); ++k) {
+  for (int k = 0; k <= static_cast<int>(duration); ++k) {
     const double t = k;
     const Truth tr = truthAt(t);
     const Pose3 x(map_tilt * Eigen::Quaterniond(Eigen::AngleAxisd(tr.yaw, Eigen::Vector3d::UnitZ())),
@@ -98,6 +109,14 @@ Result run(bool estimate_tilt, int loop_at = -1) {
       const Pose3 xk(Eigen::Quaterniond(Eigen::AngleAxisd(tr.yaw, Eigen::Vector3d::UnitZ())), tr.p);
       smoother.addLoopClosure(0, k, x0.inverse() * xk, (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished(), 3.0);
       lane.loopClosed(smoother, 0, k, x0.inverse() * xk);
+    } else if (rv.on && loop_at > 0 && k > loop_at) {
+      const int from = k - loop_at;
+      const Truth tf = truthAt(from);
+      const Pose3 xf(Eigen::Quaterniond(Eigen::AngleAxisd(tf.yaw, Eigen::Vector3d::UnitZ())), tf.p);
+      const Pose3 xk(Eigen::Quaterniond(Eigen::AngleAxisd(tr.yaw, Eigen::Vector3d::UnitZ())), tr.p);
+      Pose3 Z = xf.inverse() * xk;
+      Z.t.z() += rv.bias + rv.noise * gauss(rng);
+      lane.loopClosed(smoother, from, k, Z);
     }
     smoother.optimizeWindow();
     prev_x = x;
@@ -107,6 +126,7 @@ Result run(bool estimate_tilt, int loop_at = -1) {
   r.stats = lane.stats();
   for (int k = 0; k < smoother.numKeyframes(); ++k) {
     r.max_abs_z = std::max(r.max_abs_z, std::abs(smoother.pose(k).t.z()));
+    r.max_abs_y = std::max(r.max_abs_y, std::abs(smoother.kinematicPose(k).t.z()));
     if (k <= loop_at) r.max_abs_z_to_loop = std::max(r.max_abs_z_to_loop, std::abs(smoother.pose(k).t.z()));
   }
   r.end_z = smoother.pose(smoother.numKeyframes() - 1).t.z();
@@ -138,6 +158,24 @@ TEST(KinematicLane, ALoopClosureRelevelsTheChain) {
   EXPECT_LT(looped.max_abs_z_to_loop, 0.05);
 }
 
+TEST(KinematicLane, RevisitsAtEveryKeyframeDoNotDragTheEarlierLaps) {
+  // Five laps, every keyframe after the first loop registered to the one a lap before (5 mm high, 1 cm of
+  // noise each): each correction re-levels the chain since the previous one, so the first lap stays where
+  // the loop put it and the laps climb only by the registrations' bias (4 laps x 5 mm). Re-levelling back to
+  // the old keyframe at each revisit dragged every earlier prior again by each later misclosure: measured
+  // max |z| up to the loop 0.185 m, over the run 1.12 m (two simulated factory laps: 3.8 m max abs dz); with
+  // the fix 0.0003 and 0.039 m.
+  const Result once = run(false, 80, {}, 400.0);
+  const Result every = run(false, 80, {true, 0.005, 0.01}, 400.0);
+  EXPECT_EQ(every.stats.loop_corrections, 321u);
+  std::cout << "max |z| up to the loop: once " << once.max_abs_z_to_loop << " m, every keyframe "
+            << every.max_abs_z_to_loop << " m; over the run: once " << once.max_abs_z << ", every keyframe "
+            << every.max_abs_z << ", kinematic lane " << every.max_abs_y << " m\n";
+  EXPECT_LT(every.max_abs_z_to_loop, once.max_abs_z_to_loop + 0.02);
+  EXPECT_LT(every.max_abs_z, 0.08);
+  EXPECT_LT(every.max_abs_y, 0.08);
+}
+
 TEST(OdometryTiltEstimator, OneHeadingCannotTellTheOdometryFromTheMap) {
   OdometryTiltEstimator est;
   const Eigen::Vector2d e(0.003, 0.002), w(0.001, -0.002);
@@ -162,3 +200,4 @@ TEST(OdometryTiltEstimator, OneHeadingCannotTellTheOdometryFromTheMap) {
 
 }  // namespace
 }  // namespace legslam
+

@@ -175,14 +175,19 @@ void KinematicLane::loopClosed(const Smoother& smoother, int from, int to, const
   const double misclosure = (chainZ(b) - chainZ(a)) - loop_dz;
   z_correction_ -= misclosure;
   slip_correction_ -= misclosure;
-  // The drift grew along the way: the priors between the two take their share of it, the newest all of it,
-  // and the newest's step origin moves with it (the next step carries no jump).
-  const double span = b.path - a.path;
-  for (int j = from + 1; j <= to; ++j) {
+  // The drift grew along the way since the chain was last re-levelled (the old keyframe, or the newest of
+  // the previous correction: revisits correct at every keyframe, and each would otherwise drag every prior
+  // back to the old keyframe again): the priors between take their share of it, the newest all of it, and
+  // the newest's step origin moves with it (the next step carries no jump).
+  const int begin = std::max(from, last_relevelled_ < to ? last_relevelled_ : from);
+  const Node& start = nodes_[static_cast<size_t>(begin)];
+  const double span = b.path - start.path;
+  for (int j = begin + 1; j <= to; ++j) {
     Node& n = nodes_[static_cast<size_t>(j)];
     if (!n.shift || n.segment != a.segment) continue;
-    *n.shift -= misclosure * (span > 0 ? std::clamp((n.path - a.path) / span, 0.0, 1.0) : 1.0);
+    *n.shift -= misclosure * (span > 0 ? std::clamp((n.path - start.path) / span, 0.0, 1.0) : 1.0);
   }
+  last_relevelled_ = to;
   nodes_[static_cast<size_t>(to)].corrected.t.z() -= misclosure;
   ++stats_.loop_corrections;
   stats_.loop_height_removed += std::abs(misclosure);

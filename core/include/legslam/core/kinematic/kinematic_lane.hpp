@@ -175,6 +175,7 @@ class KinematicLane {
   int aligned_segment_ = -1;
   Pose3 T_world_odom_;
   double z_correction_ = 0;  ///< m, added to the odometry's height in the steps: - (tilt climb + slip jumps)
+  int last_relevelled_ = -1;  ///< newest keyframe of the last loop correction
   double slip_correction_ = 0;  ///< m, the slips' height jumps removed so far (this segment)
   std::optional<ChainJump> last_chain_jump_;  ///< the last jump the IMU check took out (lastChainJump)
   OdometryTiltEstimator tilt_estimator_;
