@@ -460,7 +460,7 @@ TEST(EndToEndRevisit, TheOldMapPullsTheLoopsEndBackWithLoopClosureOff) {
   // 150 m factory loop whose last metres walk over its start. With revisit registration (the default) each of
   // those keyframes is registered against the first pass and pulls the pose back; the final solve spreads the
   // correction over the loop. Measured (off): end dz 0.422 -> 0.016 m, dxy 0.040 -> 0.016 m, ATE 0.105 ->
-  // 0.034 m, max |dz| 0.494 -> 0.059 m, 12 factors; parallel max |dz| 0.076 -> 0.072 m.
+  // 0.034 m, max |dz| 0.494 -> 0.057 m, 12 factors; parallel max |dz| 0.114 -> 0.122 m (2026-12-24).
   const SimulatedSequence seq("revisit", "--world factory --seed 1 --length-m 150");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");
@@ -485,8 +485,8 @@ TEST(EndToEndLaps, OldPassesReleaseTheirCloudsAndTheEstimateStaysAsItWas) {
   // their clouds where lap three has passed the same place more than a minute ago (mapping.retire_after); the
   // first lap keeps its clouds, and the run ends before the rest of lap two could go. The estimate must not
   // suffer: the submap only ever used the newest keyframe of each cell, and revisits find the first lap.
-  // Measured: 24 of 183 keyframes retired; parallel ATE 0.025 / 0.025 m, max abs dz 0.110 / 0.120 m with
-  // retirement and without.
+  // Measured: 20 of 183 keyframes retired; parallel ATE 0.023 / 0.023 m, max abs dz 0.098 / 0.098 m with
+  // retirement and without (2026-12-24).
   const SimulatedSequence seq("laps", "--world factory --seed 1 --length-m 60 --laps 3 --lidar-columns 900");
   ASSERT_TRUE(seq.ok());
   const auto kept = seq.run("kept", "--mode parallel --set mapping.retire_after=0");
@@ -630,9 +630,10 @@ TEST(EndToEndSlip, SlipDetectionKeepsTheFkLaneFromDraggingElevation) {
   // the FK odometry's IMU corrected by the estimator's bias (robot.estimator_imu_bias, which gives it its
   // best attitude on a run this short). Slips are caught twice: by the FK odometry (a stance foot moving) and
   // by the kinematic lane (a step whose height disagrees with the LiDAR's or jumps against the IMU). Measured
-  // max |dz| (2026-12-24, revisits on): baseline 0.112 m; neither 0.092 m; the lane only 0.056 m; both (with the
-  // climb state) 0.055 m (before revisits: 0.238, 0.380, 0.092, 0.099 m; before the window's prior stopped
-  // folding revisits in when rebuilt, smoother.cpp: 0.111, 0.084, 0.044, 0.055 m).
+  // max |dz| (2026-12-24, revisits on, the lane re-levelled only since its previous correction): baseline
+  // 0.112 m; neither 0.102 m; the lane only 0.063 m; both (with the climb state) 0.057 m (before revisits:
+  // 0.238, 0.380, 0.092, 0.099 m; before the window's prior stopped folding revisits in when rebuilt,
+  // smoother.cpp: 0.111, 0.084, 0.044, 0.055 m).
   const SimulatedSequence seq("slip", "--world factory --seed 3 --length-m 100 --slip-rate 12");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");
@@ -658,8 +659,8 @@ TEST(EndToEndSlip, TheImuCheckCatchesTheControllersSinkingFeet) {
   // 100 m city loop whose gait controller's contact chain climbs 1-3 cm at each of ~6 slips (`sim --slip-rate 3
   // --slip-height 0.02`, a loaded foot sinking into soft ground, taken for fixed): below the LiDAR step check's
   // 0.04 m gate, so only the IMU check (the odometry's height jump against the IMU between two keyframes) sees
-  // them. Measured: 6 slips, all by the IMU check, 0.091 m of height taken out; max |dz| off 0.078 m, parallel
-  // 0.082 m.
+  // them. Measured: 6 slips, all by the IMU check, 0.091 m of height taken out; max |dz| off 0.079 m, parallel
+  // 0.079 m.
   const SimulatedSequence seq("sinking", "--world city --seed 2 --length-m 100 --slip-rate 3 --slip-height 0.02");
   ASSERT_TRUE(seq.ok());
   const auto off = seq.run("off", "--mode off");
