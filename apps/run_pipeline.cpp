@@ -5,22 +5,20 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cstring>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 
 #include "legslam/core/error.hpp"
 #include "legslam/core/estimator/estimator.hpp"
 #include "legslam/eval/metrics.hpp"
-#include "legslam/eval/percentile.hpp"
 #include "legslam/io/atomic_file.hpp"
 #include "legslam/io/bag_reader.hpp"
 #include "legslam/io/gnss.hpp"
 #include "legslam/io/estimator_feed.hpp"
 #include "legslam/io/metrics_json.hpp"
+#include "legslam/io/process_memory.hpp"
 #include "legslam/io/run_setup.hpp"
 #include "legslam/io/summary_json.hpp"
 #include "legslam/io/trajectory_io.hpp"
@@ -32,18 +30,6 @@ namespace {
 std::atomic<bool> g_interrupted{false};  // the one process-wide flag a signal handler can set
 
 void onSigint(int) { g_interrupted = true; }
-
-/// A field of /proc/self/status in MB ("VmHWM:" the peak, "VmRSS:" the current resident set).
-double statusMb(const char* field) {
-  std::ifstream in("/proc/self/status");
-  std::string line;
-  const size_t n = std::strlen(field);
-  while (std::getline(in, line)) {
-    if (line.compare(0, n, field) == 0) return std::stod(line.substr(n)) / 1024.0;
-  }
-  return 0.0;
-}
-double peakRssMb() { return statusMb("VmHWM:"); }
 
 /// Progress on stderr: a bar on a terminal, a line every 10% otherwise, nothing when quiet.
 class Progress {
@@ -121,8 +107,8 @@ nlohmann::json runPipeline(const RunRequest& req) {
     for (const StampedPose& p : io::readTum(req.only_scans_file)) only_scans.push_back(p.t);
     std::sort(only_scans.begin(), only_scans.end());
   }
-  size_t scans_skipped = 0, scans_read = 0;
-  nlohmann::json rss_by_time = nlohmann::json::array();
+  size_t scans_skipped = 0;
+  io::MemoryTimeline memory;  // memory against data time (a long run's growth: docs/performance.md)
   sink.on_scan = [&](Scan&& s) {
     if (!req.only_scans_file.empty()) {
       const auto it = std::lower_bound(only_scans.begin(), only_scans.end(), s.stamp - 1e-6);
@@ -132,15 +118,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
       }
     }
     feed.addScan(std::move(s));
-    // Memory against time (a long run's growth: docs/performance.md), every 600 scans (a minute at 10 Hz).
-    if (++scans_read % 600 == 0) {
-      const EstimatorDiagnostics& d = estimator.diagnostics();
-      rss_by_time.push_back({{"data_s", std::max(0.0, feed.lastScanStamp() - feed.firstScanStamp())},
-                             {"scans", d.scans},
-                             {"keyframes", d.keyframes},
-                             {"keyframes_retired", d.keyframes_retired},
-                             {"rss_mb", statusMb("VmRSS:")}});
-    }
+    memory.onScan(feed.lastScanStamp() - feed.firstScanStamp(), estimator.diagnostics());
   };
   sink.on_ground_truth = [&](const StampedPose& p) { gt_from_bag.push_back(p); };
   io::EnuConverter enu;  // GNSS: the first valid fix is the ENU origin
@@ -201,32 +179,12 @@ nlohmann::json runPipeline(const RunRequest& req) {
                  {"leg_odometry", stats.leg_odometry},
                  {"map_points", map_points}};
   if (!req.only_scans_file.empty()) j["counts"]["scans_skipped_by_only_scans"] = scans_skipped;
-  j["timing"] = {{"scan_median_ms", eval::percentileOf(d.scan_ms, 0.5)},
-                 {"scan_p99_ms", eval::percentileOf(d.scan_ms, 0.99)},
-                 {"backend_median_ms", eval::percentileOf(d.backend_ms, 0.5)},
-                 {"backend_p99_ms", eval::percentileOf(d.backend_ms, 0.99)},
-                 {"wall_s", wall_s},
-                 {"data_s", data_s},
-                 {"realtime_factor", wall_s > 0 ? data_s / wall_s : 0.0},
-                 {"threads", req.threads},
-                 {"stages_total_ms",
-                  {{"deskew", d.deskew_ms},
-                   {"features", d.features_ms},
-                   {"local_map", d.local_map_ms},
-                   {"matching", d.matching_ms},
-                   {"loop_closure", d.loop_ms},
-                   {"revisit", d.revisit_ms},
-                   {"backend", d.total_backend_ms}}}};
-  {
-    // Back-end update time against graph size: the median of each block of 250 keyframes.
-    nlohmann::json growth = nlohmann::json::array();
-    for (size_t b = 0; b < d.backend_ms.size(); b += 250) {
-      const size_t e = std::min(d.backend_ms.size(), b + 250);
-      growth.push_back({{"keyframes", e}, {"median_ms", eval::percentileOf({d.backend_ms.begin() + b, d.backend_ms.begin() + e}, 0.5)}});
-    }
-    j["timing"]["backend_by_graph_size"] = growth;
-  }
-  j["memory"] = {{"peak_rss_mb", peakRssMb()}, {"rss_by_time", rss_by_time}};
+  j["timing"] = io::estimatorTimingJson(d);
+  j["timing"]["wall_s"] = wall_s;
+  j["timing"]["data_s"] = data_s;
+  j["timing"]["realtime_factor"] = wall_s > 0 ? data_s / wall_s : 0.0;
+  j["timing"]["threads"] = req.threads;
+  j["memory"] = memory.json();
   j["diagnostics"] = io::estimatorDiagnosticsJson(d);
   j["diagnostics"]["dropped_points"] = stats.dropped_points;
   j["diagnostics"]["noise_points"] = stats.noise_points;  // Livox noise tags

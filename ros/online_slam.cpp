@@ -286,10 +286,16 @@ void OnlineSlam::work() {
       continue;
     }
     if (!error_.empty()) continue;  // an input error ended the run: the rest is not processed
+    const std::optional<double> scan_stamp =
+        item->kind == io::FeedItem::Kind::kScan ? std::optional<double>(std::get<Scan>(item->data).stamp) : std::nullopt;
     try {
       publish(feed_.deliver(std::move(*item)));
     } catch (const Error& e) {
       fail(e.what());
+    }
+    if (scan_stamp) {
+      if (!first_scan_stamp_) first_scan_stamp_ = scan_stamp;
+      memory_.onScan(*scan_stamp - *first_scan_stamp_, estimator_.diagnostics());
     }
     if (wallNow() - last_diagnostics_ >= 1.0) publishDiagnostics();
   }
@@ -401,6 +407,8 @@ std::string OnlineSlam::writeOutputs(bool final) {
                  {"gnss", gnss_},
                  {"gnss_no_fix", gnss_no_fix_},
                  {"map_points", map_points}};
+  j["timing"] = io::estimatorTimingJson(d);
+  j["memory"] = memory_.json();
   j["diagnostics"] = io::estimatorDiagnosticsJson(d);
   j["diagnostics"]["dropped_points"] = dropped_points_;
   j["diagnostics"]["scans_lost"] = scans_lost_.load();

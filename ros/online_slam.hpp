@@ -29,6 +29,7 @@
 #include "legslam/io/config_loader.hpp"
 #include "legslam/io/estimator_feed.hpp"
 #include "legslam/io/gnss.hpp"
+#include "legslam/io/process_memory.hpp"
 #include "legslam/io/run_setup.hpp"
 
 namespace legslam::ros_node {
@@ -112,6 +113,8 @@ class OnlineSlam {
   std::mutex estimator_mutex_;
   std::thread worker_;
   std::vector<double> latency_ms_, latency_last_point_ms_;  ///< per published scan
+  io::MemoryTimeline memory_;              ///< resident memory against data time (summary.json's memory)
+  std::optional<double> first_scan_stamp_;  ///< of the first scan processed
   size_t scans_dropped_ = 0;  ///< by input.max_scan_lag
   double last_diagnostics_ = 0;
   std::optional<ScanResult> last_published_;

@@ -1,8 +1,32 @@
 #include "legslam/io/summary_json.hpp"
 
+#include <algorithm>
 #include <cmath>
 
+#include "legslam/eval/percentile.hpp"
+
 namespace legslam::io {
+
+nlohmann::json estimatorTimingJson(const EstimatorDiagnostics& d) {
+  nlohmann::json growth = nlohmann::json::array();
+  for (size_t b = 0; b < d.backend_ms.size(); b += 250) {
+    const size_t e = std::min(d.backend_ms.size(), b + 250);
+    growth.push_back({{"keyframes", e}, {"median_ms", eval::percentileOf({d.backend_ms.begin() + b, d.backend_ms.begin() + e}, 0.5)}});
+  }
+  return {{"scan_median_ms", eval::percentileOf(d.scan_ms, 0.5)},
+          {"scan_p99_ms", eval::percentileOf(d.scan_ms, 0.99)},
+          {"backend_median_ms", eval::percentileOf(d.backend_ms, 0.5)},
+          {"backend_p99_ms", eval::percentileOf(d.backend_ms, 0.99)},
+          {"stages_total_ms",
+           {{"deskew", d.deskew_ms},
+            {"features", d.features_ms},
+            {"local_map", d.local_map_ms},
+            {"matching", d.matching_ms},
+            {"loop_closure", d.loop_ms},
+            {"revisit", d.revisit_ms},
+            {"backend", d.total_backend_ms}}},
+          {"backend_by_graph_size", growth}};
+}
 
 nlohmann::json kinematicLaneJson(const KinematicLaneStats& k) {
   constexpr double kDeg = 180.0 / M_PI;

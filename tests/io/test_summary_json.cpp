@@ -1,6 +1,9 @@
 // The summary.json sections legslam run and legslam_node share: every key carries its own field.
 #include <gtest/gtest.h>
 
+#include <vector>
+
+#include "legslam/io/process_memory.hpp"
 #include "legslam/io/summary_json.hpp"
 
 namespace legslam {
@@ -65,6 +68,49 @@ TEST(SummaryJson, LoopClosureGnssAndFkCounters) {
   for (const char* key : {"samples", "slips", "slip_samples", "coasting_samples", "contact_switches"}) {
     EXPECT_EQ(f.at(key).get<size_t>(), expected++) << key;
   }
+}
+
+TEST(SummaryJson, TimingQuantilesAndTheBackEndByGraphSize) {
+  EstimatorDiagnostics d;
+  for (int i = 1; i <= 100; ++i) d.scan_ms.push_back(101 - i);  // 100 .. 1 ms
+  for (int i = 0; i < 600; ++i) d.backend_ms.push_back(i < 250 ? 2.0 : i < 500 ? 3.0 : 5.0);
+  d.deskew_ms = 1, d.matching_ms = 2, d.revisit_ms = 3;
+  const nlohmann::json t = io::estimatorTimingJson(d);
+  EXPECT_EQ(t.at("scan_median_ms").get<double>(), 50.0);  // the lower median, index floor(0.5 x 99)
+  EXPECT_EQ(t.at("scan_p99_ms").get<double>(), 99.0);
+  EXPECT_EQ(t.at("backend_median_ms").get<double>(), 3.0);
+  EXPECT_EQ(t.at("backend_p99_ms").get<double>(), 5.0);
+  EXPECT_EQ(t.at("stages_total_ms").at("matching").get<double>(), 2.0);
+  EXPECT_EQ(t.at("stages_total_ms").at("revisit").get<double>(), 3.0);
+  const nlohmann::json& g = t.at("backend_by_graph_size");
+  ASSERT_EQ(g.size(), 3u);
+  EXPECT_EQ(g[0].at("keyframes").get<size_t>(), 250u);
+  EXPECT_EQ(g[2].at("keyframes").get<size_t>(), 600u);
+  EXPECT_EQ(g[1].at("median_ms").get<double>(), 3.0);
+  EXPECT_EQ(g[2].at("median_ms").get<double>(), 5.0);
+}
+
+TEST(ProcessMemory, OneSamplePerBlockOfScansWithTheCountersThen) {
+  io::MemoryTimeline timeline(3);
+  EstimatorDiagnostics d;
+  std::vector<char> held;
+  for (int i = 1; i <= 7; ++i) {
+    d.scans = static_cast<size_t>(i), d.keyframes = static_cast<size_t>(i / 2), d.keyframes_retired = 1;
+    if (i == 5) held.assign(64u << 20, 1);  // 64 MB touched between the two samples
+    timeline.onScan(0.1 * i, d);
+  }
+  const nlohmann::json j = timeline.json();
+  const nlohmann::json& s = j.at("rss_by_time");
+  ASSERT_EQ(s.size(), 2u);  // at the 3rd and the 6th scan
+  EXPECT_NEAR(s[0].at("data_s").get<double>(), 0.3, 1e-12);
+  EXPECT_EQ(s[1].at("scans").get<size_t>(), 6u);
+  EXPECT_EQ(s[1].at("keyframes").get<size_t>(), 3u);
+  EXPECT_EQ(s[1].at("keyframes_retired").get<size_t>(), 1u);
+  // /proc/self/status, read back: the 64 MB show in the resident set, and the peak is at least the current.
+  EXPECT_GT(s[1].at("rss_mb").get<double>() - s[0].at("rss_mb").get<double>(), 60.0);
+  EXPECT_GE(j.at("peak_rss_mb").get<double>(), s[1].at("rss_mb").get<double>());
+  EXPECT_GE(io::peakResidentMb(), io::residentMb());
+  EXPECT_EQ(held.size(), 64u << 20);
 }
 
 }  // namespace

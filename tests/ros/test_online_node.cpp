@@ -392,6 +392,15 @@ TEST_F(OnlineNode, SavedTrajectoryAtShutdownMatchesOfflineRun) {
   EXPECT_TRUE(fs::exists(dir_ / "online" / "map.pcd"));
   EXPECT_TRUE(fs::exists(dir_ / "online" / "keyframes.tum"));
   EXPECT_TRUE(fs::exists(dir_ / "online" / "kinematic_lane.tum"));
+  // Its per-scan times and memory against data time, as legslam run reports them (the soak's figures).
+  for (const char* key : {"scan_median_ms", "scan_p99_ms", "backend_median_ms", "backend_p99_ms"}) {
+    ASSERT_TRUE(s["timing"].contains(key)) << key;
+    EXPECT_GT(s["timing"][key].get<double>(), 0.0) << key;
+  }
+  EXPECT_EQ(s["timing"]["backend_by_graph_size"].size(), offline["timing"]["backend_by_graph_size"].size());
+  EXPECT_GT(s["memory"]["peak_rss_mb"].get<double>(), 0.0);
+  ASSERT_GE(s["memory"]["rss_by_time"].size(), 1u);
+  EXPECT_EQ(s["memory"]["rss_by_time"].size(), offline["memory"]["rss_by_time"].size()) << "one per 600 scans";
 }
 
 TEST_F(OnlineNode, ReportsLatencyAndDiagnostics) {

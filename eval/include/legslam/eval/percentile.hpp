@@ -14,4 +14,4 @@ inline double percentileOf(std::vector<double> v, double p) {
   return v[i];
 }
 
-}  // namespace legslam::apps
+}  // namespace legslam::eval

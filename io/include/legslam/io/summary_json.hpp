@@ -16,6 +16,11 @@ namespace legslam::io {
 /// kinematic_lane (kinematicLaneJson), warnings.
 nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d);
 
+/// The estimator's own times (ms): scan_median_ms, scan_p99_ms, backend_median_ms, backend_p99_ms,
+/// stages_total_ms, backend_by_graph_size (the median of each block of 250 keyframes). Wall and data time
+/// are the caller's.
+nlohmann::json estimatorTimingJson(const EstimatorDiagnostics& d);
+
 /// What the kinematic lane corrected in the leg odometry: odometry_tilt_roll_deg, odometry_tilt_pitch_deg,
 /// tilt_samples, tilt_outliers, tilt_climb_removed_m, slips, slip_height_removed_m.
 nlohmann::json kinematicLaneJson(const KinematicLaneStats& k);
