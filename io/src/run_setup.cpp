@@ -49,13 +49,14 @@ size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory,
   writeTum((out / "keyframes.tum").string(), estimator.keyframePoses());
   const Trajectory kinematic = estimator.kinematicPoses();
   if (!kinematic.empty()) writeTum((out / "kinematic_lane.tum").string(), kinematic);
-  // Every loop-closure attempt, accepted or refused, with the relative pose registration found.
-  if (estimator.config().loop.enabled) {
-    writeFileAtomically((out / "loops.csv").string(), [&](std::ostream& f) {
+  // Every loop-closure attempt and every revisit registration, accepted or refused, with the relative pose
+  // registration found.
+  const auto writeAttempts = [&](const char* file, const std::vector<LoopRecord>& records) {
+    writeFileAtomically((out / file).string(), [&](std::ostream& f) {
       f << "t_candidate,t_newest,candidate,newest,outcome,rmse,correction_m,gate_m,inliers,alternative_inliers,"
            "support,alternative_support,x,y,z,qx,qy,qz,qw\n";
       f.precision(15);
-      for (const LoopRecord& r : estimator.loopAttempts()) {
+      for (const LoopRecord& r : records) {
         const LoopAttempt& a = r.attempt;
         const Pose3& T = a.T_candidate_newest;
         f << r.t_candidate << "," << r.t_newest << "," << a.candidate << "," << r.newest << "," << r.outcome << ","
@@ -65,7 +66,9 @@ size_t writeRunOutputs(const Estimator& estimator, const Trajectory& trajectory,
           << T.q.w() << "\n";
       }
     });
-  }
+  };
+  if (estimator.config().loop.enabled) writeAttempts("loops.csv", estimator.loopAttempts());
+  if (estimator.config().revisit.enabled) writeAttempts("revisits.csv", estimator.revisitAttempts());
   // Per-scan diagnostics for plotting and for finding where a run went wrong.
   writeFileAtomically((out / "scans.csv").string(), [&](std::ostream& f) {
     f << "t,keyframe,matched,degenerate_directions,edge_matches,plane_matches,correction_m,process_ms,"

@@ -62,10 +62,11 @@ std::vector<std::map<std::string, std::string>> readLoopsCsv(const fs::path& p) 
   return rows;
 }
 
-/// How far each accepted loop's registered relative pose (translation) is from the ground truth's between the
-/// two keyframes' stamps: a false loop is metres off, a true one centimetres.
+/// How far each accepted loop's (loops.csv) or revisit factor's (revisits.csv: outcome "factor") registered
+/// relative pose (translation) is from the ground truth's between the two keyframes' stamps: a false loop is
+/// metres off, a true one centimetres.
 std::vector<double> acceptedLoopErrors(const std::vector<std::map<std::string, std::string>>& loops,
-                                       const fs::path& ground_truth) {
+                                       const fs::path& ground_truth, const std::string& outcome = "accepted") {
   const auto gt = legslam::io::readTum(ground_truth.string());
   const auto truthAt = [&](double t) {
     const auto it = std::min_element(gt.begin(), gt.end(), [t](const auto& a, const auto& b) {
@@ -76,7 +77,7 @@ std::vector<double> acceptedLoopErrors(const std::vector<std::map<std::string, s
   };
   std::vector<double> errors;
   for (const auto& r : loops) {
-    if (r.at("outcome") != "accepted") continue;
+    if (r.at("outcome") != outcome) continue;
     const Eigen::Vector3d t_meas(std::stod(r.at("x")), std::stod(r.at("y")), std::stod(r.at("z")));
     const legslam::Pose3 truth = truthAt(std::stod(r.at("t_candidate"))).inverse() * truthAt(std::stod(r.at("t_newest")));
     errors.push_back((t_meas - truth.t).norm());
@@ -478,6 +479,13 @@ TEST(EndToEndRevisit, TheOldMapPullsTheLoopsEndBackWithLoopClosureOff) {
   EXPECT_LE(metric(parallel, "max_abs_dz"), metric(parallel_drift, "max_abs_dz") + 0.02);
   EXPECT_LT(metric(parallel, "dz"), 0.05);
   EXPECT_LT(metric(parallel, "dxy"), 0.05);
+  // revisits.csv lists every registration tried; those that became factors are the true relative poses.
+  const auto tried = readLoopsCsv(seq.out("off") / "revisits.csv");
+  EXPECT_EQ(static_cast<int>(tried.size()), off["revisit"]["candidates"].get<int>());
+  const std::vector<double> errors = acceptedLoopErrors(tried, seq.groundTruth(), "factor");
+  EXPECT_EQ(static_cast<int>(errors.size()), off["revisit"]["factors"].get<int>());
+  for (double e : errors) EXPECT_LT(e, 0.1) << "a false revisit";
+  EXPECT_FALSE(fs::exists(seq.out("off_no_revisits") / "revisits.csv")) << "written only with revisits on";
 }
 
 TEST(EndToEndLaps, OldPassesReleaseTheirCloudsAndTheEstimateStaysAsItWas) {

@@ -591,6 +591,7 @@ Trajectory Estimator::kinematicPoses() const {
 }
 
 const std::vector<LoopRecord>& Estimator::loopAttempts() const { return impl_->loops.attempts(); }
+const std::vector<LoopRecord>& Estimator::revisitAttempts() const { return impl_->revisits.attempts(); }
 
 std::vector<Eigen::Vector4f> Estimator::globalMap() const { return globalMap(impl_->config.map.map_leaf); }
 

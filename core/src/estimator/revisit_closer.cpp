@@ -35,13 +35,20 @@ std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<
   const bool under_way = recent && last_->committed && last_->correction <= config_.tracking_gate;
   const LoopAttempt a = under_way ? detector_.track(keyframes, c, config_.tracking_gate) : detector_.verify(keyframes, c);
   diag.revisit_ms += msSince(t0);
-  if (!a.registered) return {};
+  attempts_.push_back(LoopRecord{keyframes[c].t, keyframes[k].t, k, "pending", a});
+  if (!a.registered) {
+    attempts_.back().outcome = "unregistered";
+    return {};
+  }
   ++diag.revisit_registered;
   if (!a.accepted) {
     ++diag.revisit_rejected;
+    attempts_.back().outcome = !(a.rmse <= detector_.config().max_rmse) ? "fitness"
+                               : a.correction > a.gate                   ? "gate"
+                                                                         : "ambiguous";
     return {};
   }
-  Registration now{{c, k, a.T_candidate_newest}, a.correction};
+  Registration now{{c, k, a.T_candidate_newest}, a.correction, false, attempts_.size() - 1};
   std::vector<Revisit> added;
   if (recent) {
     const auto registration = [](const Revisit& r) { return RegisteredKeyframe{r.to, r.from, r.T_from_to}; };
@@ -50,8 +57,10 @@ std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<
       if (!last_->committed) added.push_back(last_->revisit);
       added.push_back(now.revisit);
       now.committed = true;
+      attempts_[last_->record].outcome = attempts_[now.record].outcome = "factor";
     } else {
       ++diag.revisit_inconsistent;
+      attempts_.back().outcome = "inconsistent";
     }
   }
   for (const Revisit& r : added) smoother.addRevisit(r.from, r.to, r.T_from_to, config_.sigmas, config_.robust_scale);

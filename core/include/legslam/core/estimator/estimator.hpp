@@ -113,6 +113,8 @@ class Estimator {
   Trajectory kinematicPoses() const;
   /// Every loop-closure attempt that had a candidate, in order (empty with loop closure off).
   const std::vector<LoopRecord>& loopAttempts() const;
+  /// Every revisit registration tried (revisits.csv): RevisitCloser::attempts.
+  const std::vector<LoopRecord>& revisitAttempts() const;
   /// Global map: keyframe clouds at their smoothed poses, voxel-downsampled; x y z intensity.
   std::vector<Eigen::Vector4f> globalMap() const;
   /// The global map at voxel `leaf` (m) instead of map.map_leaf.

@@ -28,6 +28,10 @@ class RevisitCloser {
                              EstimatorDiagnostics& diag);
   /// Whether keyframe k got revisit factors (the window was pulled towards the old map when it was solved).
   bool pulled(int k) const { return last_ && last_->committed && last_->revisit.to == k; }
+  /// Every registration tried, as the run's revisits.csv lists them. Outcomes: factor, unregistered,
+  /// fitness, gate, ambiguous (loop closure's tests), inconsistent (disagrees with the registration before
+  /// it), pending (no recent registration to compare with; a factor once the next one agrees).
+  const std::vector<LoopRecord>& attempts() const { return attempts_; }
 
  private:
   /// A registration that passed the tests, waiting for a consistent neighbour or already a factor.
@@ -35,11 +39,13 @@ class RevisitCloser {
     Revisit revisit;  ///< `to` is the registered keyframe
     double correction = 0;  ///< m, how far that is from the estimate
     bool committed = false;
+    size_t record = 0;  ///< its entry in attempts_
   };
 
   RevisitConfig config_;
   LoopDetector detector_;
   std::optional<Registration> last_;
+  std::vector<LoopRecord> attempts_;
 };
 
 }  // namespace legslam
