@@ -26,15 +26,22 @@ void releaseClouds(std::vector<RetirementCandidate>& kfs, const std::vector<int>
 
 int lapOf(int i) { return i / 100; }
 
+/// Retirement switched on as docs/config.md suggests for long runs (mapping.retire_after: 60).
+RetirementConfig on() {
+  RetirementConfig c;
+  c.settle_time = 60.0;
+  return c;
+}
+
 TEST(KeyframeRetirement, OnePassKeepsEveryKeyframe) {
   std::vector<RetirementCandidate> kfs = laps(1);
   kfs.push_back({500.0, Eigen::Vector3d(500, 0, 0), true, false});  // much later, elsewhere
-  EXPECT_TRUE(keyframesToRetire(kfs, RetirementConfig{}, 2.0).empty());
+  EXPECT_TRUE(keyframesToRetire(kfs, on(), 2.0).empty());
 }
 
 TEST(KeyframeRetirement, LapsKeepTheFirstAndTheLatestSettledPass) {
   std::vector<RetirementCandidate> kfs = laps(5);  // laps 120 s apart
-  const std::vector<int> retired = keyframesToRetire(kfs, RetirementConfig{}, 2.0);
+  const std::vector<int> retired = keyframesToRetire(kfs, on(), 2.0);
   // Settled: older than 60 s before the newest keyframe (t = 579), so laps 0-3 and lap 4's first 39 metres.
   // Each 2 m cell holds two keyframes per lap; laps 1 and 2 are passes between the first and the latest
   // settled one (lap 3's, or lap 4's in the cells up to 40 m, where lap 3 is retired too).
@@ -53,7 +60,7 @@ TEST(KeyframeRetirement, LapsKeepTheFirstAndTheLatestSettledPass) {
   }
   // Another call retires nothing more: the choice is stable.
   releaseClouds(kfs, retired);
-  EXPECT_TRUE(keyframesToRetire(kfs, RetirementConfig{}, 2.0).empty());
+  EXPECT_TRUE(keyframesToRetire(kfs, on(), 2.0).empty());
 }
 
 TEST(KeyframeRetirement, CloudsStayBoundedByThePlaceNotTheLaps) {
@@ -63,7 +70,7 @@ TEST(KeyframeRetirement, CloudsStayBoundedByThePlaceNotTheLaps) {
   std::vector<RetirementCandidate> kfs;
   for (size_t i = 0; i < all.size(); ++i) {
     kfs.push_back(all[i]);
-    if (i % 10 == 9) releaseClouds(kfs, keyframesToRetire(kfs, RetirementConfig{}, 2.0));
+    if (i % 10 == 9) releaseClouds(kfs, keyframesToRetire(kfs, on(), 2.0));
     if (i % 100 == 99) {
       const auto kept =
           std::count_if(kfs.begin(), kfs.end(), [](const RetirementCandidate& k) { return k.has_clouds; });
@@ -75,7 +82,7 @@ TEST(KeyframeRetirement, CloudsStayBoundedByThePlaceNotTheLaps) {
 TEST(KeyframeRetirement, StandingKeepsTheFirstAndLastFewAndWhatTheSubmapUses) {
   std::vector<RetirementCandidate> kfs;
   for (int i = 0; i < 200; ++i) kfs.push_back({5.0 * i, Eigen::Vector3d(0.2, 0.2, 0), true, i == 50});
-  const RetirementConfig c;  // a keyframe every 5 s while standing: one long pass
+  const RetirementConfig c = on();  // a keyframe every 5 s while standing: one long pass
   const std::vector<int> retired = keyframesToRetire(kfs, c, 2.0);
   // Settled: t < 995 - 60, i.e. keyframes 0..186; kept: 0-2 and 184-186, and 50 (in the submap).
   ASSERT_EQ(retired.size(), 187u - 6u - 1u);
@@ -85,7 +92,8 @@ TEST(KeyframeRetirement, StandingKeepsTheFirstAndLastFewAndWhatTheSubmapUses) {
 }
 
 TEST(KeyframeRetirement, OffKeepsEverything) {
-  RetirementConfig c;
+  EXPECT_TRUE(keyframesToRetire(laps(5), RetirementConfig{}, 2.0).empty()) << "off by default";
+  RetirementConfig c = on();
   c.settle_time = 0.0;
   EXPECT_TRUE(keyframesToRetire(laps(5), c, 2.0).empty());
 }

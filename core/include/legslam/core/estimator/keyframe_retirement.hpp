@@ -19,7 +19,10 @@ struct RetirementCandidate {
 };
 
 struct RetirementConfig {
-  double settle_time = 60.0;  ///< s, only keyframes older than this are retired (0: never retire)
+  /// s, only keyframes older than this are retired; 0 (the default): never retire. 60 s bounds memory on
+  /// repeated laps, but five 706 m factory laps' final solve came out with twice the ATE (0.27 -> 0.55 m, max
+  /// abs dz 0.27 -> 0.38 m; the online estimate the same), so it is the user's choice (docs/performance.md).
+  double settle_time = 0.0;
   double pass_gap = 30.0;     ///< s, keyframes of one cell this far apart in time belong to different passes
   int pass_keyframes = 6;     ///< a kept pass keeps at most this many (standing or turning on the spot)
 };
