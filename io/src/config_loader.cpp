@@ -366,6 +366,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.getPositive("consistency_rot", r.consistency_rot);
     s.getPositiveInt("max_keyframe_gap", r.max_keyframe_gap);
     s.getPositive("tracking_gate", r.tracking_gate);
+    s.getPositiveInt("reverify_every", r.reverify_every);
     s.getVector<6>("sigmas", r.sigmas, true);
     s.getPositive("robust_scale", r.robust_scale);
     s.done();
@@ -656,7 +657,7 @@ std::string dumpConfig(const RunConfig& c) {
   o << "revisit:\n  enabled: " << (rv.enabled ? "true" : "false") << "\n  search_radius: " << rv.search_radius
     << "\n  min_path_gap: " << rv.min_path_gap << "\n  consistency_trans: " << rv.consistency_trans
     << "\n  consistency_rot: " << rv.consistency_rot << "\n  max_keyframe_gap: " << rv.max_keyframe_gap
-    << "\n  tracking_gate: " << rv.tracking_gate
+    << "\n  tracking_gate: " << rv.tracking_gate << "\n  reverify_every: " << rv.reverify_every
     << "\n  sigmas: " << listOf(rv.sigmas) << "\n  robust_scale: " << rv.robust_scale << "\n";
   o << "smoother:\n  window_keyframes: " << e.smoother.window_keyframes
     << "\n  window_iterations: " << e.smoother.window_iterations

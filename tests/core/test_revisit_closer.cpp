@@ -112,5 +112,36 @@ TEST(RevisitCloser, AFalseAlignmentInAHallOfPillarsAddsNothing) {
   EXPECT_GE(pass.diag.revisit_rejected, 1u);
 }
 
+TEST(RevisitCloser, UnderWayTheFullSearchReturnsBeforeAFalseAlignmentCarriesThePassAway) {
+  // A repetitive street, walked again: two keyframes at their true estimates start the revisit, then the
+  // estimate jumps 4 m along the street, one pillar spacing. One fine registration from the estimate settles on
+  // the pillars there (it corrects almost nothing, and the jump is the odometry's too, so consecutive false
+  // registrations agree with each other); the full search's ambiguity test, which the lamp posts and cars
+  // decide, refuses that alignment. Old keyframes at x = -2..2; the second pass at x = 0.3..0.65.
+  std::vector<Pose3> truths, estimates;
+  for (int i = 0; i < 8; ++i) {
+    truths.push_back(poseXYZYaw(0.3 + 0.05 * i, 0.2, 0.0, 0));
+    estimates.push_back(poseXYZYaw(0.3 + 0.05 * i + (i >= 2 ? 4.0 : 0.0), 0.2, 0.0, 0));
+  }
+  const auto falseFactors = [&](int reverify_every) {
+    EstimatorConfig c = SecondPass::defaults();
+    c.revisit.reverify_every = reverify_every;
+    SecondPass pass(test::repetitiveStreet(), truths, estimates, c);
+    int n = 0, true_factors = 0;
+    for (size_t i = 0; i < truths.size(); ++i) {
+      for (const Revisit& r : pass.next()) {
+        const Pose3 expected = pass.keyframes[static_cast<size_t>(r.from)].T_world_base.inverse() * truths[r.to - 5];
+        ((r.T_from_to.t - expected.t).norm() > 3.0 ? n : true_factors)++;
+      }
+    }
+    EXPECT_EQ(true_factors, 2) << "reverify_every " << reverify_every << ": the two before the jump";
+    return n;
+  };
+  EXPECT_EQ(falseFactors(1), 0) << "every registration through the full search";
+  const int every4 = falseFactors(4);
+  EXPECT_LE(every4, 3) << "three tracked registrations at most: the fourth takes the full search, which refuses";
+  EXPECT_EQ(falseFactors(1000), 6) << "tracking alone follows the false alignment to the end";
+}
+
 }  // namespace
 }  // namespace legslam

@@ -51,12 +51,13 @@ keyframes: {distance: 0.5}
 
 TEST(ConfigLoader, DumpRoundTrips) {
   RunConfig c = parseConfig("kinematic: {mode: off, elevation_prior_sigma: 0.2}\nmapping: {radius: 30}\n"
-                            "revisit: {enabled: false, min_path_gap: 80, tracking_gate: 0.2}",
+                            "revisit: {enabled: false, min_path_gap: 80, tracking_gate: 0.2, reverify_every: 2}",
                             "a.yaml");
   const RunConfig d = parseConfig(dumpConfig(c), "dump.yaml");
   EXPECT_FALSE(d.estimator.revisit.enabled);
   EXPECT_DOUBLE_EQ(d.estimator.revisit.min_path_gap, 80.0);
   EXPECT_DOUBLE_EQ(d.estimator.revisit.tracking_gate, 0.2);
+  EXPECT_EQ(d.estimator.revisit.reverify_every, 2);
   EXPECT_EQ(d.estimator.kinematic.mode, FusionMode::kOff);
   EXPECT_DOUBLE_EQ(d.estimator.kinematic.elevation_prior_sigma, 0.2);
   EXPECT_DOUBLE_EQ(d.estimator.map.radius, 30.0);

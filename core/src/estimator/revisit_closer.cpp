@@ -30,9 +30,12 @@ std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<
   const auto t0 = Clock::now();
   // Under way (a recent registration became a factor and had little to correct) the estimate is near the old
   // map: one fine registration from it and a tight gate. Otherwise (the first revisits of a drifted run, which
-  // the window pulls in over a few keyframes) loop closure's search and tests, ambiguity included.
+  // the window pulls in over a few keyframes), and every reverify_every registrations under way (one fine pass
+  // trusts the estimate it starts from, which its own factors moved), loop closure's search and tests,
+  // ambiguity included.
   const bool recent = last_ && k - last_->revisit.to <= config_.max_keyframe_gap;  // a neighbour to check against
-  const bool under_way = recent && last_->committed && last_->correction <= config_.tracking_gate;
+  const bool under_way = recent && last_->committed && last_->correction <= config_.tracking_gate &&
+                         last_->tracked + 1 < config_.reverify_every;
   const LoopAttempt a = under_way ? detector_.track(keyframes, c, config_.tracking_gate) : detector_.verify(keyframes, c);
   diag.revisit_ms += msSince(t0);
   attempts_.push_back(LoopRecord{keyframes[c].t, keyframes[k].t, k, "pending", a});
@@ -48,7 +51,8 @@ std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<
                                                                          : "ambiguous";
     return {};
   }
-  Registration now{{c, k, a.T_candidate_newest}, a.correction, false, attempts_.size() - 1};
+  Registration now{{c, k, a.T_candidate_newest}, a.correction, false, under_way ? last_->tracked + 1 : 0,
+                   attempts_.size() - 1};
   std::vector<Revisit> added;
   if (recent) {
     const auto registration = [](const Revisit& r) { return RegisteredKeyframe{r.to, r.from, r.T_from_to}; };

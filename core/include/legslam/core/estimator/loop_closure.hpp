@@ -76,6 +76,10 @@ struct RevisitConfig {
   /// estimate by no more than this), a registration is one fine pass from the estimate and may correct it by
   /// at most this much.
   double tracking_gate = 0.3;
+  /// Keyframes: while under way, every this many registrations take the full search and tests again, so that a
+  /// tracked registration that slid into a false alignment (each step within the gate and consistent with the
+  /// one before) cannot pull the estimate along with it for the rest of the pass. 1 = always the full search.
+  int reverify_every = 4;
   /// Factor sigmas [rot rad x3; trans m x3] and the Huber kernel scale on the whitened residual (Huber, not
   /// Cauchy: the first revisits of a drifted run are many sigmas off and must still pull).
   Vector6d sigmas = (Vector6d() << 0.01, 0.01, 0.01, 0.05, 0.05, 0.05).finished();

@@ -39,6 +39,7 @@ class RevisitCloser {
     Revisit revisit;  ///< `to` is the registered keyframe
     double correction = 0;  ///< m, how far that is from the estimate
     bool committed = false;
+    int tracked = 0;  ///< registrations tracked (one fine pass) since the last full search, this one included
     size_t record = 0;  ///< its entry in attempts_
   };
 
