@@ -489,17 +489,17 @@ TEST(EndToEndRevisit, TheOldMapPullsTheLoopsEndBackWithLoopClosureOff) {
 }
 
 TEST(EndToEndLaps, OldPassesReleaseTheirCloudsAndTheEstimateStaysAsItWas) {
-  // Three laps of a 60 m factory loop (~95 s each with the stop between), keyframe retirement on
-  // (mapping.retire_after: 60; off by default): the keyframes of lap two release their clouds where lap three
+  // Three laps of a 60 m factory loop (~95 s each with the stop between), keyframe retirement on (the
+  // default, mapping.retire_after: 60) and off: the keyframes of lap two release their clouds where lap three
   // has passed the same place more than a minute ago; the first lap keeps its clouds, and the run ends before
-  // the rest of lap two could go. The estimate must not
-  // suffer: the submap only ever used the newest keyframe of each cell, and revisits find the first lap.
+  // the rest of lap two could go. The estimate must not suffer: the submap only ever used the newest keyframe
+  // of each cell, and revisits find the first lap.
   // Measured: 20 of 183 keyframes retired; parallel ATE 0.023 / 0.023 m, max abs dz 0.098 / 0.098 m with
   // retirement and without (2026-12-24).
   const SimulatedSequence seq("laps", "--world factory --seed 1 --length-m 60 --laps 3 --lidar-columns 900");
   ASSERT_TRUE(seq.ok());
-  const auto kept = seq.run("kept", "--mode parallel");
-  const auto retired = seq.run("retired", "--mode parallel --set mapping.retire_after=60");
+  const auto kept = seq.run("kept", "--mode parallel --set mapping.retire_after=0");
+  const auto retired = seq.run("retired", "--mode parallel");
   EXPECT_EQ(kept["counts"]["keyframes_retired"].get<int>(), 0);
   const int keyframes = retired["counts"]["keyframes"].get<int>();
   const int released = retired["counts"]["keyframes_retired"].get<int>();

@@ -26,7 +26,7 @@ void releaseClouds(std::vector<RetirementCandidate>& kfs, const std::vector<int>
 
 int lapOf(int i) { return i / 100; }
 
-/// Retirement switched on as docs/config.md suggests for long runs (mapping.retire_after: 60).
+/// Retirement on (mapping.retire_after: 60, the default).
 RetirementConfig on() {
   RetirementConfig c;
   c.settle_time = 60.0;
@@ -92,7 +92,6 @@ TEST(KeyframeRetirement, StandingKeepsTheFirstAndLastFewAndWhatTheSubmapUses) {
 }
 
 TEST(KeyframeRetirement, OffKeepsEverything) {
-  EXPECT_TRUE(keyframesToRetire(laps(5), RetirementConfig{}, 2.0).empty()) << "off by default";
   RetirementConfig c = on();
   c.settle_time = 0.0;
   EXPECT_TRUE(keyframesToRetire(laps(5), c, 2.0).empty());

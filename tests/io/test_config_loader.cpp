@@ -155,11 +155,11 @@ TEST(ConfigLoader, LidarClimbIsOnUnlessTurnedOffAndTheSlipChecksHaveTheirKeys) {
 
 TEST(ConfigLoader, KeyframeRetirementKeys) {
   const RetirementConfig d = parseConfig("", "a.yaml").estimator.map.retirement;
-  EXPECT_DOUBLE_EQ(d.settle_time, 0.0) << "off by default";
+  EXPECT_DOUBLE_EQ(d.settle_time, 60.0) << "on by default";
   const RetirementConfig c =
-      parseConfig("mapping: {retire_after: 60, retire_pass_gap: 20, retire_pass_keyframes: 4}", "a.yaml")
+      parseConfig("mapping: {retire_after: 0, retire_pass_gap: 20, retire_pass_keyframes: 4}", "a.yaml")
           .estimator.map.retirement;
-  EXPECT_DOUBLE_EQ(c.settle_time, 60.0);
+  EXPECT_DOUBLE_EQ(c.settle_time, 0.0);
   EXPECT_DOUBLE_EQ(c.pass_gap, 20.0);
   EXPECT_EQ(c.pass_keyframes, 4);
   EXPECT_NE(errorOf("mapping: {retire_after: -1}").find("mapping.retire_after"), std::string::npos);

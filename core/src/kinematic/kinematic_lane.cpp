@@ -179,7 +179,7 @@ void KinematicLane::loopClosed(const Smoother& smoother, int from, int to, const
   // the previous correction: revisits correct at every keyframe, and each would otherwise drag every prior
   // back to the old keyframe again): the priors between take their share of it, the newest all of it, and
   // the newest's step origin moves with it (the next step carries no jump).
-  const int begin = std::max(from, last_relevelled_ < to ? last_relevelled_ : from);
+  const int begin = last_relevelled_ > from && last_relevelled_ < to ? last_relevelled_ : from;
   const Node& start = nodes_[static_cast<size_t>(begin)];
   const double span = b.path - start.path;
   for (int j = begin + 1; j <= to; ++j) {

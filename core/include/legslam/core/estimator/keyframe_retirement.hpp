@@ -19,10 +19,10 @@ struct RetirementCandidate {
 };
 
 struct RetirementConfig {
-  /// s, only keyframes older than this are retired; 0 (the default): never retire. 60 s bounds memory on
-  /// repeated laps, but five 706 m factory laps' final solve came out with twice the ATE (0.27 -> 0.55 m, max
-  /// abs dz 0.27 -> 0.38 m; the online estimate the same), so it is the user's choice (docs/performance.md).
-  double settle_time = 0.0;
+  /// s, only keyframes older than this are retired (0: never retire). On three and five 706 m factory laps
+  /// the final solve was as good with it as without or better (ATE 0.287 -> 0.276 m, 0.703 -> 0.238 m), memory
+  /// 505 -> 448 MB and 809 -> 626 MB (docs/performance.md).
+  double settle_time = 60.0;
   double pass_gap = 30.0;     ///< s, keyframes of one cell this far apart in time belong to different passes
   int pass_keyframes = 6;     ///< a kept pass keeps at most this many (standing or turning on the spot)
 };
