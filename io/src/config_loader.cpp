@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -83,7 +84,8 @@ class Section {
   }
 
   template <int N>
-  void getVector(const std::string& key, Eigen::Matrix<double, N, 1>& value, bool positive) {
+  /// `uncoupled_ok`: a coupling's sigmas, where `.inf` leaves that axis uncoupled.
+  void getVector(const std::string& key, Eigen::Matrix<double, N, 1>& value, bool positive, bool uncoupled_ok = false) {
     seen_.insert(key);
     if (!node_ || !node_[key]) return;
     std::vector<double> v;
@@ -96,8 +98,11 @@ class Section {
       fail(key, "expected a list of " + std::to_string(N) + " numbers, got " + std::to_string(v.size()));
     }
     for (int i = 0; i < N; ++i) {
-      if (!std::isfinite(v[i]) || (positive && !(v[i] > 0))) {
-        fail(key, positive ? "expected positive finite numbers" : "expected finite numbers");
+      const bool uncoupled = uncoupled_ok && v[i] == std::numeric_limits<double>::infinity();
+      if ((!std::isfinite(v[i]) && !uncoupled) || (positive && !(v[i] > 0))) {
+        fail(key, uncoupled_ok ? "expected positive numbers (.inf: that axis uncoupled)"
+                  : positive   ? "expected positive finite numbers"
+                               : "expected finite numbers");
       }
       value[i] = v[i];
     }
@@ -399,13 +404,13 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     else if (frame == "world") e.kinematic.coupling_frame = CouplingFrame::kWorld;
     else s.fail("coupling_frame", "expected body or world, got '" + frame + "'");
     if (s.has("coupling_sigmas")) {  // one set for both frames
-      s.getVector<6>("coupling_sigmas", e.kinematic.body_coupling_sigmas, true);
+      s.getVector<6>("coupling_sigmas", e.kinematic.body_coupling_sigmas, true, true);
       e.kinematic.world_coupling_sigmas = e.kinematic.body_coupling_sigmas;
     } else {
-      s.getVector<6>("coupling_sigmas", e.kinematic.body_coupling_sigmas, true);  // marks the key as known
+      s.getVector<6>("coupling_sigmas", e.kinematic.body_coupling_sigmas, true, true);  // marks the key as known
     }
-    s.getVector<6>("body_coupling_sigmas", e.kinematic.body_coupling_sigmas, true);
-    s.getVector<6>("world_coupling_sigmas", e.kinematic.world_coupling_sigmas, true);
+    s.getVector<6>("body_coupling_sigmas", e.kinematic.body_coupling_sigmas, true, true);
+    s.getVector<6>("world_coupling_sigmas", e.kinematic.world_coupling_sigmas, true, true);
     s.getVector<6>("odometry_sigmas", e.kinematic.odometry_sigmas, true);
     s.getVector<6>("symmetric_coupling_sigmas", e.kinematic.symmetric_coupling_sigmas, true);
     s.getVector<6>("min_step_sigmas", e.kinematic.min_step_sigmas, true);
@@ -454,7 +459,11 @@ std::string listOf(const Eigen::VectorXd& v) {
   std::ostringstream o;
   o.precision(10);
   o << "[";
-  for (int i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+  for (int i = 0; i < v.size(); ++i) {
+    o << (i ? ", " : "");
+    if (std::isinf(v[i])) o << (v[i] > 0 ? ".inf" : "-.inf");  // YAML's spelling, so that the dump reads back
+    else o << v[i];
+  }
   o << "]";
   return o.str();
 }

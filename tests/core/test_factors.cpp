@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <memory>
 #include <random>
 
@@ -220,6 +221,27 @@ TEST(WorldFrameCouplingFactor, ResidualAndJacobians) {
     // The last residual is the world z difference over its sigma, whatever the rotations.
     EXPECT_NEAR(r[5], (Y.t.z() - X.t.z()) / 0.01, 1e-9);
     EXPECT_LT((r.head<3>() - so3::log(X.q.conjugate() * Y.q).cwiseQuotient(sigmas.head<3>())).norm(), 1e-12);
+    maxJacobianError(f, {bx, by}, {true, true});
+  }
+}
+
+TEST(WorldFrameCouplingFactor, AnInfiniteSigmaLeavesItsAxisUncoupled) {
+  // The default coupling: world z alone. The other rows are zero, so do their Jacobians (checked numerically).
+  std::mt19937 rng(17);
+  const double inf = std::numeric_limits<double>::infinity();
+  const Vector6d sigmas = (Vector6d() << inf, inf, inf, inf, inf, 0.02).finished();
+  WorldFrameCouplingFactor f(sigmas);
+  for (int trial = 0; trial < 5; ++trial) {
+    const Pose3 X = randomPose(rng), Y = randomPose(rng);
+    auto bx = poseBlock(X), by = poseBlock(Y);
+    const double* p[2] = {bx.data(), by.data()};
+    Vector6d r;
+    Eigen::Matrix<double, 6, 7, Eigen::RowMajor> Jx, Jy;
+    double* J[2] = {Jx.data(), Jy.data()};
+    f.Evaluate(p, r.data(), J);
+    EXPECT_EQ(r.head<5>().norm(), 0.0);
+    EXPECT_NEAR(r[5], (Y.t.z() - X.t.z()) / 0.02, 1e-9);
+    EXPECT_EQ(Jx.topRows<5>().norm() + Jy.topRows<5>().norm(), 0.0);
     maxJacobianError(f, {bx, by}, {true, true});
   }
 }

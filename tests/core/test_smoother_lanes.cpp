@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "legslam/core/backend/smoother.hpp"
+#include "legslam/core/kinematic/kinematic_lane.hpp"
 
 namespace legslam {
 namespace {
@@ -45,7 +46,7 @@ std::vector<Pose3> solve(const Lanes& lanes, bool window_only = false, double* l
     }
     if (lanes.serial && k > 0) s.addLegOdometry(k - 1, k, step_leg, kLegSigmas, true);
     if (lanes.kinematic) {
-      s.addKinematicNode(k, x);
+      s.addKinematicNode(k, x, (Vector6d() << 10, 10, 10, 1000, 1000, 1000).finished());
       s.addCoupling(k, lanes.frame, lanes.coupling);
       s.addElevationPrior(k, 0.0, 0.05);
       if (k > 0) s.addLegOdometry(k - 1, k, step_leg, kLegSigmas, false);
@@ -114,6 +115,47 @@ TEST(SmootherLanes, ClimbStateTakesTheLidarBiasInsteadOfAPitch) {
     EXPECT_NEAR(climb, kZBias, 0.005) << window_only;
     for (int k = 0; k < kSteps; ++k) EXPECT_NEAR(level[k].t.x(), k * 1.0, 0.01) << k;
   }
+}
+
+/// Heading (rad) of the LiDAR lane's last node after a fixed-lag run in which the LiDAR walks straight and the
+/// leg odometry turns `leg_yaw` per step (a heading drift of the odometry), coupled in the world frame with
+/// `coupling`. The LiDAR's yaw is loose (0.05 rad per step), as over a long route without revisits.
+double headingAfterTurningLegs(const Vector6d& coupling, double leg_yaw) {
+  SmootherConfig cfg;
+  cfg.window_keyframes = 10;
+  Smoother s(cfg);
+  const Vector6d lidar = (Vector6d() << 0.002, 0.002, 0.05, 0.02, 0.02, 0.02).finished();
+  const Pose3 step_lidar(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.0, 0.0, 0.0));
+  const Pose3 step_leg(Eigen::Quaterniond(Eigen::AngleAxisd(leg_yaw, Eigen::Vector3d::UnitZ())),
+                       Eigen::Vector3d(1.0, 0.0, 0.0));
+  const Vector6d gauge = (Vector6d() << 10, 10, 10, 1000, 1000, 1000).finished();
+  Pose3 x, y;
+  for (int k = 0; k < 300; ++k) {
+    if (k > 0) x = x * step_lidar, y = y * step_leg;
+    s.addKeyframe(k, x, Eigen::Vector3d::Zero(), ImuBias());
+    if (k == 0) s.addPosePrior(0, Pose3(), Vector6d::Constant(1e-4));
+    if (k > 0) s.addLidarOdometry(k - 1, k, step_lidar, lidar);
+    s.addKinematicNode(k, y, gauge);
+    s.addCoupling(k, CouplingFrame::kWorld, coupling);
+    s.addElevationPrior(k, 0.0, 0.05);
+    if (k > 0) s.addLegOdometry(k - 1, k, step_leg, kLegSigmas, false);
+    s.optimizeWindow();
+  }
+  return rpyFromRotation(s.pose(299).R()).z();
+}
+
+TEST(SmootherLanes, WorldCouplingLeavesTheHeadingToTheLidar) {
+  // The odometry's heading drifts (0.3 deg per step) and the LiDAR walks straight: only world z couples, so
+  // the LiDAR lane keeps its heading. Coupling the horizontal axes at all, however loosely (10 rad, 1000 m),
+  // let the window turn it, solve after solve, towards the legs' path (here 23 deg over 300 steps; 15 deg over
+  // a 4 km simulated street, docs/kinematic_lane.md).
+  const double turn = 0.3 * M_PI / 180.0;
+  const Vector6d z_only = (Vector6d() << kUncoupled, kUncoupled, kUncoupled, kUncoupled, kUncoupled, 0.02).finished();
+  const Vector6d loose = (Vector6d() << 10, 10, 10, 1000, 1000, 0.02).finished();
+  const double kept = headingAfterTurningLegs(z_only, turn);
+  const double turned = headingAfterTurningLegs(loose, turn);
+  EXPECT_LT(std::abs(kept), 1e-6);
+  EXPECT_GT(std::abs(turned), 0.1);  // 0.41 rad (23 deg) measured
 }
 
 TEST(SmootherLanes, SerialDesignDistortsHorizontalMotion) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "legslam/core/error.hpp"
 #include "legslam/io/config_loader.hpp"
@@ -62,6 +63,23 @@ TEST(ConfigLoader, DumpRoundTrips) {
   EXPECT_DOUBLE_EQ(d.estimator.kinematic.elevation_prior_sigma, 0.2);
   EXPECT_DOUBLE_EQ(d.estimator.map.radius, 30.0);
   EXPECT_EQ(dumpConfig(d), dumpConfig(c));
+}
+
+TEST(ConfigLoader, CouplingSigmasTakeInfinityForAnUncoupledAxis) {
+  // The default world-frame coupling holds z alone; `.inf` is YAML's infinity, and the dump writes it back so.
+  const RunConfig defaults = parseConfig("", "a.yaml");
+  for (int i = 0; i < 5; ++i) EXPECT_TRUE(std::isinf(defaults.estimator.kinematic.world_coupling_sigmas[i])) << i;
+  EXPECT_DOUBLE_EQ(defaults.estimator.kinematic.world_coupling_sigmas[5], 0.02);
+  const RunConfig c = parseConfig("kinematic: {world_coupling_sigmas: [.inf, .inf, 0.3, .inf, .inf, 0.05]}", "a.yaml");
+  EXPECT_DOUBLE_EQ(c.estimator.kinematic.world_coupling_sigmas[2], 0.3);
+  EXPECT_TRUE(std::isinf(c.estimator.kinematic.world_coupling_sigmas[0]));
+  EXPECT_NE(dumpConfig(c).find("world_coupling_sigmas: [.inf, .inf, 0.3, .inf, .inf, 0.05]"), std::string::npos);
+  EXPECT_EQ(dumpConfig(parseConfig(dumpConfig(c), "dump.yaml")), dumpConfig(c));
+  // Only the couplings have uncoupled axes: a step or a negative infinity is still an error naming the key.
+  EXPECT_NE(errorOf("kinematic: {odometry_sigmas: [.inf, 1, 1, 1, 1, 1]}").find("kinematic.odometry_sigmas"),
+            std::string::npos);
+  EXPECT_NE(errorOf("kinematic: {world_coupling_sigmas: [-.inf, 1, 1, 1, 1, 1]}").find(".inf: that axis uncoupled"),
+            std::string::npos);
 }
 
 TEST(ConfigLoader, ErrorsNameTheKey) {

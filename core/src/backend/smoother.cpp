@@ -54,9 +54,10 @@ int Smoother::addKeyframe(double t, const Pose3& x, const Eigen::Vector3d& v, co
   return static_cast<int>(nodes_.size()) - 1;
 }
 
-void Smoother::addKinematicNode(int k, const Pose3& y) {
+void Smoother::addKinematicNode(int k, const Pose3& y, const Vector6d& gauge_sigmas) {
   poseToParams(y, nodes_[k]->y);
   nodes_[k]->has_y = true;
+  add(new PosePriorFactor(y, sqrtInformation(gauge_sigmas)), {{k, Block::kY}});
 }
 
 bool Smoother::hasKinematicNode(int k) const { return k >= 0 && k < numKeyframes() && nodes_[k]->has_y; }

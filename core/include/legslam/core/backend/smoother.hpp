@@ -51,8 +51,10 @@ class Smoother {
 
   /// Adds keyframe node(s) with initial values; returns the keyframe index (0, 1, ...).
   int addKeyframe(double t, const Pose3& x, const Eigen::Vector3d& v, const ImuBias& b);
-  /// Adds the kinematic-lane node y_k for keyframe k (initial value y).
-  void addKinematicNode(int k, const Pose3& y);
+  /// Adds the kinematic-lane node y_k for keyframe k (initial value y) with a prior at y of `gauge_sigmas`
+  /// [rot; trans]: the lane's yaw and horizontal position are a free gauge (the world-frame coupling leaves
+  /// them uncoupled), and this weak prior on y_k alone fixes it without touching the LiDAR lane.
+  void addKinematicNode(int k, const Pose3& y, const Vector6d& gauge_sigmas);
   bool hasKinematicNode(int k) const;
 
   // Factors. Sigmas follow the [rot; trans] tangent order.

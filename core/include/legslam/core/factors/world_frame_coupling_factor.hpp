@@ -11,7 +11,8 @@ namespace legslam {
 
 class WorldFrameCouplingFactor : public ceres::SizedCostFunction<6, 7, 7> {
  public:
-  /// sigmas: [rot (rad) x3; world translation (m) x3], all > 0.
+  /// sigmas: [rot (rad) x3; world translation (m) x3], all > 0; an infinite one leaves its axis uncoupled
+  /// (its residual and Jacobian rows are zero).
   explicit WorldFrameCouplingFactor(const Vector6d& sigmas);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 

@@ -12,6 +12,7 @@
 //   gate (a slip is sudden, the LiDAR lane's own drift slow), is a slip: the lane drops its height jump from the
 //   elevation chain and down-weights the step.
 // docs/kinematic_lane.md has the figures and the limits.
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -44,6 +45,9 @@ struct SlipDetectionConfig {
   double inflation = 10.0;     ///< the step's sigmas are multiplied by this after a slip
 };
 
+/// A coupling sigma that leaves its axis uncoupled (`.inf` in the config).
+inline constexpr double kUncoupled = std::numeric_limits<double>::infinity();
+
 struct KinematicConfig {
   FusionMode mode = FusionMode::kParallel;
   /// World-frame z by default: on the simulated 706 m factory loop the body-frame coupling with the paper's
@@ -53,9 +57,12 @@ struct KinematicConfig {
   /// Coupling sigmas [rot x3 rad; trans x3 m] of the body-frame variant: tight on z, loose elsewhere (the
   /// paper's selective noise).
   Vector6d body_coupling_sigmas = (Vector6d() << 1.0, 1.0, 1.0, 10.0, 10.0, 0.02).finished();
-  /// ... and of the world-frame variant: only world z is meant to couple; the other five are nearly free (they
-  /// only fix the kinematic lane's gauge), so the lane's own horizontal drift never pulls the LiDAR lane.
-  Vector6d world_coupling_sigmas = (Vector6d() << 10.0, 10.0, 10.0, 1000.0, 1000.0, 0.02).finished();
+  /// ... and of the world-frame variant: only world z couples; an infinite sigma leaves its axis uncoupled.
+  /// Any finite sigma on yaw or the horizontal position drags the LiDAR lane towards the kinematic lane, whose
+  /// heading drifts with the odometry's: even at 10 rad and 1000 m, the fixed-lag window, solve after solve, turned
+  /// the LiDAR lane's heading by 15 deg over a 4 km street (docs/kinematic_lane.md). The kinematic node's
+  /// uncoupled axes are held by its gauge prior instead (kGaugeSigmas in kinematic_lane.cpp).
+  Vector6d world_coupling_sigmas = (Vector6d() << kUncoupled, kUncoupled, kUncoupled, kUncoupled, kUncoupled, 0.02).finished();
   const Vector6d& couplingSigmas() const {
     return coupling_frame == CouplingFrame::kBody ? body_coupling_sigmas : world_coupling_sigmas;
   }
