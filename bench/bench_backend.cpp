@@ -8,6 +8,7 @@
 
 #include "legslam/core/backend/smoother.hpp"
 #include "legslam/core/imu/preintegration.hpp"
+#include "legslam/core/kinematic/kinematic_lane.hpp"
 
 namespace legslam {
 namespace {
@@ -28,7 +29,7 @@ std::shared_ptr<ImuPreintegration> straightWalk(const ImuNoiseParams& p) {
 void addKeyframe(Smoother& s, int k, const std::shared_ptr<ImuPreintegration>& pre) {
   const Pose3 x(Eigen::Quaterniond::Identity(), Eigen::Vector3d(k * 1.0, 0.0, 0.0));
   s.addKeyframe(k * kKeyframeDt, x, Eigen::Vector3d(1.0, 0, 0), ImuBias());
-  s.addKinematicNode(k, x, (Vector6d() << 10, 10, 10, 1000, 1000, 1000).finished());
+  s.addKinematicNode(k, x, kKinematicGaugeSigmas);
   const Vector6d coupling = (Vector6d() << 1, 1, 1, 10, 10, 0.02).finished();
   s.addCoupling(k, CouplingFrame::kBody, coupling);
   s.addElevationPrior(k, 0.0, 0.05);

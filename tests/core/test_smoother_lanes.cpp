@@ -46,7 +46,7 @@ std::vector<Pose3> solve(const Lanes& lanes, bool window_only = false, double* l
     }
     if (lanes.serial && k > 0) s.addLegOdometry(k - 1, k, step_leg, kLegSigmas, true);
     if (lanes.kinematic) {
-      s.addKinematicNode(k, x, (Vector6d() << 10, 10, 10, 1000, 1000, 1000).finished());
+      s.addKinematicNode(k, x, kKinematicGaugeSigmas);
       s.addCoupling(k, lanes.frame, lanes.coupling);
       s.addElevationPrior(k, 0.0, 0.05);
       if (k > 0) s.addLegOdometry(k - 1, k, step_leg, kLegSigmas, false);
@@ -128,7 +128,7 @@ double headingAfterTurningLegs(const Vector6d& coupling, double leg_yaw) {
   const Pose3 step_lidar(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.0, 0.0, 0.0));
   const Pose3 step_leg(Eigen::Quaterniond(Eigen::AngleAxisd(leg_yaw, Eigen::Vector3d::UnitZ())),
                        Eigen::Vector3d(1.0, 0.0, 0.0));
-  const Vector6d gauge = (Vector6d() << 10, 10, 10, 1000, 1000, 1000).finished();
+  const Vector6d& gauge = kKinematicGaugeSigmas;
   Pose3 x, y;
   for (int k = 0; k < 300; ++k) {
     if (k > 0) x = x * step_lidar, y = y * step_leg;

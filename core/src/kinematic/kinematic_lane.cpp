@@ -25,13 +25,6 @@ FusionMode fusionModeFromString(const std::string& s) {
   throw Error("unknown mode '" + s + "': expected off, serial, parallel or symmetric");
 }
 
-namespace {
-/// [rot rad; trans m] of the prior that holds each kinematic node at its odometry guess in the axes the
-/// coupling leaves free (yaw, x, y in the world frame). Weak: the odometry steps and elevation priors decide
-/// the node's pose; the prior only makes the lane's gauge definite for the solver and the marginalisation.
-const Vector6d kGaugeSigmas = (Vector6d() << 10.0, 10.0, 10.0, 1000.0, 1000.0, 1000.0).finished();
-}  // namespace
-
 Vector6d KinematicLane::stepSigmas(double ti, double tj) {
   const auto vi = legs_.varianceAt(ti), vj = legs_.varianceAt(tj);
   if (!vi || !vj || !((*vj - *vi).array() > 0.0).all()) {
@@ -142,7 +135,7 @@ void KinematicLane::addKeyframe(Smoother& smoother, int k, double t, bool regist
   // mode couples all six axes and weights each step by the odometry's covariance growth.
   const bool symmetric = kc.mode == FusionMode::kSymmetric;
   const Pose3 y_guess = prev && smoother.hasKinematicNode(k - 1) ? smoother.kinematicPose(k - 1) * Z : x;
-  smoother.addKinematicNode(k, y_guess, kGaugeSigmas);
+  smoother.addKinematicNode(k, y_guess, kKinematicGaugeSigmas);
   if (symmetric) smoother.addCoupling(k, CouplingFrame::kBody, kc.symmetric_coupling_sigmas);
   else smoother.addCoupling(k, kc.coupling_frame, kc.couplingSigmas());
   if (prev && smoother.hasKinematicNode(k - 1)) {

@@ -48,6 +48,11 @@ struct SlipDetectionConfig {
 /// A coupling sigma that leaves its axis uncoupled (`.inf` in the config).
 inline constexpr double kUncoupled = std::numeric_limits<double>::infinity();
 
+/// [rot rad; trans m] of the prior that holds each kinematic node at its odometry guess in the axes the
+/// coupling leaves free (yaw, x, y in the world frame). Weak: the odometry steps and elevation priors decide
+/// the node's pose; the prior only makes the lane's gauge definite for the solver and the marginalisation.
+inline const Vector6d kKinematicGaugeSigmas = (Vector6d() << 10.0, 10.0, 10.0, 1000.0, 1000.0, 1000.0).finished();
+
 struct KinematicConfig {
   FusionMode mode = FusionMode::kParallel;
   /// World-frame z by default: on the simulated 706 m factory loop the body-frame coupling with the paper's
@@ -61,7 +66,7 @@ struct KinematicConfig {
   /// Any finite sigma on yaw or the horizontal position drags the LiDAR lane towards the kinematic lane, whose
   /// heading drifts with the odometry's: even at 10 rad and 1000 m, the fixed-lag window, solve after solve, turned
   /// the LiDAR lane's heading by 15 deg over a 4 km street (docs/kinematic_lane.md). The kinematic node's
-  /// uncoupled axes are held by its gauge prior instead (kGaugeSigmas in kinematic_lane.cpp).
+  /// uncoupled axes are held by its gauge prior instead (kKinematicGaugeSigmas).
   Vector6d world_coupling_sigmas = (Vector6d() << kUncoupled, kUncoupled, kUncoupled, kUncoupled, kUncoupled, 0.02).finished();
   const Vector6d& couplingSigmas() const {
     return coupling_frame == CouplingFrame::kBody ? body_coupling_sigmas : world_coupling_sigmas;
