@@ -11,7 +11,7 @@ add_library(legslam_roscpp INTERFACE)
 target_include_directories(legslam_roscpp SYSTEM INTERFACE ${LEGSLAM_ROSCPP_INCLUDE})
 target_link_libraries(legslam_roscpp INTERFACE ${LEGSLAM_ROSCPP_LIBRARIES} Boost::system Boost::thread)
 
-add_executable(legslam_node main.cpp online_slam.cpp)
+add_executable(legslam_node main.cpp online_slam.cpp online_slam_outputs.cpp)
 set_target_properties(legslam_node PROPERTIES CXX_STANDARD 17 RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_link_libraries(legslam_node PRIVATE legslam_core legslam_io legslam_eval legslam_roscpp legslam_rosbag
   CLI11::CLI11 nlohmann_json::nlohmann_json legslam_warnings)

@@ -18,6 +18,7 @@
 #include <std_srvs/Trigger.h>
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <map>
 #include <mutex>
@@ -33,6 +34,11 @@
 #include "legslam/io/run_setup.hpp"
 
 namespace legslam::ros_node {
+
+/// Seconds on the steady clock (arrival and latency times, the diagnostics' period).
+inline double wallNow() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
 
 struct NodeOptions {
   io::RunConfig config;
