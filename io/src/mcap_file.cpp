@@ -187,16 +187,18 @@ void McapFile::readSummary(uint64_t begin, uint64_t end) {
   bool have_statistics = false;
   std::vector<Unit> chunks;
   const auto summary = readRecord(begin, end - begin);
-  const uint8_t* base = summary->data() - begin;  // base + file offset = its byte in the buffer
+  // The summary's byte at file offset `at` (begin <= at <= end). Not a base pointer moved back by `begin`: that
+  // points outside the buffer (undefined, and null for an empty summary; found by fuzz_mcap).
+  const auto byteAt = [&](uint64_t at) { return summary->data() + (at - begin); };
   for (uint64_t at = begin; at < end;) {
     if (end - at < kRecordHead) fail("summary record header runs past the summary", at);
-    const uint8_t op = base[at];
+    const uint8_t op = *byteAt(at);
     uint64_t len;
-    std::memcpy(&len, base + at + 1, 8);
+    std::memcpy(&len, byteAt(at) + 1, 8);
     if (len > end - at - kRecordHead) fail("summary record runs past the summary", at);
-    Fields f{base + at + kRecordHead, len};
+    Fields f{byteAt(at) + kRecordHead, len};
     if (op == kSchema || op == kChannel) {
-      parseDefinitions(base + at, kRecordHead + len, at, false);
+      parseDefinitions(byteAt(at), kRecordHead + len, at, false);
     } else if (op == kChunkIndex) {
       Unit u;
       u.chunk = true;
