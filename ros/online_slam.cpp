@@ -8,10 +8,8 @@
 #include <sys/syscall.h>
 #include <unistd.h>
 
-#include <chrono>
 #include <cmath>
 #include <filesystem>
-#include <sstream>
 
 #include "legslam/core/error.hpp"
 #include "legslam/io/ros_messages.hpp"

@@ -2,7 +2,6 @@
 // the latency figures, and /diagnostics once a second.
 #include <diagnostic_msgs/DiagnosticArray.h>
 
-#include <sys/resource.h>
 
 #include <cmath>
 #include <filesystem>
