@@ -5,6 +5,8 @@
 // although its rival one pillar spacing off fits as many features, and the false one is still refused.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/test_lidar_scene.hpp"
 #include "legslam/core/estimator/loop_closure.hpp"
 
@@ -67,6 +69,7 @@ TEST(LoopClosure, CorrectionBeyondTheDriftGateIsRefused) {
   EXPECT_TRUE(a.registered);
   EXPECT_GT(a.correction, a.gate);
   EXPECT_FALSE(a.accepted);
+  EXPECT_EQ(failedTest(a, tight.max_rmse), LoopTest::kGate);
 }
 
 TEST(LoopClosure, RepetitiveSceneStillClosesWhenTheDriftIsSmall) {
@@ -167,6 +170,25 @@ TEST(LoopClosure, RivalsAreSoughtAsFarAsTheDriftGateAllows) {
   const LoopAttempt a = detector().tryClose(r.keyframes);
   EXPECT_TRUE(a.ambiguous);
   EXPECT_FALSE(a.accepted);
+}
+
+TEST(LoopClosure, FailedTestNamesTheFirstTestAnAttemptFailed) {
+  LoopAttempt a;
+  EXPECT_EQ(failedTest(a, 0.1), LoopTest::kRegistration);
+  a.registered = true;
+  a.rmse = 0.05;
+  a.correction = 1.0;
+  a.gate = 2.0;
+  EXPECT_EQ(failedTest(a, 0.1), LoopTest::kNone);
+  a.ambiguous = true;
+  EXPECT_EQ(failedTest(a, 0.1), LoopTest::kAmbiguity);
+  a.correction = 3.0;  // the gate runs before the ambiguity test
+  EXPECT_EQ(failedTest(a, 0.1), LoopTest::kGate);
+  a.rmse = std::nan("");  // a fit that is not a number fails the fitness test
+  EXPECT_EQ(failedTest(a, 0.1), LoopTest::kFitness);
+  EXPECT_STREQ(outcomeOf(LoopTest::kFitness), "fitness");
+  EXPECT_STREQ(outcomeOf(LoopTest::kRegistration), "unregistered");
+  EXPECT_STREQ(outcomeOf(LoopTest::kAmbiguity), "ambiguous");
 }
 
 }  // namespace

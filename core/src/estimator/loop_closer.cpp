@@ -14,19 +14,15 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
   const LoopAttempt a = detector_.verify(keyframes, c);
   diag.loop_ms += msSince(t0);
   LoopRecord& r = attempts_.emplace_back(LoopRecord{keyframes[c].t, keyframes[k].t, k, "", a});
-  if (!a.registered) {
-    r.outcome = "unregistered";
+  const LoopTest failed = failedTest(a, config_.max_rmse);
+  if (failed == LoopTest::kRegistration) {
+    r.outcome = outcomeOf(failed);
     return false;
   }
   ++diag.loop_registered;
-  if (a.rmse > config_.max_rmse) {
-    ++diag.loop_rejected_fitness;
-    r.outcome = "fitness";
-    return false;
-  }
-  if (a.correction > a.gate) {
-    ++diag.loop_rejected_gate;
-    r.outcome = "gate";
+  if (failed == LoopTest::kFitness || failed == LoopTest::kGate) {
+    ++(failed == LoopTest::kFitness ? diag.loop_rejected_fitness : diag.loop_rejected_gate);
+    r.outcome = outcomeOf(failed);
     return false;
   }
   // Compared with the registration before it, ambiguous or not, then remembered for the next one.
@@ -36,9 +32,9 @@ bool LoopCloser::tryClose(Smoother& smoother, const std::vector<LoopKeyframe>& k
   const bool agrees = previous && registrationsAgree(*last_registration_, now, keyframes, config_.consistency_trans,
                                                      config_.consistency_rot);
   last_registration_ = now;
-  if (a.ambiguous) {
+  if (failed == LoopTest::kAmbiguity) {
     ++diag.loop_rejected_ambiguous;
-    r.outcome = "ambiguous";
+    r.outcome = outcomeOf(failed);
     return false;
   }
   if (config_.consistency_window > 0 && !agrees) {

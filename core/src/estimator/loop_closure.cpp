@@ -83,6 +83,24 @@ LoopAttempt LoopDetector::measure(const std::vector<LoopKeyframe>& keyframes, in
   return a;
 }
 
+LoopTest failedTest(const LoopAttempt& a, double max_rmse) {
+  if (!a.registered) return LoopTest::kRegistration;
+  if (!(a.rmse <= max_rmse)) return LoopTest::kFitness;  // a NaN fit fails too
+  if (a.correction > a.gate) return LoopTest::kGate;
+  return a.ambiguous ? LoopTest::kAmbiguity : LoopTest::kNone;
+}
+
+const char* outcomeOf(LoopTest failed) {
+  switch (failed) {
+    case LoopTest::kNone: return "";
+    case LoopTest::kRegistration: return "unregistered";
+    case LoopTest::kFitness: return "fitness";
+    case LoopTest::kGate: return "gate";
+    case LoopTest::kAmbiguity: return "ambiguous";
+  }
+  return "";
+}
+
 LoopAttempt LoopDetector::track(const std::vector<LoopKeyframe>& keyframes, int candidate, double gate) const {
   const MatchResult m = fineRegistration(*keyframes.back().features, candidateSubmap(keyframes, candidate),
                                          keyframes.back().T_world_base * T_base_lidar_);

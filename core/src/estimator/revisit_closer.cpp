@@ -39,18 +39,16 @@ std::vector<Revisit> RevisitCloser::tryAt(Smoother& smoother, const std::vector<
   const LoopAttempt a = under_way ? detector_.track(keyframes, c, config_.tracking_gate) : detector_.verify(keyframes, c);
   diag.revisit_ms += msSince(t0);
   attempts_.push_back(LoopRecord{keyframes[c].t, keyframes[k].t, k, "pending", a});
-  if (!a.registered) {
-    attempts_.back().outcome = "unregistered";
+  const LoopTest failed = failedTest(a, detector_.config().max_rmse);
+  if (failed != LoopTest::kNone) {
+    if (failed != LoopTest::kRegistration) {
+      ++diag.revisit_registered;
+      ++diag.revisit_rejected;
+    }
+    attempts_.back().outcome = outcomeOf(failed);
     return {};
   }
   ++diag.revisit_registered;
-  if (!a.accepted) {
-    ++diag.revisit_rejected;
-    attempts_.back().outcome = !(a.rmse <= detector_.config().max_rmse) ? "fitness"
-                               : a.correction > a.gate                   ? "gate"
-                                                                         : "ambiguous";
-    return {};
-  }
   Registration now{{c, k, a.T_candidate_newest}, a.correction, false, under_way ? last_->tracked + 1 : 0,
                    attempts_.size() - 1};
   std::vector<Revisit> added;

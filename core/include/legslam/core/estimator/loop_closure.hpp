@@ -122,6 +122,12 @@ struct LoopAttempt {
   Pose3 T_candidate_newest;  ///< the relative pose the factor will hold (when accepted)
 };
 
+/// The first test an attempt failed, in the order they run (the closers' own consistency test comes after).
+enum class LoopTest { kNone, kRegistration, kFitness, kGate, kAmbiguity };
+LoopTest failedTest(const LoopAttempt& a, double max_rmse);
+/// The outcome loops.csv and revisits.csv write for it: unregistered, fitness, gate, ambiguous ("" for kNone).
+const char* outcomeOf(LoopTest failed);
+
 /// One loop-closure attempt as the run's loops.csv lists it.
 struct LoopRecord {
   double t_candidate = 0, t_newest = 0;  ///< keyframe stamps (s)
