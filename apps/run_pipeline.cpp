@@ -203,6 +203,7 @@ nlohmann::json runPipeline(const RunRequest& req) {
     warnings.push_back("no usable leg odometry on '" + req.config.topics.leg_odometry +
                        "': the kinematic lane was inactive and the run is the baseline");
   }
+  if (const std::string w = untiltedElevationWarning(d.kinematic, ec_cfg.kinematic); !w.empty()) warnings.push_back(w);
   if (d.scans_without_time > 0) warnings.push_back("scans without per-point time: deskewing was off for them");
   if (d.lost) {
     warnings.push_back("the LiDAR-inertial lane was lost when the run ended (no scan matched for the last " +

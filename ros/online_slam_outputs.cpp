@@ -74,6 +74,9 @@ std::string OnlineSlam::writeOutputs(bool final) {
   j["loop_closure"] = io::loopClosureJson(d, estimator_.config().loop.enabled);
   j["revisit"] = io::revisitJson(d, estimator_.config().revisit.enabled);
   if (inputs_.fk) j["kinematic_fk"] = io::kinematicFkJson(inputs_.fk->stats());
+  if (const std::string w = untiltedElevationWarning(d.kinematic, estimator_.config().kinematic); !w.empty()) {
+    warnings.push_back(w);
+  }
   j["warnings"] = warnings;
   if (scans_lost_ > 0) {
     j["warnings"].push_back(std::to_string(scans_lost_.load()) + " scan(s) on " + inputs_.topics.lidar +

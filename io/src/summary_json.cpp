@@ -33,6 +33,7 @@ nlohmann::json kinematicLaneJson(const KinematicLaneStats& k) {
   return {{"odometry_tilt_roll_deg", k.tilt_rad.x() * kDeg},
           {"odometry_tilt_pitch_deg", k.tilt_rad.y() * kDeg},
           {"odometry_tilt_sigma_deg", k.tilt_sigma_rad * kDeg},
+          {"odometry_tilt_determined", k.tilt_determined},
           {"odometry_tilt_applied", k.tilt_applied},
           {"map_tilt_x_deg", k.map_tilt_rad.x() * kDeg},
           {"map_tilt_y_deg", k.map_tilt_rad.y() * kDeg},
@@ -45,7 +46,8 @@ nlohmann::json kinematicLaneJson(const KinematicLaneStats& k) {
           {"slip_height_removed_m", k.slip_height_removed},
           {"imu_slips", k.imu_slips},
           {"tilt_applied_after_s", k.tilt_applied_after_s},
-          {"lidar_climb_percent", k.lidar_climb * 100.0}};
+          {"lidar_climb_percent", k.lidar_climb * 100.0},
+          {"walked_m", k.path_m}};
 }
 
 nlohmann::json estimatorDiagnosticsJson(const EstimatorDiagnostics& d) {

@@ -176,6 +176,32 @@ TEST(KinematicLane, RevisitsAtEveryKeyframeDoNotDragTheEarlierLaps) {
   EXPECT_LT(every.max_abs_y, 0.08);
 }
 
+TEST(KinematicLane, WarnsWhenALongWalkLeftTheTiltUndetermined) {
+  // Around the square the robot turns every 20 m: the fit is determined and there is nothing to warn about;
+  // the lane counts the 160 m walked (turning in place adds none).
+  KinematicConfig kc;
+  const Result square = run(true);
+  EXPECT_NEAR(square.stats.path_m, 160.0, 0.5);
+  EXPECT_TRUE(square.stats.tilt_determined);
+  EXPECT_EQ(untiltedElevationWarning(square.stats, kc), "");
+  // 15 m along the first side: undetermined, but too short for a tilt to matter.
+  const Result side = run(true, -1, {}, 15.0);
+  EXPECT_FALSE(side.stats.tilt_determined);
+  EXPECT_EQ(untiltedElevationWarning(side.stats, kc), "");
+  // 120 m without a turn (a straight corridor): 0.2 deg would climb 120 m x tan(0.2 deg) = 0.42 m.
+  KinematicLaneStats straight = side.stats;
+  straight.path_m = 120.0;
+  const std::string w = untiltedElevationWarning(straight, kc);
+  EXPECT_NE(w.find("never determined over the 120 m walked"), std::string::npos) << w;
+  EXPECT_NE(w.find("0.42 m"), std::string::npos) << w;
+  EXPECT_NE(w.find("kinematic.tilt_max_sigma_deg"), std::string::npos) << w;
+  kc.tilt.estimate = false;  // the user says the odometry is level
+  EXPECT_EQ(untiltedElevationWarning(straight, kc), "");
+  kc.tilt.estimate = true;
+  kc.mode = FusionMode::kOff;  // the lane holds no elevation
+  EXPECT_EQ(untiltedElevationWarning(straight, kc), "");
+}
+
 TEST(OdometryTiltEstimator, OneHeadingCannotTellTheOdometryFromTheMap) {
   OdometryTiltEstimator est;
   const Eigen::Vector2d e(0.003, 0.002), w(0.001, -0.002);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "legslam/core/error.hpp"
 
@@ -54,6 +55,7 @@ bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Ei
     const Eigen::Vector3d d_body = R.transpose() * (node.leg->t - prev->leg->t);
     node.walked = prev->walked + d_body.head<2>();
     node.path = prev->path + d_body.head<2>().norm();
+    stats_.path_m += d_body.head<2>().norm();
     // The chain measured the step through an attitude off by the tilt e (body frame), so its height gained
     // the z of R (e x d_body).
     const Eigen::Vector3d e(applied_tilt_->x(), applied_tilt_->y(), 0.0);
@@ -158,9 +160,29 @@ KinematicLaneStats KinematicLane::stats() const {
     s.tilt_rad = tilt_estimator_.tilt();
     s.tilt_sigma_rad = tilt_estimator_.sigma();
     s.map_tilt_rad = tilt_estimator_.mapTilt();
+    s.tilt_determined = tilt_estimator_.determined();
     s.tilt_applied = tilt_estimator_.significant();
   }
   return s;
+}
+
+std::string untiltedElevationWarning(const KinematicLaneStats& stats, const KinematicConfig& config) {
+  // 0.2 deg, a usual controller attitude error, climbs 0.17 m over this: more than the priors' sigma allows for.
+  constexpr double kMinPath = 50.0, kUsualTiltDeg = 0.2;
+  const bool holds_z = config.mode == FusionMode::kParallel || config.mode == FusionMode::kSymmetric;
+  if (!holds_z || !config.elevation_priors || !config.tilt.estimate || !stats.active || stats.tilt_determined ||
+      stats.path_m < kMinPath) {
+    return "";
+  }
+  char line[400];
+  std::snprintf(line, sizeof(line),
+                "kinematic lane: the leg odometry's tilt was never determined over the %.0f m walked (its fit "
+                "needs the robot to turn; sigma %.3f deg at the end, kinematic.tilt_max_sigma_deg %.3f): the "
+                "elevation used the odometry's height uncorrected, which a %.1f deg attitude error would climb by "
+                "%.2f m over that walk",
+                stats.path_m, stats.tilt_sigma_rad * 180.0 / M_PI, config.tilt.max_sigma_deg, kUsualTiltDeg,
+                kUsualTiltDeg * M_PI / 180.0 * stats.path_m);
+  return line;
 }
 
 void KinematicLane::loopClosed(const Smoother& smoother, int from, int to, const Pose3& T_from_to) {

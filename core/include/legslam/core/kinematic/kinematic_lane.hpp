@@ -112,6 +112,7 @@ struct KinematicLaneStats {
   Eigen::Vector2d tilt_rad{Eigen::Vector2d::Zero()};  ///< estimated odometry attitude bias (roll, pitch)
   double tilt_sigma_rad = 0;           ///< its sigma
   Eigen::Vector2d map_tilt_rad{Eigen::Vector2d::Zero()};  ///< the LiDAR lane's map tilt fitted beside it
+  bool tilt_determined = false;        ///< the fit told the odometry's tilt from the map's (at the end)
   bool tilt_applied = false;           ///< the estimate was determined and corrects the elevation
   double tilt_applied_after_s = -1;    ///< s after the lane's first keyframe when it first did (-1: never)
   double lidar_climb = 0;              ///< the LiDAR steps' climb bias per metre at the last keyframe
@@ -122,7 +123,13 @@ struct KinematicLaneStats {
   size_t imu_slips = 0;                ///< ... of which the IMU check found (a height jump against the IMU)
   double slip_height_removed = 0;      ///< m, sum of the height jumps taken out of the elevation chain
   bool active = false;                 ///< the mode asks for leg odometry and some arrived
+  double path_m = 0;                   ///< m walked along the odometry between the lane's keyframes
 };
+
+/// One line for the run's warnings when the lane's elevation went uncorrected for a tilt it could not see: the
+/// tilt fit never determined over a walk long enough for a controller's usual attitude error to matter (the fit
+/// needs the robot to turn). Empty otherwise.
+std::string untiltedElevationWarning(const KinematicLaneStats& stats, const KinematicConfig& config);
 
 class KinematicLane {
  public:
