@@ -54,8 +54,9 @@ bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Ei
     const Eigen::Matrix3d R = node.leg->R();
     const Eigen::Vector3d d_body = R.transpose() * (node.leg->t - prev->leg->t);
     node.walked = prev->walked + d_body.head<2>();
-    node.path = prev->path + d_body.head<2>().norm();
-    stats_.path_m += d_body.head<2>().norm();
+    const double step = d_body.head<2>().norm();
+    node.path = prev->path + step;
+    stats_.path_m += step;
     // The chain measured the step through an attitude off by the tilt e (body frame), so its height gained
     // the z of R (e x d_body).
     const Eigen::Vector3d e(applied_tilt_->x(), applied_tilt_->y(), 0.0);
@@ -169,8 +170,7 @@ KinematicLaneStats KinematicLane::stats() const {
 std::string untiltedElevationWarning(const KinematicLaneStats& stats, const KinematicConfig& config) {
   // 0.2 deg, a usual controller attitude error, climbs 0.17 m over this: more than the priors' sigma allows for.
   constexpr double kMinPath = 50.0, kUsualTiltDeg = 0.2;
-  const bool holds_z = config.mode == FusionMode::kParallel || config.mode == FusionMode::kSymmetric;
-  if (!holds_z || !config.elevation_priors || !config.tilt.estimate || !stats.active || stats.tilt_determined ||
+  if (!holdsElevation(config.mode) || !config.elevation_priors || !config.tilt.estimate || !stats.active || stats.tilt_determined ||
       stats.path_m < kMinPath) {
     return "";
   }

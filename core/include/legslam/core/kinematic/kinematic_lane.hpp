@@ -32,6 +32,8 @@ namespace legslam {
 enum class FusionMode { kOff, kSerial, kParallel, kSymmetric };
 const char* toString(FusionMode mode);
 FusionMode fusionModeFromString(const std::string& s);  ///< throws legslam::Error for an unknown name
+/// The modes whose kinematic lane gives the LiDAR lane its elevation (its own y_k nodes, coupled in z).
+inline bool holdsElevation(FusionMode mode) { return mode == FusionMode::kParallel || mode == FusionMode::kSymmetric; }
 
 /// Slip detection on the odometry's steps against the LiDAR lane's (keyframes whose scans were registered).
 struct SlipDetectionConfig {
@@ -159,7 +161,7 @@ class KinematicLane {
   KinematicLaneStats stats() const;
   /// The lane gives the LiDAR lane its elevation (parallel or symmetric, with odometry at the last keyframe).
   bool holdsElevation() const {
-    return (config_.mode == FusionMode::kParallel || config_.mode == FusionMode::kSymmetric) && !nodes_.empty() &&
+    return legslam::holdsElevation(config_.mode) && !nodes_.empty() &&
            nodes_.back().leg.has_value();
   }
   const LegOdometryBuffer& odometry() const { return legs_; }
