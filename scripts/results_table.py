@@ -169,7 +169,7 @@ for zs in ("0.005", "0.02 (default)", "0.05", "0.2", "1.0"):
         os.path.join("factory", "sweep_coupling_" + key))
     lines.append(row("z sigma " + zs, s))
 lines += ["", "Elevation prior sigma:", "", head]
-for es in ("0.01", "0.05 (default)", "0.2", "1.0", "none"):
+for es in ("0.01", "0.05", "0.3 (default for a controller's odometry)", "1.0", "none"):
     key = es.split()[0]
     s = load(os.path.join("factory", "compare", "parallel")) if "default" in es else load(
         os.path.join("factory", "sweep_prior_" + key))

@@ -26,6 +26,29 @@ TEST(ConfigLoader, EmptyFileGivesDefaults) {
   EXPECT_EQ(c.topics.lidar, "/points_raw");
 }
 
+TEST(ConfigLoader, ElevationWeightsFollowTheOdometrySourceUnlessGiven) {
+  // A controller's contact chain random-walks: loose priors under the LiDAR lane's own z and a small, nearly
+  // constant climb; the FK chain from joints keeps KinematicConfig's tight ones (docs/kinematic_lane.md).
+  const KinematicConfig fk;
+  for (const RunConfig& controller : {parseConfig("", "test"), RunConfig{}}) {
+    const KinematicConfig& k = controller.estimator.kinematic;
+    EXPECT_DOUBLE_EQ(k.elevation_prior_sigma, 0.3);
+    EXPECT_DOUBLE_EQ(k.lidar_climb_sigma, 0.001);
+    EXPECT_DOUBLE_EQ(k.lidar_climb_walk, 0.0001);
+    EXPECT_DOUBLE_EQ(k.lidar_z_sigma, 0.0);
+  }
+  // The source's defaults apply wherever in the section the source is given; the keys given win.
+  const RunConfig joints = parseConfig("kinematic: {lidar_z_sigma: 0.01, source: joints}", "test");
+  EXPECT_DOUBLE_EQ(joints.estimator.kinematic.elevation_prior_sigma, fk.elevation_prior_sigma);
+  EXPECT_DOUBLE_EQ(joints.estimator.kinematic.lidar_climb_sigma, fk.lidar_climb_sigma);
+  EXPECT_DOUBLE_EQ(joints.estimator.kinematic.lidar_climb_walk, fk.lidar_climb_walk);
+  EXPECT_DOUBLE_EQ(joints.estimator.kinematic.lidar_z_sigma, 0.01);
+  const RunConfig given = parseConfig("kinematic: {elevation_prior_sigma: 0.1}", "test", {"kinematic.lidar_climb_walk=0.002"});
+  EXPECT_DOUBLE_EQ(given.estimator.kinematic.elevation_prior_sigma, 0.1);
+  EXPECT_DOUBLE_EQ(given.estimator.kinematic.lidar_climb_walk, 0.002);
+  EXPECT_DOUBLE_EQ(given.estimator.kinematic.lidar_climb_sigma, 0.001);
+}
+
 TEST(ConfigLoader, ReadsNestedKeysAndExtrinsics) {
   const RunConfig c = parseConfig(R"(
 topics: {lidar: /velodyne_points, imu: /imu, leg_odometry: /odom}

@@ -37,12 +37,18 @@ struct InputConfig {
 };
 
 struct RunConfig {
+  RunConfig();  ///< the defaults, the kinematic lane's elevation weights those of the default odometry source
   BagTopics topics{"/points_raw", "/imu/data", "/leg_odom", "", "", "", ""};
   EstimatorConfig estimator;
   RobotConfig robot;
   InputConfig input;
   std::string source;  ///< the file it was read from ("" for defaults)
 };
+
+/// Sets the kinematic lane's elevation weights (elevation_prior_sigma, lidar_climb_sigma, lidar_climb_walk,
+/// lidar_z_sigma) to the defaults for robot.leg_odometry_source: a gait controller's contact chain random-walks
+/// and gets loose priors under the LiDAR lane's shape, the FK chain from joints KinematicConfig's tight ones.
+void useSourceElevationDefaults(RunConfig& config);
 
 /// The LiDAR presets built in from config/lidar/*.yaml (vlp16, os1-64, ...). A config's top-level key
 /// `lidar_preset: NAME` lays the preset's sections under the file's own keys, which win.

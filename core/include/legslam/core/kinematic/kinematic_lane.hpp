@@ -99,6 +99,8 @@ struct KinematicConfig {
   /// two keyframes is taken out of the later priors).
   bool loop_corrects_chain = true;
   double elevation_prior_sigma = 0.05;  ///< m, elevation prior on y_k from the contact-chain height
+  // elevation_prior_sigma, lidar_climb_sigma, lidar_climb_walk and lidar_z_sigma default here to the FK
+  // odometry's values; a config file gives a gait controller's odometry its own (io::useSourceElevationDefaults).
   OdometryTiltConfig tilt;
   SlipDetectionConfig slips;
   LegOdometryBufferConfig buffer;       ///< time offset, gaps, resets
