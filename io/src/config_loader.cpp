@@ -22,44 +22,27 @@ namespace detail {
 const std::map<std::string, std::string>& embeddedLidarPresets();  // generated from config/lidar/*.yaml
 }  // namespace detail
 
-namespace {
-
-using detail::Section;
-
-// How far the kinematic lane's elevation trusts the contact chain, for a gait controller's odometry
-// (KinematicConfig's own defaults are those for legslam's FK odometry from joints). Measured on 32 simulated
-// loops of 50-1400 m, docs/kinematic_lane.md "2026-12-25 (later)".
-struct ElevationWeights {
-  double prior_sigma;  ///< m, each keyframe's elevation prior
-  double climb_sigma;  ///< the LiDAR steps' climb bias: start sigma per metre...
-  double climb_walk;   ///< ... and its random walk per metre per sqrt(metre)
-  double lidar_z_sigma;  ///< m added to the LiDAR steps' z sigma
-};
-constexpr ElevationWeights kControllerElevationWeights{0.3, 0.001, 0.0001, 0.0};
-
-}  // namespace
-
 /// Unless given, the elevation weights follow the odometry's source: a controller's contact chain random-walks
 /// (its height error grows with the distance walked, and a 5 cm prior at every keyframe claims more than it
 /// knows after ~25 m), so its priors are loose, and the LiDAR steps keep their own z sigma and a small, nearly
 /// constant climb: the LiDAR lane keeps the run's shape, the chain corrects its slow climb and level over
-/// the whole run. The FK chain from joints measured better with KinematicConfig's tight priors.
+/// the whole run. The FK chain from joints measured better with KinematicConfig's own (tight) defaults.
+/// Measured on 32 simulated loops of 50-1400 m, docs/kinematic_lane.md "2026-12-25 (later)".
 void useSourceElevationDefaults(RunConfig& c) {
   const KinematicConfig fk;
   const bool joints = c.robot.leg_odometry_source == "joints";
-  const ElevationWeights w = joints ? ElevationWeights{fk.elevation_prior_sigma, fk.lidar_climb_sigma,
-                                                       fk.lidar_climb_walk, fk.lidar_z_sigma}
-                                    : kControllerElevationWeights;
   KinematicConfig& k = c.estimator.kinematic;
-  k.elevation_prior_sigma = w.prior_sigma;
-  k.lidar_climb_sigma = w.climb_sigma;
-  k.lidar_climb_walk = w.climb_walk;
-  k.lidar_z_sigma = w.lidar_z_sigma;
+  k.elevation_prior_sigma = joints ? fk.elevation_prior_sigma : 0.3;  // m, each keyframe's elevation prior
+  k.lidar_climb_sigma = joints ? fk.lidar_climb_sigma : 0.001;        // LiDAR climb bias: start sigma per m...
+  k.lidar_climb_walk = joints ? fk.lidar_climb_walk : 0.0001;         // ... its random walk per m per sqrt(m)
+  k.lidar_z_sigma = joints ? fk.lidar_z_sigma : 0.0;                  // m added to the LiDAR steps' z sigma
 }
 
 RunConfig::RunConfig() { useSourceElevationDefaults(*this); }
 
 namespace {
+
+using detail::Section;
 
 void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c) {
   Section top(root, source, "");
