@@ -2,7 +2,8 @@
 // the truth; the same revisit with a tighter drift gate is refused; and in a hall of identical pillars a
 // revisit that registers one pillar spacing off (a false loop that fits perfectly) is refused as ambiguous.
 // The same hall as a street (lamp posts and parked cars beside the pillars): the true loop is accepted,
-// although its rival one pillar spacing off fits as many features, and the false one is still refused.
+// although its rival one pillar spacing off fits as many features, and a registration that fell on the false
+// one gives way to the true one, which explains more than twice as much.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,12 +23,16 @@ struct Revisit {
   std::vector<LoopKeyframe> keyframes;
 };
 
-Revisit makeRevisit(const test::Scene& scene, const Pose3& truth, const Pose3& estimate) {
+std::vector<Pose3> fiveOldPoses() {
+  return {poseXYZYaw(-2, 0, 0, 0), poseXYZYaw(-1, 0.1, 0, 2), poseXYZYaw(0, 0, 0, 0), poseXYZYaw(1, -0.1, 0, -2),
+          poseXYZYaw(2, 0, 0, 0)};
+}
+
+Revisit makeRevisit(const test::Scene& scene, const Pose3& truth, const Pose3& estimate,
+                    const std::vector<Pose3>& old_poses = fiveOldPoses()) {
   LidarModel model;
   FeatureExtractor extractor(model, FeatureConfig{});
   Revisit r;
-  const std::vector<Pose3> old_poses = {poseXYZYaw(-2, 0, 0, 0), poseXYZYaw(-1, 0.1, 0, 2), poseXYZYaw(0, 0, 0, 0),
-                                        poseXYZYaw(1, -0.1, 0, -2), poseXYZYaw(2, 0, 0, 0)};
   for (const Pose3& T : old_poses) r.features.push_back(extractor.extract(test::scanScene(scene, model, T)));
   r.features.push_back(extractor.extract(test::scanScene(scene, model, truth)));
   for (size_t i = 0; i < old_poses.size(); ++i) {
@@ -100,10 +105,13 @@ TEST(LoopClosure, NoCandidateWithinTheTimeGapOrRadius) {
 TEST(LoopClosure, FalseLoopInARepetitiveHallIsRefusedAsAmbiguous) {
   // The revisit is really at x = 0.3, but the estimate has drifted 3.5 m along the hall (within the 5 m that
   // 100 m of odometry may drift): registration snaps to the pillars one spacing (4 m) ahead, a perfect but
-  // false fit, and the true alignment is just as plausible.
+  // false fit, and the true alignment is just as plausible (the old visit mapped the hall from x = -8 to 12,
+  // so the old map holds all that either alignment sees).
   const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
   const Pose3 estimate = poseXYZYaw(3.8, 0.2, 0.0, 0);
-  const Revisit r = makeRevisit(test::pillarHall(), truth, estimate);
+  std::vector<Pose3> old_poses;
+  for (int x = -8; x <= 12; x += 2) old_poses.push_back(poseXYZYaw(x, 0.1 * (x % 4 ? 1 : -1), 0, 0));
+  const Revisit r = makeRevisit(test::pillarHall(), truth, estimate, old_poses);
   LoopClosureConfig no_ambiguity_test;
   no_ambiguity_test.ambiguity_shift = 0.0;
   const LoopAttempt naive = detector(no_ambiguity_test).tryClose(r.keyframes);
@@ -137,25 +145,29 @@ TEST(LoopClosure, RepetitiveStreetClosesAlthoughARivalFitsAsManyFeatures) {
   EXPECT_GT(a.support, 2 * a.alternative_support + detector().config().ambiguity_min_support);
 }
 
-TEST(LoopClosure, FalseLoopInARepetitiveStreetIsRefusedAsAmbiguous) {
-  // Drifted 3.5 m along the street: registration snaps to the pillars 4 m ahead, and the true alignment,
-  // which the lamp posts and cars support, makes it ambiguous.
+TEST(LoopClosure, ARegistrationOnePillarOffInAStreetGivesWayToTheTrueLoop) {
+  // Drifted 3.5 m along the street: registration from the estimate snaps to the pillars 4 m ahead, and the true
+  // alignment, which the lamp posts and cars support, makes it ambiguous. That rival explains more than twice
+  // as much, so it is tested in its place (the first alignment among its rivals) and closes the loop.
   const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
   const Pose3 estimate = poseXYZYaw(3.8, 0.2, 0.0, 0);
   const Revisit r = makeRevisit(test::repetitiveStreet(), truth, estimate);
-  const LoopAttempt a = detector().tryClose(r.keyframes);
+  LoopClosureConfig config;
+  const LoopAttempt a = detector(config).tryClose(r.keyframes);
   ASSERT_TRUE(a.registered);
+  EXPECT_FALSE(a.ambiguous);
+  EXPECT_TRUE(a.accepted);
   const Pose3 expected = r.keyframes[a.candidate].T_world_base.inverse() * truth;
-  ASSERT_GT((a.T_candidate_newest.t - expected.t).norm(), 3.0) << "registered one pillar spacing off";
-  EXPECT_TRUE(a.ambiguous);
-  EXPECT_FALSE(a.accepted);
-  EXPECT_GE(a.alternative_support, detector().config().ambiguity_ratio * a.support);
+  EXPECT_LT((a.T_candidate_newest.t - expected.t).norm(), 0.05) << "the true loop, not the one 4 m off";
+  EXPECT_NEAR(a.correction, 3.5, 0.05);
+  EXPECT_LT(a.alternative_support, config.ambiguity_ratio * a.support) << "and it passes against its rivals";
 }
 
 TEST(LoopClosure, RivalsAreSoughtAsFarAsTheDriftGateAllows) {
   // Pillars 8 m apart and 7.5 m of drift after 200 m (10 m gate): registration snaps to the pillars 8 m
   // ahead. Rivals sought only one 3 m shift away converge back to that false alignment and find none; the
-  // starts 6 and 9 m behind reach the true one.
+  // starts 6 and 9 m behind reach the true one, which the old map (x = -2..2) supports at its far pillars more
+  // than the false one, so it replaces it.
   const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
   const Pose3 estimate = poseXYZYaw(7.8, 0.2, 0.0, 0);
   Revisit r = makeRevisit(test::pillarHall(8.0), truth, estimate);
@@ -168,8 +180,9 @@ TEST(LoopClosure, RivalsAreSoughtAsFarAsTheDriftGateAllows) {
   ASSERT_GT((naive.T_candidate_newest.t - expected.t).norm(), 6.0) << "registered one pillar spacing off";
   EXPECT_TRUE(naive.accepted) << "no rival within one shift: the false loop passes";
   const LoopAttempt a = detector().tryClose(r.keyframes);
-  EXPECT_TRUE(a.ambiguous);
-  EXPECT_FALSE(a.accepted);
+  EXPECT_TRUE(a.accepted);
+  const Pose3 expected_a = r.keyframes[a.candidate].T_world_base.inverse() * truth;
+  EXPECT_LT((a.T_candidate_newest.t - expected_a.t).norm(), 0.05) << "the true loop, found 8 m behind";
 }
 
 TEST(LoopClosure, FailedTestNamesTheFirstTestAnAttemptFailed) {

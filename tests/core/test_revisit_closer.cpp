@@ -1,7 +1,7 @@
 // Revisits on ray-cast scenes: a second pass over a room mapped 100 m earlier, its estimate drifted, becomes
 // factors to the old keyframes only once two consecutive registrations agree with the odometry between them;
-// a registration that disagrees with it, a stretch just walked and a false alignment in a hall of pillars
-// add none.
+// a registration that disagrees with it and a stretch just walked add none, and a false alignment in a hall
+// of pillars gives way to the true one, which explains more of the old map.
 #include <gtest/gtest.h>
 
 #include "core/test_lidar_scene.hpp"
@@ -99,17 +99,25 @@ TEST(RevisitCloser, TheStretchJustWalkedIsNoRevisit) {
   EXPECT_EQ(pass.diag.revisit_candidates, 0u);
 }
 
-TEST(RevisitCloser, AFalseAlignmentInAHallOfPillarsAddsNothing) {
+TEST(RevisitCloser, InAHallOfPillarsTheFalseAlignmentGivesWayToTheOneTheOldMapExplains) {
   // The second pass is really at x = 0.3 and 1.3, but its estimates have drifted 3.5 m along the hall:
-  // registration can snap to the pillars one spacing ahead, which the ambiguity test refuses.
+  // registration snaps to the pillars one spacing ahead, which the ambiguity test refuses. The true
+  // alignment, its rival, explains more than twice as much (the far pillars the old map holds only there),
+  // so it is checked in its place, passes, and becomes the factors; the false one never does.
   const std::vector<Pose3> truths = {poseXYZYaw(0.3, 0.2, 0.0, 0), poseXYZYaw(1.3, 0.2, 0.0, 0)};
   std::vector<Pose3> estimates;
   for (const Pose3& T : truths) estimates.push_back(poseXYZYaw(T.t.x() + 3.5, T.t.y(), 0.0, 0));
   SecondPass pass(test::pillarHall(), truths, estimates);
-  EXPECT_TRUE(pass.next().empty());
-  EXPECT_TRUE(pass.next().empty());
-  EXPECT_EQ(pass.diag.revisit_factors, 0u);
-  EXPECT_GE(pass.diag.revisit_rejected, 1u);
+  size_t added = 0;
+  for (int k = 0; k < 2; ++k) {
+    for (const Revisit& r : pass.next()) {
+      const Pose3 expected = pass.keyframes[static_cast<size_t>(r.from)].T_world_base.inverse() * truths[r.to - 5];
+      EXPECT_LT((r.T_from_to.t - expected.t).norm(), 0.05) << "keyframe " << r.to << ": a factor at the truth only";
+      ++added;
+    }
+  }
+  EXPECT_EQ(added, 2u) << "both keyframes, at the true alignment";
+  EXPECT_EQ(pass.diag.revisit_factors, added);
 }
 
 TEST(RevisitCloser, UnderWayTheFullSearchReturnsBeforeAFalseAlignmentCarriesThePassAway) {
@@ -134,7 +142,8 @@ TEST(RevisitCloser, UnderWayTheFullSearchReturnsBeforeAFalseAlignmentCarriesTheP
         ((r.T_from_to.t - expected.t).norm() > 3.0 ? n : true_factors)++;
       }
     }
-    EXPECT_EQ(true_factors, 2) << "reverify_every " << reverify_every << ": the two before the jump";
+    // The two before the jump; after it the full search may check the true alignment in the false one's place.
+    EXPECT_GE(true_factors, 2) << "reverify_every " << reverify_every << ": the two before the jump";
     return n;
   };
   EXPECT_EQ(falseFactors(1), 0) << "every registration through the full search";

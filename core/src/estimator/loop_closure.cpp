@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 
 #include "legslam/core/lidar/local_map.hpp"
 #include "legslam/core/lidar/voxel_grid.hpp"
@@ -114,6 +115,20 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
   const LocalMap map = candidateSubmap(keyframes, candidate);
   const MatchResult m = registerFrom(*now.features, map, now.T_world_base * T_base_lidar_);
   const double gate = std::max(config_.gate_min, config_.gate_fraction * (now.path_length - keyframes[candidate].path_length));
+  std::optional<MatchResult> dominant;
+  const LoopAttempt a = checkAlignment(keyframes, candidate, map, m, gate, nullptr, &dominant);
+  if (!dominant) return a;
+  // The registration from the estimate fell into the weaker of two alignments (metres of drift land it on a
+  // wrong local fit): the rival that explains far more is checked in its place, with the first alignment
+  // among its rivals, so that a scene that repeats still refuses both.
+  LoopAttempt b = checkAlignment(keyframes, candidate, map, *dominant, gate, &m, nullptr);
+  return b.accepted ? b : a;
+}
+
+LoopAttempt LoopDetector::checkAlignment(const std::vector<LoopKeyframe>& keyframes, int candidate, const LocalMap& map,
+                                         const MatchResult& m, double gate, const MatchResult* first,
+                                         std::optional<MatchResult>* dominant) const {
+  const LoopKeyframe& now = keyframes.back();
   LoopAttempt a = measure(keyframes, candidate, m, gate);
   if (!a.registered || a.rmse > config_.max_rmse || a.correction > a.gate) return a;
   if (config_.ambiguity_shift > 0) {
@@ -125,14 +140,13 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
     a.inliers = matchedCount(best);
     const double s = config_.ambiguity_shift;
     bool rival_seen = false;
-    for (const Eigen::Vector3d& shift : rivalStarts(now.T_world_base, a.gate)) {
-      Pose3 start = m.pose;
-      start.t += shift;
-      const MatchResult alt = registerFrom(*now.features, map, start);
-      if (!alt.ok || alt.degenerate || (alt.pose.t - m.pose.t).norm() < 0.5 * s) continue;
+    // Whether the alternative alignment `alt` makes this one ambiguous (and, if it would itself pass against
+    // this one, keeps it as the dominant rival).
+    const auto rivals = [&](const MatchResult& alt) {
+      if (!alt.ok || alt.degenerate || (alt.pose.t - m.pose.t).norm() < 0.5 * s) return false;
       // An alternative the odometry's drift could not explain is no rival.
       const double alt_correction = ((alt.pose * T_base_lidar_.inverse()).t - now.T_world_base.t).norm();
-      if (alt_correction > a.gate) continue;
+      if (alt_correction > a.gate) return false;
       const std::vector<FeatureMatch> other = matches(*now.features, map, alt.pose);
       const int only_best = support(*now.features, best, other, m.pose, alt.pose);
       const int only_other = support(*now.features, other, best, alt.pose, m.pose);
@@ -142,7 +156,20 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
         a.support = only_best;
         a.alternative_support = only_other;
       }
-      if (only_best < config_.ambiguity_min_support || only_other >= config_.ambiguity_ratio * only_best) {
+      if (only_best >= config_.ambiguity_min_support && only_other < config_.ambiguity_ratio * only_best) return false;
+      if (dominant && only_other >= config_.ambiguity_min_support && only_best < config_.ambiguity_ratio * only_other) {
+        *dominant = alt;
+      }
+      return true;
+    };
+    if (first && rivals(*first)) {
+      a.ambiguous = true;
+      return a;
+    }
+    for (const Eigen::Vector3d& shift : rivalStarts(now.T_world_base, a.gate)) {
+      Pose3 start = m.pose;
+      start.t += shift;
+      if (rivals(registerFrom(*now.features, map, start))) {
         a.ambiguous = true;
         return a;
       }
