@@ -121,7 +121,7 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
   // The registration from the estimate fell into the weaker of two alignments (metres of drift land it on a
   // wrong local fit): the rival that explains far more is checked in its place, with the first alignment
   // among its rivals, so that a scene that repeats still refuses both.
-  LoopAttempt b = checkAlignment(keyframes, candidate, map, *dominant, gate, &m, nullptr);
+  const LoopAttempt b = checkAlignment(keyframes, candidate, map, *dominant, gate, &m, nullptr);
   return b.accepted ? b : a;
 }
 
@@ -140,6 +140,11 @@ LoopAttempt LoopDetector::checkAlignment(const std::vector<LoopKeyframe>& keyfra
     a.inliers = matchedCount(best);
     const double s = config_.ambiguity_shift;
     bool rival_seen = false;
+    // An alignment passes against a rival when it explains enough that the rival does not, and the rival
+    // explains less than ambiguity_ratio of that: one bar, for the registered alignment and for a dominant rival.
+    const auto passes = [&](int only_this, int only_rival) {
+      return only_this >= config_.ambiguity_min_support && only_rival < config_.ambiguity_ratio * only_this;
+    };
     // Whether the alternative alignment `alt` makes this one ambiguous (and, if it would itself pass against
     // this one, keeps it as the dominant rival).
     const auto rivals = [&](const MatchResult& alt) {
@@ -156,10 +161,8 @@ LoopAttempt LoopDetector::checkAlignment(const std::vector<LoopKeyframe>& keyfra
         a.support = only_best;
         a.alternative_support = only_other;
       }
-      if (only_best >= config_.ambiguity_min_support && only_other < config_.ambiguity_ratio * only_best) return false;
-      if (dominant && only_other >= config_.ambiguity_min_support && only_best < config_.ambiguity_ratio * only_other) {
-        *dominant = alt;
-      }
+      if (passes(only_best, only_other)) return false;
+      if (dominant && passes(only_other, only_best)) *dominant = alt;
       return true;
     };
     if (first && rivals(*first)) {
