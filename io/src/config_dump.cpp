@@ -166,7 +166,8 @@ std::string dumpConfig(const RunConfig& c) {
     << "\n  tilt_max_sigma_deg: " << e.kinematic.tilt.max_sigma_deg << "\n  tilt_min_deg: " << e.kinematic.tilt.min_tilt_deg
     << "\n  tilt_prior_sigma_deg: " << e.kinematic.tilt.prior_sigma_deg
     << "\n  slip_detect: " << (e.kinematic.slips.enabled ? "true" : "false")
-    << "\n  slip_z_gate: " << e.kinematic.slips.z_gate << "\n  slip_imu_gate: " << e.kinematic.slips.imu_gate << "\n  slip_xy_gate: " << e.kinematic.slips.xy_gate
+    << "\n  slip_z_gate: " << e.kinematic.slips.z_gate << "\n  slip_imu_gate: " << e.kinematic.slips.imu_gate
+    << "\n  slip_imu_confirm: " << e.kinematic.slips.imu_confirm << "\n  slip_xy_gate: " << e.kinematic.slips.xy_gate
     << "\n  slip_xy_fraction: " << e.kinematic.slips.xy_fraction << "\n  slip_inflation: " << e.kinematic.slips.inflation
     << "\n  time_offset: " << e.kinematic.buffer.time_offset << "\n  max_gap: " << e.kinematic.buffer.max_gap
     << "\n  reset_jump: " << e.kinematic.buffer.reset_jump << "\n  source: " << c.robot.leg_odometry_source << "\n";

@@ -339,6 +339,7 @@ void readConfig(const YAML::Node& root, const std::string& source, RunConfig& c)
     s.get("slip_detect", sc.enabled);
     s.getPositive("slip_z_gate", sc.z_gate);
     s.getNonNegative("slip_imu_gate", sc.imu_gate);
+    s.getNonNegative("slip_imu_confirm", sc.imu_confirm);
     s.getPositive("slip_xy_gate", sc.xy_gate);
     s.getNonNegative("slip_xy_fraction", sc.xy_fraction);
     s.getPositive("slip_inflation", sc.inflation);

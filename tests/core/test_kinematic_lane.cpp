@@ -202,6 +202,55 @@ TEST(KinematicLane, WarnsWhenALongWalkLeftTheTiltUndetermined) {
   EXPECT_EQ(untiltedElevationWarning(straight, kc), "");
 }
 
+/// Ten 1 m keyframe steps along x on flat ground, the controller exact. At keyframe 5 either the LiDAR step is
+/// 6 cm too low (its registration jumped) while the chain and the IMU agree, or the chain sinks 6 cm over the
+/// step (too slowly for the IMU's step fit: it shows only in the step's height change against the IMU) while
+/// the LiDAR step is right. The LiDAR check sees the same 6 cm disagreement in both.
+KinematicLaneStats slipCheckAt5(bool chain_sinks, double imu_confirm) {
+  KinematicConfig kc;
+  kc.tilt.estimate = false;
+  kc.slips.imu_confirm = imu_confirm;
+  KinematicLane lane(kc);
+  Smoother smoother{SmootherConfig{}};
+  for (int i = 0; i <= 220; ++i) {  // 20 Hz
+    const double t = i / 20.0;
+    LegOdometry odo;
+    odo.t = t;
+    odo.pose = Pose3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(t, 0, chain_sinks && t >= 5.0 ? -0.06 : 0.0));
+    lane.addOdometry(odo);
+  }
+  const Vector6d sigmas = (Vector6d() << 0.002, 0.002, 0.002, 0.02, 0.02, 0.02).finished();
+  for (int k = 0; k <= 10; ++k) {
+    const Pose3 x(Eigen::Quaterniond::Identity(), Eigen::Vector3d(k, 0, 0));
+    smoother.addKeyframe(k, x, Eigen::Vector3d::Zero(), ImuBias());
+    if (k == 0) smoother.addPosePrior(0, x, Vector6d::Constant(1e-4));
+    else smoother.addLidarOdometry(k - 1, k, Pose3(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1, 0, 0)), sigmas);
+    std::optional<Eigen::Vector3d> lidar_step;
+    std::optional<ChainJump> imu;
+    if (k > 0) {
+      lidar_step = Eigen::Vector3d(1, 0, !chain_sinks && k == 5 ? -0.06 : 0.0);
+      imu = ChainJump{0.002, k - 0.5, chain_sinks && k == 5 ? -0.06 : 0.0};  // no sharp jump either way
+    }
+    lane.addKeyframe(smoother, k, k, /*registered=*/true, lidar_step, /*pulled=*/false, imu);
+    smoother.optimizeWindow();
+  }
+  return lane.stats();
+}
+
+TEST(KinematicLane, TheImuTellsAChainThatSankFromALidarStepThatJumped) {
+  const double confirm = SlipDetectionConfig{}.imu_confirm;  // the default
+  const KinematicLaneStats lidar_jumped = slipCheckAt5(false, confirm), chain_sank = slipCheckAt5(true, confirm);
+  EXPECT_EQ(lidar_jumped.slips, 0u);  // the chain stays as it is: the LiDAR step was wrong
+  EXPECT_EQ(lidar_jumped.slip_height_removed, 0.0);
+  EXPECT_EQ(chain_sank.slips, 1u);
+  EXPECT_NEAR(chain_sank.slip_height_removed, 0.06, 1e-6);
+  EXPECT_EQ(chain_sank.imu_slips, 0u);
+  // Without the IMU's say (imu_confirm 0) the LiDAR check takes both for slips.
+  const KinematicLaneStats alone = slipCheckAt5(false, 0.0);
+  EXPECT_EQ(alone.slips, 1u);
+  EXPECT_NEAR(alone.slip_height_removed, 0.06, 1e-6);
+}
+
 TEST(OdometryTiltEstimator, OneHeadingCannotTellTheOdometryFromTheMap) {
   OdometryTiltEstimator est;
   const Eigen::Vector2d e(0.003, 0.002), w(0.001, -0.002);

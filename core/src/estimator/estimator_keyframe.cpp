@@ -113,6 +113,12 @@ std::optional<ChainJump> Estimator::Impl::chainJumpBefore(int K, double t) const
   for (const ImuState& s : propagateImu(imu, s0, t_first, times, b0.acc, b0.gyro, config.imu.noise.gravity)) {
     imu_z.push_back((s.pose * T_imu_base).t.z());
   }
-  return fitChainJump(times, odometry_z, imu_z, first == K ? t0 : tK - kJumpMargin, kJumpMargin);
+  std::optional<ChainJump> jump = fitChainJump(times, odometry_z, imu_z, first == K ? t0 : tK - kJumpMargin, kJumpMargin);
+  if (jump) {
+    const size_t at_K = static_cast<size_t>(std::lower_bound(times.begin(), times.end(), tK) - times.begin());
+    const auto difference = [&](size_t i) { return odometry_z[i] - imu_z[i]; };
+    jump->step_change = difference(times.size() - 1) - difference(std::min(at_K, times.size() - 1));
+  }
+  return jump;
 }
 }  // namespace legslam

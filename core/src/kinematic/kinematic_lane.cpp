@@ -74,7 +74,10 @@ bool KinematicLane::correct(Node& node, const Node* prev, const std::optional<Ei
     if (sc.enabled && lidar_step) {
       const double dz = (d.z() - climb - jump) - lidar_step->z();
       const double dx = lidar_step->head<2>().norm();
-      const bool z_slip = std::abs(dz) > sc.z_gate;
+      // Where the IMU check ran, it decides whether the chain or the LiDAR step moved (imu_confirm).
+      const bool imu_sees_it = !chain_jump || sc.imu_confirm <= 0 ||
+                               (chain_jump->step_change - jump) * dz >= sc.imu_confirm * dz * dz;
+      const bool z_slip = std::abs(dz) > sc.z_gate && imu_sees_it;
       const bool xy_slip = std::abs(d.head<2>().norm() - dx) > sc.xy_gate + sc.xy_fraction * dx;
       if (z_slip) removeJump(dz);
       slipped = slipped || z_slip || xy_slip;

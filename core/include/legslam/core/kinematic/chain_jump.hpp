@@ -16,6 +16,9 @@ namespace legslam {
 struct ChainJump {
   double height = 0;  ///< m, the odometry's height minus the IMU's after the step, less before it
   double time = 0;    ///< s, where the step was placed
+  /// m, the odometry's height change less the IMU's over the keyframe step (from the older keyframe to the
+  /// newer), jump included: what the slip check compares with the LiDAR's disagreement.
+  double step_change = 0;
 };
 
 /// The best fit of odometry_z - imu_z over `times` (increasing, same length as both) by a parabola (the IMU's

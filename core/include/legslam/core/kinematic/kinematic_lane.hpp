@@ -42,6 +42,11 @@ struct SlipDetectionConfig {
   /// m, a jump of the odometry's height against the IMU's between two keyframes that counts as a slip (0: the
   /// IMU check is off). The simulated contact chain's own per-step error is 4 mm.
   double imu_gate = 0.01;
+  /// A disagreement the LiDAR check finds is a slip only where the IMU check ran and sees at least this
+  /// fraction of it, with the same sign, in the odometry's height change against the IMU's over the same
+  /// keyframe step (ChainJump::step_change): a chain that slipped moved against the IMU, a LiDAR step that
+  /// jumped (a moving person in view, the map re-aligning on a revisit) did not. 0: the LiDAR check alone.
+  double imu_confirm = 0.25;
   double xy_gate = 0.10;       ///< m, horizontal disagreement (plus xy_fraction of the step) that does
   double xy_fraction = 0.10;
   double inflation = 10.0;     ///< the step's sigmas are multiplied by this after a slip
