@@ -36,6 +36,7 @@ void useSourceElevationDefaults(RunConfig& c) {
   k.lidar_climb_sigma = joints ? fk.lidar_climb_sigma : 0.001;        // LiDAR climb bias: start sigma per m...
   k.lidar_climb_walk = joints ? fk.lidar_climb_walk : 0.0001;         // ... its random walk per m per sqrt(m)
   k.lidar_z_sigma = joints ? fk.lidar_z_sigma : 0.0;                  // m added to the LiDAR steps' z sigma
+  k.slips.imu_confirm = joints ? fk.slips.imu_confirm : 0.25;          // the IMU's say on a LiDAR-found slip
 }
 
 RunConfig::RunConfig() { useSourceElevationDefaults(*this); }

@@ -238,7 +238,7 @@ KinematicLaneStats slipCheckAt5(bool chain_sinks, double imu_confirm) {
 }
 
 TEST(KinematicLane, TheImuTellsAChainThatSankFromALidarStepThatJumped) {
-  const double confirm = SlipDetectionConfig{}.imu_confirm;  // the default
+  const double confirm = 0.25;  // a gait controller's odometry's default (io::useSourceElevationDefaults)
   const KinematicLaneStats lidar_jumped = slipCheckAt5(false, confirm), chain_sank = slipCheckAt5(true, confirm);
   EXPECT_EQ(lidar_jumped.slips, 0u);  // the chain stays as it is: the LiDAR step was wrong
   EXPECT_EQ(lidar_jumped.slip_height_removed, 0.0);

@@ -186,7 +186,8 @@ TEST(ConfigLoader, LidarClimbIsOnUnlessTurnedOffAndTheSlipChecksHaveTheirKeys) {
   EXPECT_DOUBLE_EQ(parseConfig("", "a.yaml").estimator.kinematic.slips.imu_gate, 0.01);
   EXPECT_DOUBLE_EQ(parseConfig("kinematic: {slip_imu_gate: 0}", "a.yaml").estimator.kinematic.slips.imu_gate, 0.0);
   EXPECT_NE(errorOf("kinematic: {slip_imu_gate: -1}").find("kinematic.slip_imu_gate"), std::string::npos);
-  EXPECT_DOUBLE_EQ(parseConfig("", "a.yaml").estimator.kinematic.slips.imu_confirm, 0.25);
+  EXPECT_DOUBLE_EQ(parseConfig("", "a.yaml").estimator.kinematic.slips.imu_confirm, 0.25);  // source: controller
+  EXPECT_DOUBLE_EQ(parseConfig("kinematic: {source: joints}", "a.yaml").estimator.kinematic.slips.imu_confirm, 0.0);
   EXPECT_DOUBLE_EQ(parseConfig("kinematic: {slip_imu_confirm: 0}", "a.yaml").estimator.kinematic.slips.imu_confirm, 0.0);
   EXPECT_NE(errorOf("kinematic: {slip_imu_confirm: -0.5}").find("kinematic.slip_imu_confirm"), std::string::npos);
   EXPECT_TRUE(parseConfig("", "a.yaml", {"kinematic.lidar_climb=true"}).estimator.kinematic.lidar_climb);

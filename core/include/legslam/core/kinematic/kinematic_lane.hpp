@@ -46,7 +46,11 @@ struct SlipDetectionConfig {
   /// fraction of it, with the same sign, in the odometry's height change against the IMU's over the same
   /// keyframe step (ChainJump::step_change): a chain that slipped moved against the IMU, a LiDAR step that
   /// jumped (a moving person in view, the map re-aligning on a revisit) did not. 0: the LiDAR check alone.
-  double imu_confirm = 0.25;
+  /// The IMU is propagated from the keyframe's velocity, which follows the lane that holds the elevation: with
+  /// the FK odometry's tight priors that is the chain, and a steady drift of the chain then looks like the
+  /// IMU's too, so 0 here (the FK odometry's default) and 0.25 for a gait controller's odometry
+  /// (io::useSourceElevationDefaults).
+  double imu_confirm = 0.0;
   double xy_gate = 0.10;       ///< m, horizontal disagreement (plus xy_fraction of the step) that does
   double xy_fraction = 0.10;
   double inflation = 10.0;     ///< the step's sigmas are multiplied by this after a slip
@@ -104,8 +108,8 @@ struct KinematicConfig {
   /// two keyframes is taken out of the later priors).
   bool loop_corrects_chain = true;
   double elevation_prior_sigma = 0.05;  ///< m, elevation prior on y_k from the contact-chain height
-  // elevation_prior_sigma, lidar_climb_sigma, lidar_climb_walk and lidar_z_sigma default here to the FK
-  // odometry's values; a config file gives a gait controller's odometry its own (io::useSourceElevationDefaults).
+  // elevation_prior_sigma, lidar_climb_sigma, lidar_climb_walk, lidar_z_sigma and slips.imu_confirm default
+  // here to the FK odometry's values; a config file gives a gait controller's odometry its own (io::useSourceElevationDefaults).
   OdometryTiltConfig tilt;
   SlipDetectionConfig slips;
   LegOdometryBufferConfig buffer;       ///< time offset, gaps, resets
