@@ -163,6 +163,24 @@ TEST(LoopClosure, ARegistrationOnePillarOffInAStreetGivesWayToTheTrueLoop) {
   EXPECT_LT(a.alternative_support, config.ambiguity_ratio * a.support) << "and it passes against its rivals";
 }
 
+TEST(LoopClosure, AfterDriftBeyondTheCoarsePassTheTrueLoopIsFoundStepByStep) {
+  // Drifted 7.5 m along the street after 200 m (10 m gate): registration from the estimate snaps to the pillars
+  // 8 m ahead, its dominant rival can be the pillars 4 m ahead, and only that one's rival is the true loop.
+  // Each alignment that explains twice as much as the one before is tested in its place, the ones before among
+  // its rivals, until one passes.
+  const Pose3 truth = poseXYZYaw(0.3, 0.2, 0.0, 0);
+  const Pose3 estimate = poseXYZYaw(7.8, 0.2, 0.0, 0);
+  Revisit r = makeRevisit(test::repetitiveStreet(), truth, estimate);
+  r.keyframes.back().path_length = r.keyframes[3].path_length + 200.0;
+  LoopClosureConfig config;
+  const LoopAttempt a = detector(config).tryClose(r.keyframes);
+  ASSERT_TRUE(a.registered);
+  EXPECT_TRUE(a.accepted) << "support " << a.support << " against " << a.alternative_support;
+  const Pose3 expected = r.keyframes[a.candidate].T_world_base.inverse() * truth;
+  EXPECT_LT((a.T_candidate_newest.t - expected.t).norm(), 0.05) << "the true loop";
+  EXPECT_NEAR(a.correction, 7.5, 0.05);
+}
+
 TEST(LoopClosure, RivalsAreSoughtAsFarAsTheDriftGateAllows) {
   // Pillars 8 m apart and 7.5 m of drift after 200 m (10 m gate): registration snaps to the pillars 8 m
   // ahead. Rivals sought only one 3 m shift away converge back to that false alignment and find none; the

@@ -116,17 +116,27 @@ LoopAttempt LoopDetector::verify(const std::vector<LoopKeyframe>& keyframes, int
   const MatchResult m = registerFrom(*now.features, map, now.T_world_base * T_base_lidar_);
   const double gate = std::max(config_.gate_min, config_.gate_fraction * (now.path_length - keyframes[candidate].path_length));
   std::optional<MatchResult> dominant;
-  const LoopAttempt a = checkAlignment(keyframes, candidate, map, m, gate, nullptr, &dominant);
-  if (!dominant) return a;
-  // The registration from the estimate fell into the weaker of two alignments (metres of drift land it on a
-  // wrong local fit): the rival that explains far more is checked in its place, with the first alignment
-  // among its rivals, so that a scene that repeats still refuses both.
-  const LoopAttempt b = checkAlignment(keyframes, candidate, map, *dominant, gate, &m, nullptr);
-  return b.accepted ? b : a;
+  const LoopAttempt a = checkAlignment(keyframes, candidate, map, m, gate, {}, &dominant);
+  // The registration from the estimate fell into a weaker alignment (metres of drift land it on a wrong local
+  // fit): the rival that explains far more is checked in its place, with every alignment tried before among
+  // its rivals, so that a scene that repeats still refuses them all. After more drift than the coarse pass
+  // reaches, that rival can be one more step on the way (a 1 km city block, 9 m off at its end: 4.5 m, then
+  // 5.2 m, then the alignment that explains ten times as much), hence up to kDominantSteps of them.
+  constexpr int kDominantSteps = 3;
+  std::vector<MatchResult> tried{m};
+  for (int step = 0; dominant && step < kDominantSteps; ++step) {
+    const MatchResult next = *dominant;
+    dominant.reset();
+    const LoopAttempt b = checkAlignment(keyframes, candidate, map, next, gate, tried, &dominant);
+    if (b.accepted) return b;
+    tried.push_back(next);
+  }
+  return a;
 }
 
 LoopAttempt LoopDetector::checkAlignment(const std::vector<LoopKeyframe>& keyframes, int candidate, const LocalMap& map,
-                                         const MatchResult& m, double gate, const MatchResult* first,
+                                         const MatchResult& m, double gate,
+                                         const std::vector<MatchResult>& earlier,
                                          std::optional<MatchResult>* dominant) const {
   const LoopKeyframe& now = keyframes.back();
   LoopAttempt a = measure(keyframes, candidate, m, gate);
@@ -146,8 +156,8 @@ LoopAttempt LoopDetector::checkAlignment(const std::vector<LoopKeyframe>& keyfra
       return only_this >= config_.ambiguity_min_support && only_rival < config_.ambiguity_ratio * only_this;
     };
     // Whether the alternative alignment `alt` makes this one ambiguous (and, if it would itself pass against
-    // this one, keeps it as the dominant rival).
-    const auto rivals = [&](const MatchResult& alt) {
+    // this one and was not tried before, keeps it as the dominant rival).
+    const auto rivals = [&](const MatchResult& alt, bool tried_before) {
       if (!alt.ok || alt.degenerate || (alt.pose.t - m.pose.t).norm() < 0.5 * s) return false;
       // An alternative the odometry's drift could not explain is no rival.
       const double alt_correction = ((alt.pose * T_base_lidar_.inverse()).t - now.T_world_base.t).norm();
@@ -162,17 +172,19 @@ LoopAttempt LoopDetector::checkAlignment(const std::vector<LoopKeyframe>& keyfra
         a.alternative_support = only_other;
       }
       if (passes(only_best, only_other)) return false;
-      if (dominant && passes(only_other, only_best)) *dominant = alt;
+      if (dominant && !tried_before && passes(only_other, only_best)) *dominant = alt;
       return true;
     };
-    if (first && rivals(*first)) {
-      a.ambiguous = true;
-      return a;
+    for (const MatchResult& e : earlier) {
+      if (rivals(e, true)) {
+        a.ambiguous = true;
+        return a;
+      }
     }
     for (const Eigen::Vector3d& shift : rivalStarts(now.T_world_base, a.gate)) {
       Pose3 start = m.pose;
       start.t += shift;
-      if (rivals(registerFrom(*now.features, map, start))) {
+      if (rivals(registerFrom(*now.features, map, start), false)) {
         a.ambiguous = true;
         return a;
       }

@@ -169,11 +169,11 @@ class LoopDetector {
   /// 3 inlier_distance off the line or plane they match at A.
   int support(const FeatureCloud& features, const std::vector<FeatureMatch>& at_a,
               const std::vector<FeatureMatch>& at_b, const Pose3& T_a, const Pose3& T_b) const;
-  /// The fitness, gate and ambiguity tests of registration `m` against the candidate's `map`; `first` (when
-  /// given) is an earlier alignment to test as one more rival, and `dominant` (when given) receives a rival
-  /// that makes `m` ambiguous while it would itself pass against `m` (it explains twice as much or more).
+  /// The fitness, gate and ambiguity tests of registration `m` against the candidate's `map`; `earlier` are
+  /// alignments tried before it, tested as more rivals, and `dominant` receives a rival that makes `m`
+  /// ambiguous while it would itself pass against `m` (it explains twice as much or more).
   LoopAttempt checkAlignment(const std::vector<LoopKeyframe>& keyframes, int candidate, const LocalMap& map,
-                             const MatchResult& m, double gate, const MatchResult* first,
+                             const MatchResult& m, double gate, const std::vector<MatchResult>& earlier,
                              std::optional<MatchResult>* dominant) const;
   /// What registration `m` of the newest keyframe says (fit, correction, relative pose), before the tests.
   LoopAttempt measure(const std::vector<LoopKeyframe>& keyframes, int candidate, const MatchResult& m,
